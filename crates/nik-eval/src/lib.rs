@@ -1,1 +1,44 @@
-//! stub
+//! Evaluation of inverse-kinematics solvers on paths (SPEC 4).
+//!
+//! Gives the evaluation paths (the SPEC 4 circle, ellipse and star of the
+//! built-in arms, the same shapes derived automatically for any other arm,
+//! and user paths from CSV files), tracks a path closed-loop with any
+//! [`nik_kinematics::Solver`] — closed form, DLS, the network — and turns
+//! the run into the SPEC 4 metrics (ISE, RMSE, mean and max error, success
+//! rates, smoothness, time per solve) and Markdown/JSON tables.
+//!
+//! This crate must not depend on machine learning (burn, nik-infer), on
+//! plotting or on ROS: it takes `&mut dyn Solver` and only provides the
+//! data that the plotting crate draws.
+
+mod auto;
+mod error;
+mod metrics;
+mod path;
+mod track;
+
+pub use auto::{
+    AUTO_MAX_STEP, AUTO_SHRINK, AUTO_SIZE_FRACTION, AUTO_TOLERANCE, auto_path, check_reachable,
+    matches_preset, path_for, summed_reach,
+};
+pub use error::EvalError;
+pub use metrics::{Metrics, format_value, metrics, table, write_metrics_json};
+pub use path::{
+    Path, SPEC_POINTS, STAR_INNER_RATIO, Shape, U3, V3, closed_polygon_points, ellipse_points,
+    read_csv, shape_path, spec_path, star_vertices, write_csv,
+};
+pub use track::{START_RESTARTS, START_TOLERANCE, Tracking, start_joints, track};
+
+use nik_kinematics::{Robot, Solver};
+
+/// Tracks `path` with `solver` and computes its metrics, named after the
+/// robot, the path and the solver.
+pub fn evaluate(
+    robot: &Robot,
+    solver: &mut dyn Solver,
+    path: &Path,
+) -> Result<(Tracking, Metrics), EvalError> {
+    let tracking = track(robot, solver, path)?;
+    let m = metrics(robot.name(), &path.name, solver.name(), &tracking);
+    Ok((tracking, m))
+}

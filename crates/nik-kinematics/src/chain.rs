@@ -75,7 +75,10 @@ impl Robot {
     /// FK for many joint vectors: `qs` holds `dof` values per row, `out` 3 per row.
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) -> Result<(), IkError> {
         let n = self.dof();
-        if qs.len() % n != 0 || qs.len() / n != out.len() / 3 || out.len() % 3 != 0 {
+        if !qs.len().is_multiple_of(n)
+            || qs.len() / n != out.len() / 3
+            || !out.len().is_multiple_of(3)
+        {
             return Err(IkError::WrongJointCount {
                 expected: out.len() / 3 * n,
                 got: qs.len(),

@@ -3,7 +3,7 @@ use std::path::PathBuf;
 /// What is wrong with a robot description.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
-    #[error("cannot read robot file {path}: {source}")]
+    #[error("cannot read robot file {path}")]
     Io {
         path: PathBuf,
         #[source]

@@ -1,1 +1,205 @@
-//! stub
+//! Pictures for nik: the workspace of an arm, target vs achieved paths,
+//! training curves and heat maps, each written as both PNG and SVG.
+//!
+//! Every function writes `<dir>/<stem>.png` and `<dir>/<stem>.svg`
+//! atomically (temporary names in `dir`, then renames) and returns both
+//! paths; on error nothing new is left in `dir`. Text is rendered from the
+//! DejaVu Sans font bundled in the binary (the `dejavu` crate, through
+//! plotters' `ab_glyph` support), so drawing needs no system fonts and works
+//! on a bare machine. The SVG files name the family `sans-serif` and leave
+//! glyph rendering to the viewer.
+//!
+//! Input handling: an empty input, or one without a single finite value, is a
+//! [`PlotError`]; individual non-finite points are skipped (a path or curve
+//! is broken there rather than joined across the gap). Nothing here panics
+//! on bad input.
+//!
+//! `cargo run --release -p nik-plot --example gallery -- DIR` writes one of
+//! each figure from made-up data, for looking at.
+//!
+//! This crate draws; it must not depend on the data set, training or
+//! inference crates (callers hand it plain numbers), and uses
+//! `nik-kinematics` only for its [`Vec3`] type.
+
+mod chart;
+mod data;
+mod heat;
+mod render;
+mod space;
+mod style;
+
+use std::path::{Path, PathBuf};
+
+pub use heat::{CellFormat, Heatmap};
+
+/// A point in metres, world frame.
+pub type Vec3 = nik_kinematics::Vec3;
+
+/// The two files one figure was written to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Written {
+    pub png: PathBuf,
+    pub svg: PathBuf,
+}
+
+/// Why a figure was not written. `figure` is `<dir>/<stem>` (the figure's
+/// two files without their extensions); `file` is the one file concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// No data, or no finite data, where the figure needs some.
+    #[error("{}.png/.svg: nothing to draw: {what}", figure.display())]
+    Empty { figure: PathBuf, what: String },
+    /// Inconsistent input (a heat map row of the wrong length, a bad stem...).
+    #[error("{}.png/.svg: {what}", figure.display())]
+    Invalid { figure: PathBuf, what: String },
+    /// plotters failed while drawing into memory.
+    #[error("{}: drawing failed: {message}", file.display())]
+    Draw { file: PathBuf, message: String },
+    /// Writing or renaming a file failed.
+    #[error("cannot write {}", file.display())]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The bundled font did not parse (a broken build, never bad input).
+    #[error("the bundled DejaVu Sans font could not be registered with plotters")]
+    Font,
+}
+
+/// One named curve of a line chart, points as `(x, y)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+impl Series {
+    /// A series from its name and points.
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            name: name.into(),
+            points,
+        }
+    }
+}
+
+/// Seed Figure 2.1: the end-effector points of a data set as three
+/// orthographic projections (x-y, x-z, y-z, equal metres per pixel on both
+/// axes) and a 3-D view, in 2x2 panels of a 1600x1400 figure, with the arm
+/// drawn at its home pose in every panel (the polyline through `arm`, e.g.
+/// `Robot::joint_positions(home)`, joints marked).
+///
+/// Large clouds are thinned deterministically (well spread, not "every k-th
+/// row", which aliases with grid-ordered data sets) to at most 60,000 points
+/// in the PNG and 10,000 in the SVG (each a file element, drawn in all four
+/// panels), keeping the files near 2 MB and 4 MB. `arm` may be empty (no arm drawn).
+/// Errors: `points` empty or without a finite point; a bad `stem`; I/O.
+pub fn workspace(
+    points: &[Vec3],
+    arm: &[Vec3],
+    title: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let fig = space::SpaceFigure::workspace(points, arm, title, &base)?;
+    render::write_figure(&fig, &base)
+}
+
+/// Seed Figures 4.1-4.3: the target path against the achieved one, in the
+/// layout of [`workspace`] (three projections and a 3-D view), with a legend
+/// and the start point marked. Paths are not assumed closed.
+/// Errors: either path empty or without a finite point; a bad `stem`; I/O.
+pub fn tracking(
+    target: &[Vec3],
+    achieved: &[Vec3],
+    title: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let fig = space::SpaceFigure::tracking(target, achieved, title, &base)?;
+    render::write_figure(&fig, &base)
+}
+
+/// A line chart (1200x700) of several series, e.g. loss and validation error
+/// per epoch, or error along a path, with a legend. With `log_y` the y axis
+/// is logarithmic and non-positive values are skipped like non-finite ones.
+/// Errors: no series, or no usable point in any series; a bad `stem`; I/O.
+pub fn lines(
+    series: &[Series],
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    log_y: bool,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let panels = [chart::PanelInput {
+        y_label,
+        series,
+        log_y,
+    }];
+    let fig = chart::LineFigure::new(&panels, title, x_label, &base)?;
+    render::write_figure(&fig, &base)
+}
+
+/// Several line charts stacked vertically, sharing one x axis (range and
+/// label, shown under the bottom panel), e.g. train/validation loss in one
+/// panel and validation joint error in the next. Each panel is
+/// `(y label, series, log_y)`. Errors: no panels, or a panel without a
+/// usable point; a bad `stem`; I/O.
+pub fn line_panels(
+    panels: &[(String, Vec<Series>, bool)],
+    title: &str,
+    x_label: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let inputs: Vec<chart::PanelInput<'_>> = panels
+        .iter()
+        .map(|(y, s, log)| chart::PanelInput {
+            y_label: y,
+            series: s,
+            log_y: *log,
+        })
+        .collect();
+    let fig = chart::LineFigure::new(&inputs, title, x_label, &base)?;
+    render::write_figure(&fig, &base)
+}
+
+/// Seed Figure 4.4: a heat map of `rows x columns` cells (e.g. activation x
+/// loss), `values[row][col]`, colour = value on a viridis scale (logarithmic
+/// with `log_colour`), each cell annotated with its value as `{:.2e}`, NaN
+/// drawn as a grey "-" cell, with row and column labels and a colour bar
+/// labelled `colour_label`. [`heatmap_with`] takes a [`Heatmap`] for axis
+/// titles and other [`CellFormat`]s.
+/// Errors: no rows or columns, a row of the wrong length, labels not matching
+/// the shape, no finite value (or, with `log_colour`, no positive one); a bad
+/// `stem`; I/O.
+#[allow(clippy::too_many_arguments)] // the figure's natural inputs; heatmap_with bundles them
+pub fn heatmap(
+    row_labels: &[String],
+    col_labels: &[String],
+    values: &[Vec<f64>],
+    title: &str,
+    colour_label: &str,
+    log_colour: bool,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    let mut map = Heatmap::new(title, row_labels, col_labels, values);
+    map.colour_label = colour_label;
+    map.log_colour = log_colour;
+    heatmap_with(&map, dir, stem)
+}
+
+/// [`heatmap`] with every option: axis titles and the cell [`CellFormat`].
+pub fn heatmap_with(map: &Heatmap<'_>, dir: &Path, stem: &str) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let fig = heat::HeatFigure::new(map, &base)?;
+    render::write_figure(&fig, &base)
+}

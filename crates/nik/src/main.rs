@@ -1,1 +1,101 @@
-fn main() {}
+//! `nik`: the command-line interface of nik, neural inverse kinematics for
+//! serial robot arms.
+//!
+//! This crate only parses arguments, wires the library crates together and
+//! reports: kinematics in `nik-kinematics`, datasets in `nik-data`, pictures
+//! in `nik-plot`. No kinematics, learning or file-format logic lives here.
+
+mod cmd;
+mod files;
+mod joints;
+mod progress;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Neural inverse kinematics for serial robot arms.
+///
+/// ROBOT is a built-in preset (`sim`, `real`; see `nik robot list`) or the
+/// path of a TOML robot file. Joint values are radians unless `--deg` is
+/// given; positions are metres.
+#[derive(Debug, Parser)]
+#[command(name = "nik", version, about, long_about)]
+struct Cli {
+    /// Worker threads for parallel work (default: all cores).
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+    /// Only print errors on stderr.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List and inspect robots.
+    #[command(subcommand)]
+    Robot(cmd::robot::RobotCommand),
+    /// Forward kinematics: joints -> tool position.
+    Fk(cmd::kin::FkArgs),
+    /// Inverse kinematics: tool position -> joints.
+    Ik(cmd::kin::IkArgs),
+    /// Generate a training dataset (SPEC 2) as Parquet or CSV.
+    Dataset(cmd::dataset::DatasetArgs),
+    /// Write an evaluation path (SPEC 4) as CSV.
+    Path(cmd::eval::PathArgs),
+    /// Track paths with solvers and report the SPEC 4 metrics.
+    Eval(cmd::eval::EvalArgs),
+    /// Inspect or export model files.
+    #[command(subcommand)]
+    Model(cmd::model::ModelCommand),
+    /// Run a model on every row of a dataset.
+    Predict(cmd::model::PredictArgs),
+    /// The end-to-end job on the default `sim` arm, results in one folder.
+    Demo(cmd::demo::DemoArgs),
+    /// Draw pictures (PNG and SVG).
+    #[command(subcommand)]
+    Plot(cmd::plot::PlotCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = if cli.quiet { "error" } else { "info" };
+    let filter = tracing_subscriber::EnvFilter::try_from_env("NIK_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time()
+        .init();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("cannot start {n} worker threads: {e}"))?;
+    }
+    match cli.command {
+        Command::Robot(c) => cmd::robot::run(c),
+        Command::Fk(a) => cmd::kin::fk(a),
+        Command::Ik(a) => cmd::kin::ik(a),
+        Command::Dataset(a) => cmd::dataset::run(a, cli.quiet),
+        Command::Plot(c) => cmd::plot::run(c),
+        Command::Path(a) => cmd::eval::path(a),
+        Command::Eval(a) => cmd::eval::eval(a),
+        Command::Model(c) => cmd::model::run(c),
+        Command::Predict(a) => cmd::model::predict(a),
+        Command::Demo(a) => cmd::demo::run(a, cli.quiet),
+    }
+}

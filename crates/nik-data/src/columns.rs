@@ -1,0 +1,51 @@
+//! Checking a file's header against the SPEC 2 column layout.
+
+use std::path::Path;
+
+use crate::{DataError, column_names};
+
+/// Number of joints a header describes, or an error naming the first
+/// unexpected or missing column.
+pub(crate) fn dof_from_columns(path: &Path, names: &[String]) -> Result<usize, DataError> {
+    // Guess the arm from the `q<i>_in` columns so that one stray or missing
+    // column is reported as such rather than as a different arm.
+    let ins = names
+        .iter()
+        .filter(|n| {
+            n.strip_prefix('q')
+                .and_then(|s| s.strip_suffix("_in"))
+                .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+        })
+        .count();
+    let dof = if ins > 0 {
+        ins
+    } else {
+        (names.len().saturating_sub(3) / 2).max(1)
+    };
+    let expected = column_names(dof);
+    let Some(i) = (0..names.len().max(expected.len())).find(|&i| names.get(i) != expected.get(i))
+    else {
+        return Ok(dof);
+    };
+    let problem = match (names.get(i), expected.get(i)) {
+        (None, Some(want)) => format!(
+            "missing column `{want}` (the file has {} columns)",
+            names.len()
+        ),
+        (Some(got), None) => format!(
+            "unexpected column `{got}` (column {}) after the last joint",
+            i + 1
+        ),
+        (Some(got), Some(want)) => {
+            format!("column {} is `{got}`, expected `{want}`", i + 1)
+        }
+        (None, None) => unreachable!("i < max(len)"),
+    };
+    Err(DataError::Columns {
+        path: path.to_path_buf(),
+        message: format!(
+            "{problem}; a {dof}-joint dataset has the columns {}",
+            expected.join(",")
+        ),
+    })
+}

@@ -1,0 +1,62 @@
+use std::path::PathBuf;
+
+use nik_kinematics::{IkError, Vec3};
+
+/// Why an evaluation step failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("cannot {action} {path}")]
+    Io {
+        action: &'static str,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A malformed path file; `line` is 1-based where known.
+    #[error("path file {path}{}: {message}", match .line { Some(l) => format!(", line {l}"), None => String::new() })]
+    Csv {
+        path: PathBuf,
+        line: Option<u64>,
+        message: String,
+    },
+    #[error("unknown path shape `{name}`: expected one of circle, ellipse, star")]
+    UnknownShape { name: String },
+    #[error("path `{name}` has no points")]
+    EmptyPath { name: String },
+    #[error("path `{path}` point {index} {point:?} is not finite")]
+    NonFinitePoint {
+        path: String,
+        index: usize,
+        point: Vec3,
+    },
+    #[error(
+        "solver `{solver}` answers for {solver_dof} joints but robot `{robot}` has {robot_dof}"
+    )]
+    DofMismatch {
+        solver: String,
+        solver_dof: usize,
+        robot: String,
+        robot_dof: usize,
+    },
+    /// No exact joint solution for the first point of a path.
+    #[error("robot `{robot}` cannot start at {point:?}: {reason}")]
+    StartUnreachable {
+        robot: String,
+        point: Vec3,
+        reason: String,
+    },
+    /// No automatic path could be derived for an unfamiliar arm.
+    #[error(
+        "cannot derive a reachable {shape} path for robot `{robot}`: {reason}; \
+         give your own path as a CSV file (header x,y,z, metres)"
+    )]
+    NoAutoPath {
+        robot: String,
+        shape: String,
+        reason: String,
+    },
+    #[error(transparent)]
+    Kinematics(#[from] IkError),
+    #[error("cannot encode metrics as JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}

@@ -1,0 +1,94 @@
+//! Single queries allocate nothing: a counting global allocator around
+//! 1000 network forwards and 1000 NetSolver solves (with and without
+//! refinement), on every kernel this CPU has.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nik_infer::{Activation, Kernel, Model, NetSolver, Network, OutputMode, Scratch};
+use nik_kinematics::{Solver, preset};
+
+struct Counting;
+
+thread_local! {
+    // Per thread, so the test harness's own threads do not count.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: defers to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 10]);
+    assert_eq!(allocations(), before + 1);
+    drop(v);
+}
+
+#[test]
+fn single_queries_and_solves_do_not_allocate() {
+    let robot = preset("sim").unwrap();
+    for act in Activation::ALL {
+        let model = Model::random(&robot, &[128, 128, 64], act, OutputMode::Residual, 1);
+        for kernel in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+            let net = Network::with_kernel(&model, kernel).unwrap();
+            let mut scratch = Scratch::new(&net);
+            let mut y = [0.0f32; 3];
+            let x = [0.05f32, 0.3, 0.1, 0.2, 1.4, 1.6];
+            net.forward(&x, &mut y, &mut scratch); // warm up
+            let before = allocations();
+            for i in 0..1000 {
+                let xi = [x[0] + i as f32 * 1e-4, x[1], x[2], x[3], x[4], x[5]];
+                net.forward(&xi, &mut y, &mut scratch);
+            }
+            assert_eq!(allocations(), before, "{kernel} {act}: forward allocated");
+            std::hint::black_box(y);
+
+            for k in [0usize, 2] {
+                let mut solver = NetSolver::from_network(net.clone(), &robot, k);
+                let mut out = [0.0; 3];
+                solver
+                    .solve_into([0.05, 0.3, 0.1], &[0.2, 1.4, 1.6], &mut out)
+                    .unwrap();
+                let before = allocations();
+                for i in 0..1000 {
+                    let target = [0.05 + i as f64 * 1e-5, 0.3, 0.1];
+                    solver
+                        .solve_into(target, &[0.2, 1.4, 1.6], &mut out)
+                        .unwrap();
+                }
+                assert_eq!(
+                    allocations(),
+                    before,
+                    "{kernel} {act}: {} solve allocated",
+                    solver.name()
+                );
+                std::hint::black_box(out);
+            }
+        }
+    }
+}

@@ -1,0 +1,344 @@
+//! What a search is: the grid, its run list and seeds, and shards of it.
+
+use std::collections::HashSet;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{SearchError, io_err};
+use crate::fsutil;
+
+/// The name of the file in a search directory that records its spec.
+pub const SPEC_FILE: &str = "search.json";
+
+/// A grid search: every (optimizer, activation, loss) configuration trained
+/// `repeats` times. `robot`, `epochs` and `extra` are passed through to the
+/// [`crate::Runner`], which is built from the same spec; this crate only
+/// records them, so that a directory never mixes results of different
+/// searches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SearchSpec {
+    pub robot: String,
+    pub optimizers: Vec<String>,
+    pub activations: Vec<String>,
+    pub losses: Vec<String>,
+    pub repeats: usize,
+    pub base_seed: u64,
+    /// Maximum epochs (None = the trainer's default).
+    pub epochs: Option<usize>,
+    /// Anything else that changes a run's result (learning rate, data set
+    /// size, ...), compared as a whole when a directory is reused.
+    #[serde(default)]
+    pub extra: serde_json::Value,
+}
+
+/// One training run of a search.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Position in [`SearchSpec::runs`]; shards are defined on it.
+    pub index: usize,
+    pub optimizer: String,
+    pub activation: String,
+    pub loss: String,
+    /// 0-based repeat number.
+    pub repeat: usize,
+    /// The seed of everything random in the run (data split, shuffling,
+    /// initial weights): see [`run_seed`].
+    pub seed: u64,
+}
+
+impl RunSpec {
+    /// The run's unique name in a search, `optimizer/activation/loss/r{repeat}`,
+    /// e.g. `adam/swish/mse/r3`.
+    pub fn key(&self) -> String {
+        run_key(&self.optimizer, &self.activation, &self.loss, self.repeat)
+    }
+}
+
+pub(crate) fn run_key(optimizer: &str, activation: &str, loss: &str, repeat: usize) -> String {
+    format!("{optimizer}/{activation}/{loss}/r{repeat}")
+}
+
+const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The seed of repeat `repeat`: output number `repeat + 1` of a SplitMix64
+/// generator seeded with `base_seed` (Steele, Lea & Flood 2014, the
+/// generator Java's `SplittableRandom` and the xoshiro authors use to seed
+/// other generators). It depends on the repeat only, not on the
+/// configuration, so within one repeat every configuration sees the same
+/// data split, shuffles and initial-weight stream and configurations are
+/// compared on equal footing; repeats get well-mixed distinct seeds even for
+/// consecutive or small base seeds.
+pub fn run_seed(base_seed: u64, repeat: usize) -> u64 {
+    let mut z = base_seed.wrapping_add(GOLDEN.wrapping_mul(repeat as u64 + 1));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Characters a grid value may contain: it becomes part of run keys (which
+/// use `/`), CSV cells and file names, so it is kept to a plain alphabet.
+pub(crate) fn valid_name(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+}
+
+fn check_list(field: &str, values: &[String]) -> Result<(), SearchError> {
+    let err = |message: String| SearchError::Spec {
+        field: field.to_string(),
+        message,
+    };
+    if values.is_empty() {
+        return Err(err("empty: at least one value is needed".into()));
+    }
+    let mut seen = HashSet::new();
+    for v in values {
+        if !valid_name(v) {
+            return Err(err(format!(
+                "{v:?} is not a name (letters, digits, '_', '-', '.')"
+            )));
+        }
+        if !seen.insert(v.as_str()) {
+            return Err(err(format!("{v:?} is listed twice")));
+        }
+    }
+    Ok(())
+}
+
+impl SearchSpec {
+    /// The report's grid: sgd, rmsprop, adam, nadam × relu, tanh, swish,
+    /// sigmoid × mse, mae, huber, log_cosh, 10 repeats, base seed 0.
+    pub fn default_grid(robot: &str) -> SearchSpec {
+        let v = |s: &[&str]| s.iter().map(|x| x.to_string()).collect();
+        SearchSpec {
+            robot: robot.to_string(),
+            optimizers: v(&["sgd", "rmsprop", "adam", "nadam"]),
+            activations: v(&["relu", "tanh", "swish", "sigmoid"]),
+            losses: v(&["mse", "mae", "huber", "log_cosh"]),
+            repeats: 10,
+            base_seed: 0,
+            epochs: None,
+            extra: serde_json::Value::Null,
+        }
+    }
+
+    /// Checks that the spec describes a non-empty grid of distinct plain names.
+    pub fn validate(&self) -> Result<(), SearchError> {
+        if self.robot.is_empty() || self.robot.contains(['\n', '\r']) {
+            return Err(SearchError::Spec {
+                field: "robot".into(),
+                message: format!("{:?} is not a robot name", self.robot),
+            });
+        }
+        check_list("optimizers", &self.optimizers)?;
+        check_list("activations", &self.activations)?;
+        check_list("losses", &self.losses)?;
+        if self.repeats == 0 {
+            return Err(SearchError::Spec {
+                field: "repeats".into(),
+                message: "0: at least one repeat is needed".into(),
+            });
+        }
+        if self.epochs == Some(0) {
+            return Err(SearchError::Spec {
+                field: "epochs".into(),
+                message: "0: at least one epoch is needed".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Number of configurations (optimizer × activation × loss).
+    pub fn configs(&self) -> usize {
+        self.optimizers.len() * self.activations.len() * self.losses.len()
+    }
+
+    /// Every run, `repeats × optimizers × activations × losses` of them, in
+    /// this order: repeat outermost, then optimizer, activation, loss (each
+    /// in the order listed), so that
+    /// `index = ((repeat * O + o) * A + a) * L + l`. Repeat outermost means
+    /// the first `configs()` runs are a complete grid, which a partial
+    /// search can already report on, and a round-robin shard gets every
+    /// configuration in equal measure.
+    pub fn runs(&self) -> Vec<RunSpec> {
+        let mut out = Vec::with_capacity(self.configs() * self.repeats);
+        for repeat in 0..self.repeats {
+            let seed = run_seed(self.base_seed, repeat);
+            for o in &self.optimizers {
+                for a in &self.activations {
+                    for l in &self.losses {
+                        out.push(RunSpec {
+                            index: out.len(),
+                            optimizer: o.clone(),
+                            activation: a.clone(),
+                            loss: l.clone(),
+                            repeat,
+                            seed,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Validates a shard `(i, n)`: `n >= 1` and `0 <= i < n`.
+pub fn check_shard(i: usize, n: usize) -> Result<(), SearchError> {
+    let text = format!("{i}/{n}");
+    if n == 0 {
+        return Err(SearchError::Shard {
+            text,
+            message: "N = 0: there must be at least one shard".into(),
+        });
+    }
+    if i >= n {
+        return Err(SearchError::Shard {
+            text,
+            message: format!(
+                "shard index I = {i} is out of range: I is 0-based, 0..={} for N = {n}",
+                n - 1
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Parses `--shard I/N`: N shards, I the 0-based index in `0..N` (the
+/// numbering of `$SLURM_ARRAY_TASK_ID` for `--array=0-(N-1)`).
+pub fn parse_shard(text: &str) -> Result<(usize, usize), SearchError> {
+    let err = |message: &str| SearchError::Shard {
+        text: text.to_string(),
+        message: message.to_string(),
+    };
+    let (a, b) = text
+        .trim()
+        .split_once('/')
+        .ok_or_else(|| err("expected I/N, e.g. 0/4 (I is 0-based)"))?;
+    let i = a
+        .trim()
+        .parse::<usize>()
+        .map_err(|_| err("I is not a non-negative integer"))?;
+    let n = b
+        .trim()
+        .parse::<usize>()
+        .map_err(|_| err("N is not a positive integer"))?;
+    check_shard(i, n).map_err(|e| match e {
+        SearchError::Shard { message, .. } => SearchError::Shard {
+            text: text.to_string(),
+            message,
+        },
+        other => other,
+    })?;
+    Ok((i, n))
+}
+
+/// Shard `i` of `n`: the runs whose `index % n == i` (round robin), in
+/// their original order. Shards `0..n` partition any run list; with the
+/// order of [`SearchSpec::runs`] every shard gets a near-equal share of
+/// every configuration and repeat. A shard may be empty when `n` exceeds
+/// the run count.
+pub fn shard(runs: &[RunSpec], i: usize, n: usize) -> Result<Vec<RunSpec>, SearchError> {
+    check_shard(i, n)?;
+    Ok(runs.iter().filter(|r| r.index % n == i).cloned().collect())
+}
+
+/// Fields that change the result of a run with a given key; the others
+/// (the grid lists and `repeats`) only say which runs exist, so a directory
+/// may be reused to grow or shrink the grid.
+const RUN_RELEVANT: [&str; 4] = ["robot", "base_seed", "epochs", "extra"];
+
+/// The first difference between two JSON values, as (dotted path, a, b).
+fn first_difference(
+    path: &str,
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+) -> Option<(String, String, String)> {
+    use serde_json::Value;
+    if let (Value::Object(x), Value::Object(y)) = (a, b) {
+        let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        for k in keys {
+            let (va, vb) = (
+                x.get(k).unwrap_or(&Value::Null),
+                y.get(k).unwrap_or(&Value::Null),
+            );
+            if let Some(d) = first_difference(&format!("{path}.{k}"), va, vb) {
+                return Some(d);
+            }
+        }
+        return None;
+    }
+    (a != b).then(|| (path.to_string(), a.to_string(), b.to_string()))
+}
+
+/// Checks `spec` against the first run-relevant field that differs from
+/// `recorded`.
+pub(crate) fn compare_specs(
+    file: &Path,
+    recorded: &SearchSpec,
+    spec: &SearchSpec,
+) -> Result<(), SearchError> {
+    let (r, s) = (to_value(recorded), to_value(spec));
+    for field in RUN_RELEVANT {
+        let (a, b) = (&r[field], &s[field]);
+        if let Some((field, recorded, now)) = first_difference(field, a, b) {
+            return Err(SearchError::SpecMismatch {
+                file: file.to_path_buf(),
+                field,
+                recorded,
+                now,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn to_value(spec: &SearchSpec) -> serde_json::Value {
+    // A derived Serialize of plain fields cannot fail.
+    serde_json::to_value(spec).unwrap_or(serde_json::Value::Null)
+}
+
+/// Reads `dir/search.json`, if there is one.
+pub fn read_spec(dir: &Path) -> Result<Option<SearchSpec>, SearchError> {
+    let file = dir.join(SPEC_FILE);
+    let text = match std::fs::read_to_string(&file) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io_err(&file)(e)),
+    };
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| SearchError::Json {
+            file,
+            message: format!("not a search spec: {e}"),
+        })
+}
+
+/// Records `spec` in `dir/search.json`, or checks it against the one there.
+/// Creating the file is race-free between shards started at once (hard
+/// link of a complete temporary file, which fails if the name exists); a
+/// grid change replaces the recorded spec.
+pub(crate) fn record_spec(dir: &Path, spec: &SearchSpec) -> Result<(), SearchError> {
+    let file = dir.join(SPEC_FILE);
+    let mut text = serde_json::to_string_pretty(spec).map_err(|e| SearchError::Json {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    text.push('\n');
+    if fsutil::create_new_atomic(&file, text.as_bytes())? {
+        return Ok(());
+    }
+    let recorded = read_spec(dir)?.ok_or_else(|| SearchError::Json {
+        file: file.clone(),
+        message: "vanished while being read".into(),
+    })?;
+    compare_specs(&file, &recorded, spec)?;
+    if recorded != *spec {
+        tracing::info!(file = %file.display(), "the grid changed (lists or repeats); recording the new spec");
+        fsutil::write_atomic(&file, text.as_bytes())?;
+    }
+    Ok(())
+}

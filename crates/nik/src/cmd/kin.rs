@@ -1,0 +1,188 @@
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use nik_infer::NetSolver;
+use nik_kinematics::{ClosedForm, Dls, DlsConfig, Solution, Solver, distance};
+use serde_json::json;
+
+use super::{load_robot, print_json};
+use crate::joints::{format_joints, joints_from_user, joints_to_user, parse_point};
+
+#[derive(Debug, Args)]
+pub struct FkArgs {
+    /// Preset name or TOML robot file.
+    robot: String,
+    /// Joint values, one per joint (radians, or degrees with --deg).
+    #[arg(required = true, num_args = 1.., allow_negative_numbers = true, value_name = "Q")]
+    joints: Vec<f64>,
+    /// Joint values are in degrees.
+    #[arg(long)]
+    deg: bool,
+    /// Print `{"position": [x, y, z]}`.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn fk(args: FkArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
+    let p = robot.fk(&q)?;
+    if args.json {
+        print_json(&json!({ "position": p }));
+    } else {
+        println!("position [{:.6}, {:.6}, {:.6}] m", p[0], p[1], p[2]);
+        if let Some((i, v)) = robot.limit_violation(&q, 0.0) {
+            eprintln!(
+                "note: joint {} ({}) = {} is outside its limits",
+                i + 1,
+                robot.joint_names()[i],
+                format_joints(&[v], args.deg)
+            );
+        }
+    }
+    Ok(())
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SolverChoice {
+    /// Closed form (3-joint arms with a perpendicular first axis).
+    Analytic,
+    /// Damped least squares, any chain.
+    Dls,
+}
+
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// Preset name or TOML robot file.
+    robot: String,
+    /// Target tool position x,y,z in metres.
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
+    target: String,
+    /// Current joints (start / branch choice); default the robot's home.
+    /// Space- or comma-separated.
+    #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true, value_name = "Q")]
+    current: Option<Vec<f64>>,
+    /// Solver; default analytic where it applies, else dls.
+    #[arg(long, value_enum)]
+    solver: Option<SolverChoice>,
+    /// Print every closed-form branch inside the limits.
+    #[arg(long)]
+    all: bool,
+    /// Joints (input and output) in degrees.
+    #[arg(long)]
+    deg: bool,
+    /// Print one JSON object: `{"joints": [...], "residual_m": r}`, or
+    /// `{"solutions": [[...], ...]}` with --all.
+    #[arg(long)]
+    json: bool,
+    /// Answer with a trained network (model file) instead of an exact solver.
+    #[arg(long, value_name = "MODEL", conflicts_with_all = ["solver", "all"])]
+    model: Option<String>,
+    /// With --model: refine the network's answer by K damped Gauss-Newton
+    /// steps (`--refine` alone means 2).
+    #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "2", requires = "model")]
+    refine: Option<usize>,
+    /// DLS: stop below this position error, m.
+    #[arg(long, default_value_t = 1e-10)]
+    tolerance: f64,
+    /// DLS: most iterations.
+    #[arg(long, default_value_t = 200)]
+    max_iterations: usize,
+}
+
+pub fn ik(args: IkArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let target = parse_point(&args.target, "--target")?;
+    let current = match &args.current {
+        Some(values) => joints_from_user(&robot, values, args.deg, "--current")?,
+        None => robot.home().to_vec(),
+    };
+    if let Some(model_path) = &args.model {
+        let model = super::solvers::load_model(model_path, Some(&robot))?;
+        let mut solver = NetSolver::new(&model, args.refine.unwrap_or(0));
+        let sol = solver.solve(target, &current)?;
+        return report(&args, solver.name(), &sol);
+    }
+    let closed = ClosedForm::new(&robot);
+    let choice = match (args.solver, &closed) {
+        (Some(c), _) => c,
+        (None, Ok(_)) => SolverChoice::Analytic,
+        (None, Err(_)) => SolverChoice::Dls,
+    };
+    if args.all {
+        let cf = match (choice, closed) {
+            (SolverChoice::Analytic, Ok(cf)) => cf,
+            (SolverChoice::Dls, _) => {
+                bail!("--all lists closed-form branches; it needs --solver analytic")
+            }
+            (_, Err(e)) => return Err(e.into()),
+        };
+        let all = cf.solve_all(target, &current);
+        if all.is_empty() {
+            let mut solver = cf;
+            // The solver's own error says why (and how far away).
+            solver.solve(target, &current)?;
+            bail!("no branch reaches {target:?} inside the joint limits");
+        }
+        if args.json {
+            let sols: Vec<Vec<f64>> = all.iter().map(|q| joints_to_user(q, args.deg)).collect();
+            print_json(&json!({ "solutions": sols }));
+        } else {
+            for (k, q) in all.iter().enumerate() {
+                let r = distance(robot.fk(q)?, target);
+                println!(
+                    "branch {}: {}  residual {r:.2e} m",
+                    k + 1,
+                    format_joints(q, args.deg)
+                );
+            }
+        }
+        return Ok(());
+    }
+    let mut solver: Box<dyn Solver> = match choice {
+        SolverChoice::Analytic => Box::new(closed?),
+        SolverChoice::Dls => Box::new(Dls::new(
+            &robot,
+            DlsConfig {
+                tolerance: args.tolerance,
+                max_iterations: args.max_iterations,
+                ..DlsConfig::default()
+            },
+        )),
+    };
+    let sol = solver.solve(target, &current)?;
+    if !sol.info.converged {
+        bail!(
+            "{} did not converge: best position error {:.3e} m after {} iterations \
+             (tolerance {:.1e} m); the target is probably unreachable from this start \
+             (about {:.4} m from the nearest point found)",
+            solver.name(),
+            sol.info.residual,
+            sol.info.iterations,
+            args.tolerance,
+            sol.info.residual
+        );
+    }
+    report(&args, solver.name(), &sol)
+}
+
+fn report(args: &IkArgs, solver: &str, sol: &Solution) -> Result<()> {
+    if args.json {
+        print_json(&json!({
+            "joints": joints_to_user(&sol.joints, args.deg),
+            "residual_m": sol.info.residual,
+        }));
+    } else {
+        println!(
+            "joints {}  residual {:.2e} m  ({}{})",
+            format_joints(&sol.joints, args.deg),
+            sol.info.residual,
+            solver,
+            if sol.info.iterations > 0 {
+                format!(", {} iterations", sol.info.iterations)
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}
