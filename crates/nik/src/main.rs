@@ -43,6 +43,10 @@ enum Command {
     Ik(cmd::kin::IkArgs),
     /// Generate a training dataset (SPEC 2) as Parquet or CSV.
     Dataset(cmd::dataset::DatasetArgs),
+    /// Train the IK network on a dataset (SPEC 3).
+    Train(cmd::train::TrainArgs),
+    /// The seed's grid search: optimizers x activations x losses x repeats.
+    Search(Box<cmd::search::SearchCommand>),
     /// Write an evaluation path (SPEC 4) as CSV.
     Path(cmd::eval::PathArgs),
     /// Track paths with solvers and report the SPEC 4 metrics.
@@ -67,6 +71,7 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_target(false)
         .without_time()
         .init();
@@ -92,10 +97,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Ik(a) => cmd::kin::ik(a),
         Command::Dataset(a) => cmd::dataset::run(a, cli.quiet),
         Command::Plot(c) => cmd::plot::run(c),
+        Command::Train(a) => cmd::train::run(a, cli.threads.unwrap_or(0), cli.quiet),
+        Command::Search(c) => cmd::search::run(*c, cli.quiet),
         Command::Path(a) => cmd::eval::path(a),
         Command::Eval(a) => cmd::eval::eval(a),
         Command::Model(c) => cmd::model::run(c),
         Command::Predict(a) => cmd::model::predict(a),
-        Command::Demo(a) => cmd::demo::run(a, cli.quiet),
+        Command::Demo(a) => cmd::demo::run(a, cli.threads.unwrap_or(0), cli.quiet),
     }
 }

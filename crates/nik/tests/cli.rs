@@ -318,3 +318,37 @@ fn an_unfamiliar_arm_works_end_to_end() {
         .failure()
         .stderr(predicate::str::contains("3 joints"));
 }
+
+#[test]
+fn a_csv_path_round_trips_through_path_and_eval() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("star.csv");
+    nik()
+        .args(["path", "real", "star", "--out"])
+        .arg(&csv)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("x,y,z\n"));
+    assert_eq!(text.lines().count(), 401);
+    let from_file = json_of(
+        nik()
+            .args(["eval", "real", "--solver", "analytic", "--json", "--path"])
+            .arg(&csv),
+    );
+    let builtin = json_of(nik().args([
+        "eval", "real", "--solver", "analytic", "--json", "--path", "star",
+    ]));
+    for key in ["ise", "max_mm", "max_step_rad"] {
+        assert_eq!(from_file[key], builtin[key], "{key}");
+    }
+    assert!(from_file["ise"].as_f64().unwrap() < 1e-20);
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "x,y,z\n0.1,0.2\n").unwrap();
+    nik()
+        .args(["eval", "real", "--path"])
+        .arg(&bad)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("bad.csv"));
+}

@@ -4,10 +4,11 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use nik_data::DatasetConfig;
+use nik_data::{DatasetConfig, Sampling};
 use tracing::info;
 
 use super::load_robot;
+use super::train::TrainOptions;
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
@@ -17,48 +18,46 @@ pub struct DemoArgs {
     /// Output folder (created if missing).
     #[arg(long, default_value = "nik-demo")]
     out: PathBuf,
+    /// Dataset grid values per joint (SPEC 2: 30).
+    #[arg(long, default_value_t = 30)]
+    grid: usize,
     /// Dataset seed.
     #[arg(long, default_value_t = 0)]
-    seed: u64,
+    data_seed: u64,
+    /// Training options (default: the seed's adam/swish/mse, nik's schedule).
+    #[command(flatten)]
+    train: TrainOptions,
 }
 
-/// The end-to-end job on one arm: dataset and workspace picture, with a
-/// Markdown report of what was done.
-pub fn run(args: DemoArgs, quiet: bool) -> Result<()> {
+/// The end-to-end job on one arm: dataset and workspace picture, training
+/// with its curve, tracking of the three paths by the network with and
+/// without refinement (and the exact solver for reference), pictures, and
+/// a Markdown report.
+pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     let robot = load_robot(&args.robot)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+    let out = &args.out;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let total = Instant::now();
     let mut report = String::new();
     writeln!(report, "# nik demo: robot `{}`\n", robot.name())?;
 
-    let spinner = crate::progress::spinner(quiet, "1/2 generating the SPEC 2 dataset");
+    // 1. Dataset and workspace.
+    let spinner = crate::progress::spinner(quiet, "1/4 generating the SPEC 2 dataset");
     let start = Instant::now();
     let cfg = DatasetConfig {
-        seed: args.seed,
+        sampling: Sampling::Grid {
+            points_per_joint: args.grid,
+            samples: 5,
+        },
+        seed: args.data_seed,
         ..DatasetConfig::default()
     };
     let data = nik_data::generate(&robot, &cfg)?;
-    let data_path = args.out.join("dataset.parquet");
+    let data_path = out.join("dataset.parquet");
     nik_data::write(&data, &data_path)?;
     let data_secs = start.elapsed().as_secs_f64();
-    spinner.finish_and_clear();
-    info!(
-        "dataset: {} rows in {:.2} s -> {}",
-        data.rows(),
-        data_secs,
-        data_path.display()
-    );
-    writeln!(
-        report,
-        "## Dataset\n\n{} rows ({:?}, eps {}, seed {}), generated and written in {:.2} s: `dataset.parquet`.\n",
-        data.rows(),
-        cfg.sampling,
-        cfg.eps,
-        cfg.seed,
-        data_secs
-    )?;
-
-    let spinner = crate::progress::spinner(quiet, "2/2 drawing the workspace");
+    spinner.set_message("1/4 drawing the workspace");
     let points: Vec<[f64; 3]> = data.positions().collect();
     let arm = robot.joint_positions(robot.home())?;
     let title = format!(
@@ -66,15 +65,89 @@ pub fn run(args: DemoArgs, quiet: bool) -> Result<()> {
         robot.name(),
         points.len()
     );
-    let pics = nik_plot::workspace(&points, &arm, &title, &args.out, "workspace")?;
+    nik_plot::workspace(&points, &arm, &title, out, "workspace")?;
     spinner.finish_and_clear();
-    writeln!(report, "## Workspace\n\n![workspace](workspace.png)\n")?;
+    info!(
+        "1/4 dataset: {} rows in {:.2} s -> {}",
+        data.rows(),
+        data_secs,
+        data_path.display()
+    );
+    writeln!(
+        report,
+        "## 1. Dataset\n\n{} rows (grid {} per joint, 5 samples, eps {}, seed {}), generated and written in {:.2} s: `dataset.parquet`.\n\n![workspace](workspace.png)\n",
+        data.rows(),
+        args.grid,
+        cfg.eps,
+        cfg.seed,
+        data_secs
+    )?;
 
-    let report_path = args.out.join("report.md");
-    crate::files::write_atomic(&report_path, report.as_bytes())?;
-    println!("results in {}/", args.out.display());
-    for p in [&data_path, &pics.png, &pics.svg, &report_path] {
-        println!("  {}", p.display());
+    // 2. Training.
+    info!(
+        "2/4 training {}/{}/{}",
+        args.train.optimizer, args.train.activation, args.train.loss
+    );
+    let train_cfg = args.train.config(threads);
+    let outcome = super::train::train_with_progress(&robot, &data, &train_cfg, quiet)?;
+    let model_path = out.join("model.nikm");
+    super::train::save_outcome(&outcome, &model_path)?;
+    let best = outcome
+        .history
+        .iter()
+        .find(|r| r.epoch == outcome.best_epoch);
+    writeln!(
+        report,
+        "## 2. Training\n\n{} / {} / {}, schedule {}, output {}, {} epochs run in {:.1} s ({:.2} s/epoch), best epoch {} (validation joint MAE {:.5} rad): `model.nikm`.\n\n![training](model-training.png)\n",
+        train_cfg.optimizer,
+        train_cfg.activation,
+        train_cfg.loss,
+        train_cfg.schedule,
+        train_cfg.output_mode,
+        outcome.history.len(),
+        outcome.seconds,
+        outcome.seconds / outcome.history.len().max(1) as f64,
+        outcome.best_epoch,
+        best.map_or(f64::NAN, |r| r.val_mae_rad),
+    )?;
+
+    // 3. Tracking.
+    let spinner = crate::progress::spinner(quiet, "3/4 tracking the paths");
+    let paths = super::eval::paths_for(&robot, "all")?;
+    let mut solvers = vec!["net".to_string(), "net+refine".to_string()];
+    if nik_kinematics::ClosedForm::new(&robot).is_ok() {
+        solvers.push("analytic".into());
+    } else {
+        solvers.push("dls".into());
     }
+    let rows = super::eval::evaluate_all(
+        &robot,
+        Some(&outcome.model),
+        &solvers,
+        super::solvers::DEFAULT_REFINE,
+        &paths,
+        Some(out),
+    )?;
+    nik_eval::write_metrics_json(&rows, &out.join("metrics.json"))?;
+    spinner.finish_and_clear();
+    let table = nik_eval::table(&rows);
+    writeln!(report, "## 3. Tracking (SPEC 4, closed loop)\n\n{table}")?;
+    for p in &paths {
+        writeln!(
+            report,
+            "![{0}](track-{0}-net.png) ![{0} error](error-{0}.png)\n",
+            p.name
+        )?;
+    }
+
+    // 4. Report.
+    writeln!(report, "Total time {:.1} s.", total.elapsed().as_secs_f64())?;
+    let report_path = out.join("report.md");
+    crate::files::write_atomic(&report_path, report.as_bytes())?;
+    print!("{table}");
+    println!(
+        "results in {}/ (report.md, pictures, model.nikm, dataset.parquet)",
+        out.display()
+    );
     Ok(())
 }

@@ -100,6 +100,13 @@ pub fn ik(args: IkArgs) -> Result<()> {
         let model = super::solvers::load_model(model_path, Some(&robot))?;
         let mut solver = NetSolver::new(&model, args.refine.unwrap_or(0));
         let sol = solver.solve(target, &current)?;
+        if sol.info.residual > 1e-3 {
+            tracing::warn!(
+                "the answer misses the target by {:.2} mm: the network is trained for current joints \
+                 near the answer (SPEC 2 perturbs by ±eps/2); start nearer or add --refine steps",
+                sol.info.residual * 1e3
+            );
+        }
         return report(&args, solver.name(), &sol);
     }
     let closed = ClosedForm::new(&robot);

@@ -5,7 +5,9 @@ pub mod kin;
 pub mod model;
 pub mod plot;
 pub mod robot;
+pub mod search;
 pub mod solvers;
+pub mod train;
 
 use anyhow::{Context, Result};
 use nik_kinematics::Robot;

@@ -1,0 +1,328 @@
+//! Training configuration: the choices of SPEC 3 and their names.
+
+use std::fmt;
+use std::str::FromStr;
+
+use nik_infer::{Activation, OutputMode, ParseNameError};
+use serde::{Deserialize, Serialize};
+
+fn parse_name<T: Copy>(
+    what: &'static str,
+    s: &str,
+    all: &[T],
+    name: fn(T) -> &'static str,
+) -> Result<T, ParseNameError> {
+    let wanted = s.trim().to_ascii_lowercase();
+    all.iter()
+        .copied()
+        .find(|&v| name(v) == wanted)
+        .ok_or_else(|| ParseNameError {
+            what,
+            got: s.to_string(),
+            expected: all.iter().map(|&v| name(v)).collect::<Vec<_>>().join(", "),
+        })
+}
+
+macro_rules! named_enum {
+    ($ty:ident, $what:literal) => {
+        impl fmt::Display for $ty {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl FromStr for $ty {
+            type Err = ParseNameError;
+            /// Parses the lowercase name (surrounding spaces and case ignored).
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                parse_name($what, s, &$ty::ALL, $ty::name)
+            }
+        }
+    };
+}
+
+/// The optimizer (SPEC 3), with Keras's defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// Plain SGD, no momentum.
+    Sgd,
+    /// RMSprop: rho 0.9, epsilon 1e-7, no momentum, not centred.
+    Rmsprop,
+    /// Adam: beta1 0.9, beta2 0.999, epsilon 1e-7.
+    Adam,
+    /// Nadam (Keras 3 formulation, see [`crate::Nadam`]): beta1 0.9, beta2 0.999, epsilon 1e-7.
+    Nadam,
+}
+
+impl OptimizerKind {
+    pub const ALL: [OptimizerKind; 4] = [
+        OptimizerKind::Sgd,
+        OptimizerKind::Rmsprop,
+        OptimizerKind::Adam,
+        OptimizerKind::Nadam,
+    ];
+
+    /// The name used in files and on command lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            OptimizerKind::Sgd => "sgd",
+            OptimizerKind::Rmsprop => "rmsprop",
+            OptimizerKind::Adam => "adam",
+            OptimizerKind::Nadam => "nadam",
+        }
+    }
+
+    /// Keras's default learning rate: 0.01 for SGD, 0.001 for the others.
+    pub fn default_lr(self) -> f64 {
+        match self {
+            OptimizerKind::Sgd => 0.01,
+            _ => 0.001,
+        }
+    }
+}
+named_enum!(OptimizerKind, "optimizer");
+
+/// The training loss, computed on standardised outputs (SPEC 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LossKind {
+    /// Mean squared error.
+    Mse,
+    /// Mean absolute error.
+    Mae,
+    /// Huber loss with delta 1.0: `x²/2` for `|x| <= 1`, `|x| - 1/2` beyond.
+    Huber,
+    /// `log(cosh(x))`, computed as `|x| + softplus(-2|x|) - ln 2` so that it
+    /// does not overflow for large errors.
+    LogCosh,
+}
+
+impl LossKind {
+    pub const ALL: [LossKind; 4] = [
+        LossKind::Mse,
+        LossKind::Mae,
+        LossKind::Huber,
+        LossKind::LogCosh,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LossKind::Mse => "mse",
+            LossKind::Mae => "mae",
+            LossKind::Huber => "huber",
+            LossKind::LogCosh => "log_cosh",
+        }
+    }
+}
+named_enum!(LossKind, "loss");
+
+/// The learning-rate schedule. `lr` below is the resolved learning rate of
+/// [`TrainConfig`] (the optimizer's Keras default unless set); the
+/// schedules step once per batch unless said otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Schedule {
+    /// `lr` throughout (the seed's choice).
+    #[serde(rename = "constant")]
+    Constant,
+    /// Smith's one-cycle over the `epochs` budget, shaped like PyTorch's
+    /// `OneCycleLR`: cosine warm-up from `peak / 25` to `peak` over the
+    /// first 30 % of the steps, then cosine annealing to `peak / 25e4`,
+    /// with `peak = 10 * lr` (1e-2 for Adam). No momentum cycling. The best
+    /// schedule when training runs its whole budget, but its high-rate
+    /// middle makes SPEC 3 early stopping end it early.
+    #[serde(rename = "one-cycle")]
+    OneCycle,
+    /// Cosine annealing from `lr` to `lr / 1000` over the `epochs` budget.
+    #[serde(rename = "cosine")]
+    Cosine,
+    /// Reduce on plateau, in one annealed step: `3 * lr` until the first
+    /// plateau — 3 epochs without an early-stopping improvement (at least
+    /// `min_delta` rad) — then `0.3 x` that, cosine-annealed to 1e-5 of it
+    /// over 40 epochs. Measured the best under SPEC 3 early stopping.
+    #[serde(rename = "plateau")]
+    ReduceOnPlateau,
+}
+
+impl Schedule {
+    pub const ALL: [Schedule; 4] = [
+        Schedule::Constant,
+        Schedule::OneCycle,
+        Schedule::Cosine,
+        Schedule::ReduceOnPlateau,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Schedule::Constant => "constant",
+            Schedule::OneCycle => "one-cycle",
+            Schedule::Cosine => "cosine",
+            Schedule::ReduceOnPlateau => "plateau",
+        }
+    }
+}
+named_enum!(Schedule, "schedule");
+
+/// Where training runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrainDevice {
+    /// burn's flex backend on the CPU threads (the default; needs nothing installed).
+    Cpu,
+    /// GPU 0 through burn's CUDA backend: only in builds with the `cuda`
+    /// feature, otherwise a config error.
+    Cuda,
+    /// The default GPU through burn's wgpu backend (Vulkan, Metal, DX12):
+    /// only in builds with the `wgpu` feature, otherwise a config error.
+    Wgpu,
+}
+
+impl TrainDevice {
+    pub const ALL: [TrainDevice; 3] = [TrainDevice::Cpu, TrainDevice::Cuda, TrainDevice::Wgpu];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TrainDevice::Cpu => "cpu",
+            TrainDevice::Cuda => "cuda",
+            TrainDevice::Wgpu => "wgpu",
+        }
+    }
+}
+named_enum!(TrainDevice, "device");
+
+/// Everything that decides a training run besides the robot and the data.
+///
+/// `Default` is SPEC 3 (adam, swish, mse, 170 epochs, batch 450, patience
+/// 10, min delta 0.0005 rad, 10 % validation, hidden 128-128-64) plus
+/// nik's measured choices of schedule and output mode (see the crate docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub optimizer: OptimizerKind,
+    pub activation: Activation,
+    pub loss: LossKind,
+    /// Base learning rate; `None` means the optimizer's Keras default
+    /// ([`OptimizerKind::default_lr`]). The schedules scale it (see
+    /// [`Schedule`]).
+    pub lr: Option<f64>,
+    pub schedule: Schedule,
+    /// Maximum number of epochs (also the length of the one-cycle and cosine schedules).
+    pub epochs: usize,
+    /// Rows per batch.
+    pub batch: usize,
+    /// Early stopping: epochs without an improvement of at least
+    /// `min_delta` in validation joint MAE before training stops.
+    pub patience: usize,
+    /// Early stopping threshold in radians (validation mean absolute joint error).
+    pub min_delta: f64,
+    /// Fraction of rows held out for validation (a seeded random subset).
+    pub val_fraction: f64,
+    /// Seeds the weight initialisation, the split and every epoch's shuffle.
+    pub seed: u64,
+    /// Hidden layer widths.
+    pub hidden: Vec<usize>,
+    pub output_mode: OutputMode,
+    /// Worker threads for the data-parallel gradient computation (each
+    /// batch is split into this many contiguous parts whose gradients are
+    /// summed in a fixed order). `0` means the number of available cores.
+    /// The same seed and the same thread count give bit-identical weights.
+    pub threads: usize,
+    pub device: TrainDevice,
+}
+
+/// Default epochs, batch, patience, min delta and validation fraction (SPEC 3).
+pub const DEFAULT_EPOCHS: usize = 170;
+pub const DEFAULT_BATCH: usize = 450;
+pub const DEFAULT_PATIENCE: usize = 10;
+pub const DEFAULT_MIN_DELTA: f64 = 0.0005;
+pub const DEFAULT_VAL_FRACTION: f64 = 0.1;
+/// The seed's hidden layers.
+pub const DEFAULT_HIDDEN: [usize; 3] = [128, 128, 64];
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            optimizer: OptimizerKind::Adam,
+            activation: Activation::Swish,
+            loss: LossKind::Mse,
+            lr: None,
+            schedule: Schedule::ReduceOnPlateau,
+            epochs: DEFAULT_EPOCHS,
+            batch: DEFAULT_BATCH,
+            patience: DEFAULT_PATIENCE,
+            min_delta: DEFAULT_MIN_DELTA,
+            val_fraction: DEFAULT_VAL_FRACTION,
+            seed: 0,
+            hidden: DEFAULT_HIDDEN.to_vec(),
+            output_mode: OutputMode::Residual,
+            threads: 0,
+            device: TrainDevice::Cpu,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// The learning rate actually used: `lr`, or the optimizer's Keras default.
+    pub fn resolved_lr(&self) -> f64 {
+        self.lr.unwrap_or_else(|| self.optimizer.default_lr())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_match_serde() {
+        for o in OptimizerKind::ALL {
+            assert_eq!(o.to_string().parse::<OptimizerKind>().unwrap(), o);
+            assert_eq!(serde_json::to_value(o).unwrap(), o.name());
+        }
+        for l in LossKind::ALL {
+            assert_eq!(l.to_string().parse::<LossKind>().unwrap(), l);
+            assert_eq!(serde_json::to_value(l).unwrap(), l.name());
+        }
+        for s in Schedule::ALL {
+            assert_eq!(s.to_string().parse::<Schedule>().unwrap(), s);
+            assert_eq!(serde_json::to_value(s).unwrap(), s.name());
+        }
+        assert_eq!(
+            " NAdam ".parse::<OptimizerKind>().unwrap(),
+            OptimizerKind::Nadam
+        );
+        assert_eq!("log_cosh".parse::<LossKind>().unwrap(), LossKind::LogCosh);
+        assert_eq!("one-cycle".parse::<Schedule>().unwrap(), Schedule::OneCycle);
+        assert_eq!(
+            "plateau".parse::<Schedule>().unwrap(),
+            Schedule::ReduceOnPlateau
+        );
+    }
+
+    #[test]
+    fn bad_names_list_the_choices() {
+        let e = "adamw".parse::<OptimizerKind>().unwrap_err();
+        assert_eq!(e.got, "adamw");
+        assert_eq!(e.expected, "sgd, rmsprop, adam, nadam");
+        let e = "logcosh".parse::<LossKind>().unwrap_err();
+        assert!(e.to_string().contains("log_cosh"), "{e}");
+        assert!("cyclic".parse::<Schedule>().is_err());
+    }
+
+    #[test]
+    fn keras_default_rates_and_spec_defaults() {
+        assert_eq!(OptimizerKind::Sgd.default_lr(), 0.01);
+        for o in [
+            OptimizerKind::Rmsprop,
+            OptimizerKind::Adam,
+            OptimizerKind::Nadam,
+        ] {
+            assert_eq!(o.default_lr(), 0.001);
+        }
+        let c = TrainConfig::default();
+        assert_eq!((c.epochs, c.batch, c.patience), (170, 450, 10));
+        assert_eq!((c.min_delta, c.val_fraction), (0.0005, 0.1));
+        assert_eq!(c.hidden, vec![128, 128, 64]);
+        assert_eq!(c.resolved_lr(), 0.001);
+        let back: TrainConfig = serde_json::from_value(serde_json::to_value(&c).unwrap()).unwrap();
+        assert_eq!(back, c);
+    }
+}

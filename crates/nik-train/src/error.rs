@@ -1,0 +1,48 @@
+//! Training errors.
+
+use std::path::PathBuf;
+
+/// What went wrong in [`crate::train`] or [`crate::write_history_csv`].
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    #[error("training config: `{field}` = {value} {reason}")]
+    Config {
+        field: &'static str,
+        value: String,
+        reason: String,
+    },
+    #[error("the dataset has {dataset} joints but robot `{robot_name}` has {robot}")]
+    DofMismatch {
+        dataset: usize,
+        robot: usize,
+        robot_name: String,
+    },
+    #[error("dataset row {row}, column `{column}`: non-finite value {value}")]
+    NonFinite {
+        row: usize,
+        column: String,
+        value: f64,
+    },
+    #[error(
+        "{rows} rows are too few for a validation fraction of {val_fraction} \
+         ({val_rows} validation rows; both splits must be non-empty)"
+    )]
+    TooFewRows {
+        rows: usize,
+        val_fraction: f64,
+        val_rows: usize,
+    },
+    #[error("training diverged: non-finite loss or validation error in epoch {epoch}")]
+    Diverged { epoch: usize },
+    #[error("forward kinematics of a predicted joint vector failed: {0}")]
+    Kinematics(String),
+    #[error("could not start the training threads: {0}")]
+    ThreadPool(String),
+    #[error(transparent)]
+    Model(#[from] nik_infer::ModelError),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}

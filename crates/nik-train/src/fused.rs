@@ -1,0 +1,314 @@
+//! Fused, vectorised swish / sigmoid / tanh for burn's flex (CPU) backend,
+//! with their own autodiff backward.
+//!
+//! Why: flex evaluates `sigmoid` element by element through libm `expf`
+//! behind a sign branch, and burn's autodiff recomputes it in the
+//! backward pass, so `silu = x * sigmoid(x)` cost more than all the
+//! matrix products of this small network. Here one pass computes the
+//! activation and its derivative with a branch-free polynomial `exp`
+//! (Cephes `expf`, relative error ~1e-7) that the compiler vectorises
+//! (AVX2 when the CPU has it), and the backward pass is one multiply.
+//!
+//! The ops are a burn backend extension for `Flex` and `Autodiff<Flex>`;
+//! other backends (the `cuda` feature) use burn's composite activations.
+
+use burn::backend::autodiff::checkpoint::base::Checkpointer;
+use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
+use burn::backend::autodiff::grads::Gradients;
+use burn::backend::autodiff::ops::{Backward, Ops, OpsKind, unary};
+use burn::backend::flex::{FlexTensor, Layout};
+use burn::backend::tensor::FloatTensor;
+use burn::backend::{
+    Autodiff, Backend, Bytes, DType, Dispatch, Flex, TensorData, backend_extension,
+};
+use burn::tensor::Tensor;
+
+/// Which fused activation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Fused {
+    Swish,
+    Sigmoid,
+    Tanh,
+}
+
+#[backend_extension(Flex, Autodiff)]
+pub trait FusedActivations: Backend {
+    /// `x * sigmoid(x)`.
+    fn fused_swish(x: FloatTensor<Self>) -> FloatTensor<Self>;
+    /// `1 / (1 + exp(-x))`.
+    fn fused_sigmoid(x: FloatTensor<Self>) -> FloatTensor<Self>;
+    /// `tanh(x) = 2 sigmoid(2x) - 1`.
+    fn fused_tanh(x: FloatTensor<Self>) -> FloatTensor<Self>;
+}
+
+/// The value-and-derivative kernel an autodiff wrapper needs from the inner backend.
+pub trait FusedKernels: Backend {
+    /// `(f(x), f'(x))` element-wise.
+    fn fused_with_derivative(
+        kind: Fused,
+        x: FloatTensor<Self>,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>);
+    /// `f(x)` element-wise.
+    fn fused_value(kind: Fused, x: FloatTensor<Self>) -> FloatTensor<Self>;
+}
+
+// ---------------------------------------------------------------- kernels
+
+const LOG2E: f32 = std::f32::consts::LOG2_E;
+// 1.5 * 2^23: adding it rounds to the nearest integer, which then sits in
+// the low mantissa bits (no float-to-int conversion needed).
+const ROUND_MAGIC: f32 = 12_582_912.0;
+const LN2_HI: f32 = 0.693_359_4;
+const LN2_LO: f32 = -2.121_944_4e-4;
+
+/// Branch-free `exp` for `f32` (Cephes `expf`): `x = n ln2 + r`,
+/// `exp(x) = 2^n p(r)`. Inputs are clamped to [-87, 88] so the result stays
+/// a normal float; NaN stays NaN.
+#[inline(always)]
+fn exp_f32(x: f32) -> f32 {
+    let x = x.clamp(-87.0, 88.0);
+    let t = x * LOG2E + ROUND_MAGIC;
+    let n = t - ROUND_MAGIC;
+    let i = (t.to_bits() as i32).wrapping_sub(ROUND_MAGIC.to_bits() as i32);
+    let r = x - n * LN2_HI - n * LN2_LO;
+    let mut p = 1.987_569_1e-4f32;
+    p = p * r + 1.398_199_9e-3;
+    p = p * r + 8.333_452e-3;
+    p = p * r + 4.166_579_6e-2;
+    p = p * r + 0.166_666_65;
+    p = p * r + 0.5;
+    let y = p * r * r + r + 1.0;
+    y * f32::from_bits((i.wrapping_add(127) as u32) << 23)
+}
+
+#[inline(always)]
+fn sigmoid_f32(x: f32) -> f32 {
+    1.0 / (1.0 + exp_f32(-x))
+}
+
+#[inline(always)]
+fn kernel(kind: Fused, x: &[f32], y: &mut [f32], d: Option<&mut [f32]>) {
+    match (kind, d) {
+        (Fused::Swish, None) => {
+            for (y, &x) in y.iter_mut().zip(x) {
+                *y = x * sigmoid_f32(x);
+            }
+        }
+        (Fused::Swish, Some(d)) => {
+            for ((y, d), &x) in y.iter_mut().zip(d.iter_mut()).zip(x) {
+                let s = sigmoid_f32(x);
+                *y = x * s;
+                *d = s * (1.0 + x * (1.0 - s));
+            }
+        }
+        (Fused::Sigmoid, None) => {
+            for (y, &x) in y.iter_mut().zip(x) {
+                *y = sigmoid_f32(x);
+            }
+        }
+        (Fused::Sigmoid, Some(d)) => {
+            for ((y, d), &x) in y.iter_mut().zip(d.iter_mut()).zip(x) {
+                let s = sigmoid_f32(x);
+                *y = s;
+                *d = s * (1.0 - s);
+            }
+        }
+        (Fused::Tanh, None) => {
+            for (y, &x) in y.iter_mut().zip(x) {
+                *y = 2.0 * sigmoid_f32(2.0 * x) - 1.0;
+            }
+        }
+        (Fused::Tanh, Some(d)) => {
+            for ((y, d), &x) in y.iter_mut().zip(d.iter_mut()).zip(x) {
+                let t = 2.0 * sigmoid_f32(2.0 * x) - 1.0;
+                *y = t;
+                *d = 1.0 - t * t;
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kernel_avx2(kind: Fused, x: &[f32], y: &mut [f32], d: Option<&mut [f32]>) {
+    kernel(kind, x, y, d)
+}
+
+/// Runs the kernel with the widest instruction set available (the choice
+/// depends on the CPU only, so results are reproducible on one machine).
+pub(crate) fn apply_slice(kind: Fused, x: &[f32], y: &mut [f32], d: Option<&mut [f32]>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { kernel_avx2(kind, x, y, d) };
+    }
+    kernel(kind, x, y, d)
+}
+
+// ------------------------------------------------------------ flex glue
+
+/// The f32 values of a flex tensor in row-major order (copied only when
+/// the tensor is strided or not f32), with its shape and dtype.
+fn flex_values(x: &FlexTensor) -> (std::borrow::Cow<'_, [f32]>, DType) {
+    let dtype = x.dtype();
+    if dtype == DType::F32
+        && let Some(s) = x.as_slice::<f32>()
+    {
+        return (std::borrow::Cow::Borrowed(s), dtype);
+    }
+    let data: TensorData = x.to_contiguous().into_data().convert::<f32>();
+    let v = data
+        .try_into_vec::<f32>()
+        .expect("converted tensor data is f32");
+    (std::borrow::Cow::Owned(v), dtype)
+}
+
+fn flex_tensor(values: Vec<f32>, like: &FlexTensor, dtype: DType) -> FlexTensor {
+    let shape = like.layout().shape().clone();
+    let t = FlexTensor::new(
+        Bytes::from_elems(values),
+        Layout::contiguous(shape.clone()),
+        DType::F32,
+    );
+    if dtype == DType::F32 {
+        t
+    } else {
+        FlexTensor::from_data(t.into_data().convert_dtype(dtype))
+    }
+}
+
+impl FusedKernels for Flex {
+    fn fused_with_derivative(kind: Fused, x: FlexTensor) -> (FlexTensor, FlexTensor) {
+        let (v, dtype) = flex_values(&x);
+        let mut y = vec![0.0f32; v.len()];
+        let mut d = vec![0.0f32; v.len()];
+        apply_slice(kind, &v, &mut y, Some(&mut d));
+        drop(v);
+        (flex_tensor(y, &x, dtype), flex_tensor(d, &x, dtype))
+    }
+
+    fn fused_value(kind: Fused, x: FlexTensor) -> FlexTensor {
+        let (v, dtype) = flex_values(&x);
+        let mut y = vec![0.0f32; v.len()];
+        apply_slice(kind, &v, &mut y, None);
+        drop(v);
+        flex_tensor(y, &x, dtype)
+    }
+}
+
+impl FusedActivations for Flex {
+    fn fused_swish(x: FlexTensor) -> FlexTensor {
+        Self::fused_value(Fused::Swish, x)
+    }
+    fn fused_sigmoid(x: FlexTensor) -> FlexTensor {
+        Self::fused_value(Fused::Sigmoid, x)
+    }
+    fn fused_tanh(x: FlexTensor) -> FlexTensor {
+        Self::fused_value(Fused::Tanh, x)
+    }
+}
+
+// -------------------------------------------------------- autodiff glue
+
+/// Backward of a fused activation: `grad * f'(x)`, with `f'(x)` computed
+/// in the forward pass and kept as the state.
+#[derive(Debug)]
+struct FusedBackward;
+
+impl<B: Backend> Backward<B, 1> for FusedBackward {
+    type State = FloatTensor<B>;
+
+    fn backward(self, ops: Ops<Self::State, 1>, grads: &mut Gradients, _: &mut Checkpointer) {
+        let derivative = ops.state;
+        unary::<B, _>(ops.parents, ops.node, grads, |grad| {
+            B::float_mul(grad, derivative)
+        });
+    }
+}
+
+fn autodiff_fused<B: Backend + FusedKernels, C: CheckpointStrategy>(
+    kind: Fused,
+    x: FloatTensor<Autodiff<B, C>>,
+) -> FloatTensor<Autodiff<B, C>> {
+    match FusedBackward
+        .prepare::<C>([x.node()])
+        .compute_bound()
+        .stateful()
+    {
+        OpsKind::Tracked(prep) => {
+            let (y, d) = B::fused_with_derivative(kind, x.into_primitive());
+            prep.finish(d, y)
+        }
+        OpsKind::UnTracked(prep) => prep.finish(B::fused_value(kind, x.into_primitive())),
+    }
+}
+
+impl<B: Backend + FusedKernels, C: CheckpointStrategy> FusedActivations for Autodiff<B, C> {
+    fn fused_swish(x: FloatTensor<Self>) -> FloatTensor<Self> {
+        autodiff_fused::<B, C>(Fused::Swish, x)
+    }
+    fn fused_sigmoid(x: FloatTensor<Self>) -> FloatTensor<Self> {
+        autodiff_fused::<B, C>(Fused::Sigmoid, x)
+    }
+    fn fused_tanh(x: FloatTensor<Self>) -> FloatTensor<Self> {
+        autodiff_fused::<B, C>(Fused::Tanh, x)
+    }
+}
+
+/// Applies a fused activation to a tensor on the flex device (plain or autodiff).
+pub(crate) fn fused<const D: usize>(kind: Fused, x: Tensor<D>) -> Tensor<D> {
+    let x = x.into_dispatch();
+    let y = match kind {
+        Fused::Swish => <Dispatch as FusedActivations>::fused_swish(x),
+        Fused::Sigmoid => <Dispatch as FusedActivations>::fused_sigmoid(x),
+        Fused::Tanh => <Dispatch as FusedActivations>::fused_tanh(x),
+    };
+    Tensor::from_dispatch(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polynomial_exp_is_accurate_over_the_whole_range() {
+        let mut worst = 0.0f64;
+        let mut x = -87.0f64;
+        while x <= 88.0 {
+            let got = exp_f32(x as f32) as f64;
+            let want = (x as f32 as f64).exp();
+            worst = worst.max(((got - want) / want).abs());
+            x += 0.013;
+        }
+        assert!(worst < 3e-7, "worst relative error {worst}");
+        // Saturation instead of overflow, NaN propagation.
+        assert!(exp_f32(1000.0).is_finite() && exp_f32(-1000.0) > 0.0);
+        assert!(exp_f32(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn vector_and_scalar_kernels_agree_and_match_f64() {
+        let xs: Vec<f32> = (0..1001).map(|i| -25.0 + 0.05 * i as f32).collect();
+        for kind in [Fused::Swish, Fused::Sigmoid, Fused::Tanh] {
+            let (mut y, mut d) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
+            apply_slice(kind, &xs, &mut y, Some(&mut d));
+            let mut y2 = vec![0.0; xs.len()];
+            kernel(kind, &xs, &mut y2, None);
+            for (i, &x) in xs.iter().enumerate() {
+                let x = x as f64;
+                let s = 1.0 / (1.0 + (-x).exp());
+                let (fy, fd) = match kind {
+                    Fused::Swish => (x * s, s * (1.0 + x * (1.0 - s))),
+                    Fused::Sigmoid => (s, s * (1.0 - s)),
+                    Fused::Tanh => (x.tanh(), 1.0 - x.tanh().powi(2)),
+                };
+                assert!(
+                    (y[i] as f64 - fy).abs() <= 1e-6 * (1.0 + fy.abs()),
+                    "{kind:?}({x})"
+                );
+                assert!((d[i] as f64 - fd).abs() <= 1e-6, "{kind:?}'({x})");
+                assert!((y[i] - y2[i]).abs() <= 1e-6 * (1.0 + y[i].abs()));
+            }
+        }
+    }
+}

@@ -1,0 +1,399 @@
+//! End-to-end behaviour of `nik_train::train` on small sim datasets.
+
+use nik_data::{Dataset, DatasetConfig, Sampling, generate};
+use nik_infer::{Activation, FORMAT_VERSION, Model, OutputMode};
+use nik_kinematics::{Robot, preset};
+use nik_train::{
+    EpochRecord, HISTORY_HEADER, LossKind, OptimizerKind, Schedule, TrainConfig, TrainDevice,
+    TrainError, train, write_history_csv,
+};
+
+fn sim_data(grid: usize, samples: usize, seed: u64) -> (Robot, Dataset) {
+    let robot = preset("sim").unwrap();
+    let data = generate(
+        &robot,
+        &DatasetConfig {
+            sampling: Sampling::Grid {
+                points_per_joint: grid,
+                samples,
+            },
+            eps: 0.2,
+            seed,
+        },
+    )
+    .unwrap();
+    (robot, data)
+}
+
+/// A quick config: small batches so that a 1,536-row set gets enough steps.
+fn quick(epochs: usize) -> TrainConfig {
+    TrainConfig {
+        epochs,
+        batch: 64,
+        threads: 2,
+        ..TrainConfig::default()
+    }
+}
+
+fn bits(m: &Model) -> Vec<u32> {
+    m.layers
+        .iter()
+        .flat_map(|l| l.weight.iter().chain(&l.bias))
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+#[test]
+fn short_training_learns_the_inverse_kinematics() {
+    let (robot, data) = sim_data(12, 3, 1);
+    let cfg = TrainConfig {
+        patience: 1000,
+        lr: Some(0.003),
+        ..quick(30)
+    };
+    let mut seen = Vec::new();
+    let out = train(&robot, &data, &cfg, &mut |r| seen.push(r.clone())).unwrap();
+    assert_eq!(seen, out.history);
+    assert_eq!(out.history.len(), 30);
+    assert!(!out.stopped_early);
+    let first = out.history[0].val_mae_rad;
+    let best = out.history[out.best_epoch - 1].val_mae_rad;
+    // Predicting q = q_in (a zero residual) errs by E|U(-0.1, 0.1)| = 0.05
+    // rad on average; 30 epochs on 4,666 rows reach 0.0122-0.0133 rad
+    // (measured, seeds 0-4); the bound leaves a margin of 1.5x.
+    assert!(
+        best < 0.02,
+        "best validation MAE {best} rad (first epoch {first})"
+    );
+    assert!(best < 0.5 * first, "{best} vs first epoch {first}");
+    // The kept model is the one of the lowest validation error.
+    let lowest = out
+        .history
+        .iter()
+        .map(|r| r.val_mae_rad)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(best, lowest);
+    let m = &out.model.meta.metrics;
+    assert_eq!(m["best_epoch"], out.best_epoch);
+    assert_eq!(m["best_val_mae_rad"].as_f64().unwrap(), lowest);
+    assert_eq!(m["epochs_run"], 30);
+    // Position error through the robot's FK, consistent with the joint error.
+    let mean_mm = m["val_position_error_mm_mean"].as_f64().unwrap();
+    let max_mm = m["val_position_error_mm_max"].as_f64().unwrap();
+    assert!(mean_mm > 0.0 && mean_mm <= max_mm, "{mean_mm} / {max_mm}");
+    // Measured 3.1-3.7 mm; a joint error of `best` on each joint moves the
+    // tool by at most (0.25 + 0.20) m * 3 * best.
+    assert!(mean_mm < 6.0, "{mean_mm} mm");
+    assert!(
+        mean_mm < 1000.0 * 0.45 * 3.0 * best,
+        "{mean_mm} mm vs {best} rad"
+    );
+}
+
+#[test]
+fn same_seed_and_threads_give_identical_weights() {
+    let (robot, data) = sim_data(6, 3, 2);
+    let cfg = quick(3);
+    let a = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
+    let b = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
+    assert_eq!(bits(&a.model), bits(&b.model));
+    let h = |o: &nik_train::TrainOutcome| o.history.iter().map(|r| r.val_loss).collect::<Vec<_>>();
+    assert_eq!(h(&a), h(&b));
+    let c = train(
+        &robot,
+        &data,
+        &TrainConfig {
+            seed: 1,
+            ..cfg.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_ne!(bits(&a.model), bits(&c.model));
+    let single = TrainConfig { threads: 1, ..cfg };
+    let d = train(&robot, &data, &single, &mut |_| {}).unwrap();
+    let e = train(&robot, &data, &single, &mut |_| {}).unwrap();
+    assert_eq!(bits(&d.model), bits(&e.model));
+}
+
+#[test]
+fn early_stopping_counts_only_min_delta_improvements() {
+    // With min_delta 1 rad nothing after the first epoch counts, so a
+    // patience of 2 stops after epoch 3.
+    let (robot, data) = sim_data(6, 2, 3);
+    let cfg = TrainConfig {
+        patience: 2,
+        min_delta: 1.0,
+        ..quick(50)
+    };
+    let out = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
+    assert_eq!(out.history.len(), 3);
+    assert!(out.stopped_early);
+    assert_eq!(out.model.meta.metrics["stopped_early"], true);
+}
+
+#[test]
+fn every_optimizer_loss_and_activation_trains() {
+    let (robot, data) = sim_data(6, 2, 4);
+    for optimizer in OptimizerKind::ALL {
+        for loss in LossKind::ALL {
+            let cfg = TrainConfig {
+                optimizer,
+                loss,
+                schedule: Schedule::Constant,
+                patience: 100,
+                ..quick(4)
+            };
+            let out = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
+            let first = out.history[0].val_mae_rad;
+            let best = out.history[out.best_epoch - 1].val_mae_rad;
+            assert!(
+                best.is_finite() && best <= first,
+                "{optimizer}/{loss}: {first} -> {best}"
+            );
+            assert_eq!(out.model.meta.training["optimizer"], optimizer.name());
+            assert_eq!(out.model.meta.training["loss"], loss.name());
+            assert_eq!(out.model.meta.training["lr"], optimizer.default_lr());
+        }
+    }
+    for activation in Activation::ALL {
+        for (schedule, output_mode) in Schedule::ALL.into_iter().zip([
+            OutputMode::Absolute,
+            OutputMode::Residual,
+            OutputMode::Absolute,
+            OutputMode::Residual,
+        ]) {
+            let cfg = TrainConfig {
+                activation,
+                schedule,
+                output_mode,
+                hidden: vec![16, 8],
+                ..quick(3)
+            };
+            let out = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
+            assert_eq!(out.model.meta.activation, activation);
+            assert_eq!(out.model.meta.output_mode, output_mode);
+            assert_eq!(out.model.meta.layer_sizes, vec![6, 16, 8, 3]);
+            assert!(out.history.iter().all(|r| r.val_mae_rad.is_finite()));
+        }
+    }
+}
+
+#[test]
+fn the_model_file_holds_the_metadata_and_round_trips() {
+    let (robot, data) = sim_data(6, 2, 5);
+    let cfg = TrainConfig {
+        seed: 42,
+        ..quick(2)
+    };
+    let out = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
+    let meta = &out.model.meta;
+    assert_eq!(meta.format_version, FORMAT_VERSION);
+    assert_eq!(meta.nik_version, env!("CARGO_PKG_VERSION"));
+    assert_eq!(meta.robot, robot);
+    assert_eq!(meta.layer_sizes, vec![6, 128, 128, 64, 3]);
+    assert_eq!(meta.seed, 42);
+    assert_eq!(meta.training["schedule"], cfg.schedule.name());
+    assert_eq!(meta.training["epochs"], 2);
+    assert_eq!(meta.training["threads"], 2);
+    let (train_rows, val_rows) = (
+        meta.training["train_rows"].as_u64().unwrap(),
+        meta.training["val_rows"].as_u64().unwrap(),
+    );
+    assert_eq!(train_rows + val_rows, data.rows() as u64);
+    assert_eq!(val_rows, (data.rows() as f64 * 0.1).round() as u64);
+    for key in [
+        "epochs_run",
+        "best_epoch",
+        "best_val_mae_rad",
+        "final_train_loss",
+        "final_val_loss",
+        "seconds",
+        "val_position_error_mm_mean",
+        "val_position_error_mm_max",
+    ] {
+        assert!(meta.metrics.get(key).is_some(), "metrics lack {key}");
+    }
+    let n = &meta.normalisation;
+    assert!(n.input_std.iter().chain(&n.output_std).all(|&s| s > 0.0));
+    // Residual targets q - q_in are centred and spread like U(-0.1, 0.1) (std 0.058).
+    assert!(
+        n.output_mean.iter().all(|m| m.abs() < 0.01),
+        "{:?}",
+        n.output_mean
+    );
+    assert!(
+        n.output_std.iter().all(|s| (s - 0.0577).abs() < 0.01),
+        "{:?}",
+        n.output_std
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.nikm");
+    out.model.save(&path).unwrap();
+    let back = Model::load(&path).unwrap();
+    assert_eq!(back.layers, out.model.layers);
+    assert_eq!(back.meta.normalisation, out.model.meta.normalisation);
+    assert_eq!(back.meta.robot, out.model.meta.robot);
+    assert_eq!(back.meta.training, out.model.meta.training);
+    assert_eq!(back.meta.metrics, out.model.meta.metrics);
+    assert_eq!(back, out.model);
+}
+
+#[test]
+fn history_csv_is_written_atomically_and_parses_back() {
+    let history: Vec<EpochRecord> = (1..=3)
+        .map(|e| EpochRecord {
+            epoch: e,
+            train_loss: 1.0 / e as f64,
+            val_loss: 0.1 + 1.0 / e as f64,
+            val_mae_rad: 0.01 / e as f64,
+            lr: 1e-3,
+            seconds: 0.25,
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("history.csv");
+    std::fs::write(&path, "old").unwrap();
+    write_history_csv(&history, &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(HISTORY_HEADER));
+    for (line, r) in lines.zip(&history) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(
+            v,
+            vec![
+                r.epoch as f64,
+                r.train_loss,
+                r.val_loss,
+                r.val_mae_rad,
+                r.lr,
+                r.seconds
+            ]
+        );
+    }
+    assert_eq!(text.lines().count(), 4);
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        names,
+        vec![std::ffi::OsString::from("history.csv")],
+        "no temporary left behind"
+    );
+    let bad = dir.path().join("missing").join("h.csv");
+    let e = write_history_csv(&history, &bad).unwrap_err();
+    assert!(matches!(e, TrainError::Io { .. }));
+    assert!(e.to_string().contains("missing"), "{e}");
+}
+
+#[test]
+fn bad_inputs_are_clear_errors() {
+    let (robot, data) = sim_data(4, 2, 6);
+    let two_joints = Robot::from_toml_str(
+        "name = \"two\"\nhome = [0.0, 0.0]\n\
+         [[joint]]\na = 0.2\nalpha = 0.0\nd = 0.0\noffset = 0.0\nmin = -1.0\nmax = 1.0\n\
+         [[joint]]\na = 0.2\nalpha = 0.0\nd = 0.0\noffset = 0.0\nmin = -1.0\nmax = 1.0\n",
+        "two.toml",
+    )
+    .unwrap();
+    let e = train(&two_joints, &data, &quick(1), &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TrainError::DofMismatch {
+                dataset: 3,
+                robot: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("`two`"), "{e}");
+
+    let tiny = Dataset::new(3, data.values()[..4 * 9].to_vec()).unwrap();
+    let e = train(&robot, &tiny, &quick(1), &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TrainError::TooFewRows {
+                rows: 4,
+                val_rows: 0,
+                ..
+            }
+        ),
+        "{e}"
+    );
+
+    let bad: [(&str, TrainConfig); 6] = [
+        (
+            "epochs",
+            TrainConfig {
+                epochs: 0,
+                ..quick(1)
+            },
+        ),
+        (
+            "batch",
+            TrainConfig {
+                batch: 0,
+                ..quick(1)
+            },
+        ),
+        (
+            "val_fraction",
+            TrainConfig {
+                val_fraction: 1.0,
+                ..quick(1)
+            },
+        ),
+        (
+            "lr",
+            TrainConfig {
+                lr: Some(f64::NAN),
+                ..quick(1)
+            },
+        ),
+        (
+            "hidden",
+            TrainConfig {
+                hidden: vec![128, 0],
+                ..quick(1)
+            },
+        ),
+        (
+            "min_delta",
+            TrainConfig {
+                min_delta: -1.0,
+                ..quick(1)
+            },
+        ),
+    ];
+    for (field, cfg) in bad {
+        match train(&robot, &data, &cfg, &mut |_| {}) {
+            Err(TrainError::Config { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    #[cfg(not(feature = "cuda"))]
+    {
+        let cfg = TrainConfig {
+            device: TrainDevice::Cuda,
+            ..quick(1)
+        };
+        let e = train(&robot, &data, &cfg, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("`cuda` feature"), "{e}");
+    }
+    #[cfg(not(feature = "wgpu"))]
+    {
+        let cfg = TrainConfig {
+            device: TrainDevice::Wgpu,
+            ..quick(1)
+        };
+        let e = train(&robot, &data, &cfg, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("`wgpu` feature"), "{e}");
+    }
+    let _ = TrainDevice::Cpu;
+}

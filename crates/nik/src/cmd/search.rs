@@ -1,0 +1,349 @@
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use nik_data::{Dataset, DatasetConfig, Sampling};
+use nik_eval::Path as EvalPath;
+use nik_infer::NetSolver;
+use nik_kinematics::Robot;
+use nik_search::{PathMetrics, RunOutcome, RunSpec, Runner, SearchSpec, SlurmOptions};
+use nik_train::TrainConfig;
+use serde_json::json;
+use tracing::{info, warn};
+
+use super::load_robot;
+
+/// `nik search`: the seed's grid search, resumable, shardable.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SearchCommand {
+    #[command(subcommand)]
+    sub: Option<SearchSub>,
+    #[command(flatten)]
+    run: SearchArgs,
+}
+
+#[derive(Debug, Subcommand)]
+enum SearchSub {
+    /// Print an sbatch job-array script whose tasks each run one shard.
+    Slurm(Box<SlurmArgs>),
+    /// Merge the results tables (shards) in DIR into DIR/merged.csv.
+    Merge { dirs: Vec<PathBuf> },
+    /// Heat maps per path and optimizer and summary.md with the best configurations.
+    Report {
+        dir: PathBuf,
+        /// Output folder (default: DIR/report).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Compare two results tables (or search folders) in every column but the timings.
+    Compare { a: PathBuf, b: PathBuf },
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct SearchArgs {
+    /// Preset name or TOML robot file.
+    #[arg(default_value = "sim")]
+    robot: String,
+    /// Search folder: search.json, results tables, failures.
+    #[arg(long, value_name = "DIR", required = true)]
+    out: Option<PathBuf>,
+    /// Optimizers to search.
+    #[arg(long, value_delimiter = ',', default_value = "sgd,rmsprop,adam,nadam")]
+    optimizers: Vec<String>,
+    /// Hidden activations to search.
+    #[arg(long, value_delimiter = ',', default_value = "relu,tanh,swish,sigmoid")]
+    activations: Vec<String>,
+    /// Losses to search.
+    #[arg(long, value_delimiter = ',', default_value = "mse,mae,huber,log_cosh")]
+    losses: Vec<String>,
+    /// Trainings per configuration, with distinct seeds.
+    #[arg(long, default_value_t = 10)]
+    repeats: usize,
+    /// Base seed of the runs' seeds.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Most epochs per training (default SPEC 3: 170).
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Dataset grid values per joint (SPEC 2).
+    #[arg(long, default_value_t = 30)]
+    grid: usize,
+    /// Dataset rows per grid point.
+    #[arg(long, default_value_t = 5)]
+    samples: usize,
+    /// Dataset perturbation width, rad.
+    #[arg(long, default_value_t = 0.2)]
+    eps: f64,
+    /// Trainings at a time (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Threads per training. Part of the search's identity: results are
+    /// bit-identical only for the same value.
+    #[arg(long, default_value_t = 1)]
+    train_threads: usize,
+    /// Run only shard I of N (0-based), into its own results file.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+}
+
+#[derive(Debug, Args)]
+struct SlurmArgs {
+    /// Array tasks (shards).
+    #[arg(long)]
+    shards: usize,
+    /// CPUs per task (also its trainings at a time).
+    #[arg(long, default_value_t = 2)]
+    cpus: usize,
+    #[arg(long, default_value = "nik-search")]
+    job_name: String,
+    /// Log file pattern (%A job id, %a task id).
+    #[arg(long, default_value = "nik-search-%A_%a.out")]
+    output: String,
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per task, e.g. 04:00:00.
+    #[arg(long)]
+    time: Option<String>,
+    /// Memory per task, e.g. 8G.
+    #[arg(long)]
+    mem: Option<String>,
+    #[command(flatten)]
+    search: SearchArgs,
+}
+
+impl SearchArgs {
+    fn spec(&self, robot: &Robot) -> SearchSpec {
+        SearchSpec {
+            robot: robot.name().to_string(),
+            optimizers: self.optimizers.clone(),
+            activations: self.activations.clone(),
+            losses: self.losses.clone(),
+            repeats: self.repeats,
+            base_seed: self.seed,
+            epochs: self.epochs,
+            extra: json!({
+                "grid": self.grid,
+                "samples": self.samples,
+                "eps": self.eps,
+                "train_threads": self.train_threads,
+                "robot_definition": robot,
+            }),
+        }
+    }
+
+    /// The arguments that reproduce this search (for job scripts), without --shard/--jobs.
+    fn to_args(&self) -> Vec<String> {
+        let mut a = vec![self.robot.clone()];
+        let mut push = |k: &str, v: String| {
+            a.push(k.to_string());
+            a.push(v);
+        };
+        if let Some(out) = &self.out {
+            push("--out", out.display().to_string());
+        }
+        push("--optimizers", self.optimizers.join(","));
+        push("--activations", self.activations.join(","));
+        push("--losses", self.losses.join(","));
+        push("--repeats", self.repeats.to_string());
+        push("--seed", self.seed.to_string());
+        if let Some(e) = self.epochs {
+            push("--epochs", e.to_string());
+        }
+        push("--grid", self.grid.to_string());
+        push("--samples", self.samples.to_string());
+        push("--eps", self.eps.to_string());
+        push("--train-threads", self.train_threads.to_string());
+        a
+    }
+}
+
+/// Trains and evaluates one run of the search.
+struct NikRunner {
+    robot: Robot,
+    data: Dataset,
+    paths: Vec<EvalPath>,
+    epochs: Option<usize>,
+    threads: usize,
+}
+
+impl Runner for NikRunner {
+    fn path_names(&self) -> Vec<String> {
+        self.paths.iter().map(|p| p.name.clone()).collect()
+    }
+
+    fn run(&self, run: &RunSpec) -> Result<RunOutcome, String> {
+        let d = TrainConfig::default();
+        let cfg = TrainConfig {
+            optimizer: run.optimizer.parse().map_err(|e| format!("{e}"))?,
+            activation: run.activation.parse().map_err(|e| format!("{e}"))?,
+            loss: run.loss.parse().map_err(|e| format!("{e}"))?,
+            seed: run.seed,
+            epochs: self.epochs.unwrap_or(d.epochs),
+            threads: self.threads,
+            ..d
+        };
+        let outcome = nik_train::train(&self.robot, &self.data, &cfg, &mut |_| {})
+            .map_err(|e| e.to_string())?;
+        let mut solver = NetSolver::new(&outcome.model, 0);
+        let mut paths = Vec::with_capacity(self.paths.len());
+        for path in &self.paths {
+            let (_, m) =
+                nik_eval::evaluate(&self.robot, &mut solver, path).map_err(|e| e.to_string())?;
+            paths.push(PathMetrics {
+                ise: m.ise,
+                rmse_mm: m.rmse_mm,
+                mean_mm: m.mean_mm,
+                max_mm: m.max_mm,
+                success_1mm: m.success_1mm,
+                max_step_rad: m.max_step_rad,
+            });
+        }
+        let last = outcome.history.last().ok_or("training ran no epoch")?;
+        let best = outcome
+            .history
+            .iter()
+            .find(|r| r.epoch == outcome.best_epoch)
+            .unwrap_or(last);
+        Ok(RunOutcome {
+            epochs: outcome.history.len(),
+            train_seconds: outcome.seconds,
+            final_train_loss: last.train_loss,
+            final_val_loss: last.val_loss,
+            val_mae_rad: best.val_mae_rad,
+            paths,
+        })
+    }
+}
+
+pub fn run(cmd: SearchCommand, quiet: bool) -> Result<()> {
+    match cmd.sub {
+        None => search(cmd.run, quiet),
+        Some(SearchSub::Slurm(args)) => slurm(*args),
+        Some(SearchSub::Merge { dirs }) => {
+            anyhow::ensure!(!dirs.is_empty(), "give at least one search folder");
+            let table = nik_search::merge(&dirs)?;
+            let out = dirs[0].join(nik_search::MERGED_FILE);
+            table.write(&out)?;
+            info!("merged {} rows into {}", table.rows.len(), out.display());
+            println!("{}", out.display());
+            Ok(())
+        }
+        Some(SearchSub::Report { dir, out }) => {
+            let out = out.unwrap_or_else(|| dir.join("report"));
+            let summary = nik_search::report(&dir, &out)?;
+            info!(
+                "{} runs, {} heat maps",
+                summary.runs,
+                summary.heatmaps.len()
+            );
+            println!("{}", summary.summary_md.display());
+            Ok(())
+        }
+        Some(SearchSub::Compare { a, b }) => {
+            let (ta, tb) = (nik_search::merge(&[&a])?, nik_search::merge(&[&b])?);
+            match nik_search::table_difference(&ta, &tb, &[nik_search::TIMING_COLUMN]) {
+                None => {
+                    println!(
+                        "PASS: {} rows equal in every column but {}",
+                        ta.rows.len(),
+                        nik_search::TIMING_COLUMN
+                    );
+                    Ok(())
+                }
+                Some(diff) => bail!("tables differ: {diff}"),
+            }
+        }
+    }
+}
+
+fn search(args: SearchArgs, quiet: bool) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let dir = args.out.clone().context("--out DIR is required")?;
+    let spec = args.spec(&robot);
+    let shard = args
+        .shard
+        .as_deref()
+        .map(nik_search::parse_shard)
+        .transpose()?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = args
+        .jobs
+        .unwrap_or((cores / args.train_threads.max(1)).max(1));
+    if jobs == 0 {
+        bail!("--jobs must be at least 1");
+    }
+    let data = nik_data::generate(
+        &robot,
+        &DatasetConfig {
+            sampling: Sampling::Grid {
+                points_per_joint: args.grid,
+                samples: args.samples,
+            },
+            eps: args.eps,
+            seed: args.seed,
+        },
+    )?;
+    let paths = super::eval::paths_for(&robot, "all")?;
+    let runner = NikRunner {
+        robot,
+        data,
+        paths,
+        epochs: args.epochs,
+        threads: args.train_threads,
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let bar = crate::progress::bar(quiet, 0, "search runs");
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let summary = nik_search::run_search(&spec, &dir, shard, jobs, &runner, &progress)?;
+    bar.finish_and_clear();
+    for (key, message) in &summary.failed {
+        warn!("run {key} failed: {message}");
+    }
+    info!(
+        "{} runs: {} already done, {} finished now, {} failed -> {}",
+        summary.total,
+        summary.skipped,
+        summary.succeeded,
+        summary.failed.len(),
+        summary.results_file.display()
+    );
+    if !summary.failed.is_empty() {
+        bail!(
+            "{} runs failed (see {}); rerun to retry them",
+            summary.failed.len(),
+            summary.failures_file.display()
+        );
+    }
+    Ok(())
+}
+
+fn slurm(args: SlurmArgs) -> Result<()> {
+    let exe = std::env::current_exe().context("cannot find the nik executable")?;
+    let mut search_args = args.search.to_args();
+    search_args.push("--jobs".into());
+    search_args.push(
+        (args.cpus / args.search.train_threads.max(1))
+            .max(1)
+            .to_string(),
+    );
+    let options = SlurmOptions {
+        program: vec![exe.display().to_string(), "search".into()],
+        job_name: args.job_name,
+        cpus_per_task: args.cpus,
+        output: args.output,
+        partition: args.partition,
+        time: args.time,
+        mem: args.mem,
+        chdir: std::env::current_dir().ok(),
+        ..SlurmOptions::default()
+    };
+    print!(
+        "{}",
+        nik_search::slurm_script(&search_args, args.shards, &options)?
+    );
+    Ok(())
+}

@@ -1,0 +1,305 @@
+//! Training, model files, the learned solver and the grid search through
+//! the `nik` command, on small data so the suite stays fast.
+
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use serde_json::Value;
+
+fn nik() -> Command {
+    let mut cmd = Command::cargo_bin("nik").unwrap();
+    cmd.env("NIK_LOG", "warn");
+    cmd
+}
+
+fn json_lines(cmd: &mut Command) -> Vec<Value> {
+    let out = cmd.assert().success().get_output().stdout.clone();
+    String::from_utf8(out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+/// A small sim dataset and a model trained on it for a few epochs.
+fn small_model(dir: &Path) -> std::path::PathBuf {
+    let data = dir.join("small.parquet");
+    nik()
+        .args(["dataset", "sim", "--grid", "8", "--samples", "3", "--out"])
+        .arg(&data)
+        .assert()
+        .success();
+    let model = dir.join("small.nikm");
+    nik()
+        .args(["train", "sim", "--epochs", "4", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&model)
+        .assert()
+        .success();
+    model
+}
+
+#[test]
+fn train_then_use_the_model_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = small_model(dir.path());
+    for companion in [
+        "small-history.csv",
+        "small-training.png",
+        "small-training.svg",
+    ] {
+        assert!(dir.path().join(companion).exists(), "{companion}");
+    }
+    let history = std::fs::read_to_string(dir.path().join("small-history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 1 + 4, "{history}");
+
+    let meta = &json_lines(nik().args(["model", "show", "--json"]).arg(&model))[0];
+    assert_eq!(meta["layer_sizes"], serde_json::json!([6, 128, 128, 64, 3]));
+    assert_eq!(meta["robot"]["name"], "sim");
+    assert_eq!(meta["activation"], "swish");
+
+    // The network's answer refined by damped Gauss-Newton reaches the target.
+    let target = "0.1,0.25,0.05";
+    let v = &json_lines(
+        nik()
+            .args([
+                "ik", "sim", "--target", target, "--refine", "30", "--json", "--model",
+            ])
+            .arg(&model),
+    )[0];
+    assert!(v["residual_m"].as_f64().unwrap() < 1e-9, "{v}");
+    let joints: Vec<f64> = v["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let robot = nik_kinematics::preset("sim").unwrap();
+    let p = robot.fk(&joints).unwrap();
+    assert!(nik_kinematics::distance(p, [0.1, 0.25, 0.05]) < 1e-9);
+
+    let rows = json_lines(nik().args(["eval", "sim", "--json", "--model"]).arg(&model));
+    assert_eq!(rows.len(), 6, "3 paths x (net, net+refine)");
+    for r in &rows {
+        for key in [
+            "robot",
+            "path",
+            "solver",
+            "ise",
+            "rmse_mm",
+            "mean_mm",
+            "max_mm",
+            "success_1mm",
+            "max_step_rad",
+            "us_per_solve",
+        ] {
+            assert!(r.get(key).is_some(), "{key} missing in {r}");
+        }
+    }
+    let refined: Vec<&Value> = rows
+        .iter()
+        .filter(|r| r["solver"] == "net+refine")
+        .collect();
+    let raw: Vec<&Value> = rows.iter().filter(|r| r["solver"] == "net").collect();
+    for (a, b) in refined.iter().zip(&raw) {
+        assert!(
+            a["mean_mm"].as_f64().unwrap() < b["mean_mm"].as_f64().unwrap(),
+            "refinement must help: {a} vs {b}"
+        );
+    }
+
+    let pred = dir.path().join("pred.csv");
+    nik()
+        .args(["predict"])
+        .arg(&model)
+        .arg("--data")
+        .arg(dir.path().join("small.parquet"))
+        .arg("--out")
+        .arg(&pred)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&pred).unwrap();
+    assert!(text.starts_with("x,y,z,q1_in,q2_in,q3_in,q1,q2,q3,q1_pred,q2_pred,q3_pred,err_m\n"));
+    assert_eq!(text.lines().count(), 1 + 8 * 8 * 8 * 3);
+
+    let onnx = dir.path().join("small.onnx");
+    nik()
+        .args(["model", "export"])
+        .arg(&model)
+        .arg("--onnx")
+        .arg(&onnx)
+        .assert()
+        .success();
+    assert!(std::fs::metadata(&onnx).unwrap().len() > 100_000);
+
+    // A model used with a robot of another joint count is refused.
+    nik()
+        .args(["eval", "robots/four-link.toml", "--model"])
+        .arg(&model)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("3 joints").and(predicate::str::contains("has 4")));
+}
+
+#[test]
+fn corrupt_and_truncated_model_files_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = small_model(dir.path());
+    let bytes = std::fs::read(&model).unwrap();
+    let truncated = dir.path().join("truncated.nikm");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    nik()
+        .args(["model", "show"])
+        .arg(&truncated)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("truncated.nikm"));
+    let garbage = dir.path().join("garbage.nikm");
+    std::fs::write(&garbage, b"not a model at all").unwrap();
+    nik()
+        .args(["ik", "sim", "--target", "0.1,0.2,0.0", "--model"])
+        .arg(&garbage)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("garbage.nikm"));
+}
+
+const SEARCH: &[&str] = &[
+    "search",
+    "sim",
+    "--optimizers",
+    "sgd,adam",
+    "--activations",
+    "relu,tanh",
+    "--losses",
+    "mse,mae",
+    "--repeats",
+    "2",
+    "--epochs",
+    "2",
+    "--grid",
+    "5",
+    "--samples",
+    "2",
+    "--jobs",
+    "1",
+];
+
+/// Keys of the finished rows (the reader drops a partly written last line).
+fn result_keys(dir: &Path) -> Vec<String> {
+    let file = dir.join("results.csv");
+    if !file.exists() {
+        return Vec::new();
+    }
+    match nik_search::Table::read(&file) {
+        Ok(t) => t.rows.into_iter().map(|r| r.key).collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+#[test]
+fn search_survives_sigkill_resumes_and_matches_an_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let killed = dir.path().join("killed");
+    let bin = assert_cmd::cargo::cargo_bin("nik");
+    let mut child = std::process::Command::new(&bin)
+        .args(SEARCH)
+        .arg("--out")
+        .arg(&killed)
+        .env("NIK_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while result_keys(&killed).len() < 3 {
+        assert!(Instant::now() < deadline, "search made no progress");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "search ended before it could be killed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let before = result_keys(&killed);
+    assert!(before.len() < 16, "killed too late to test resuming");
+
+    nik()
+        .args(SEARCH)
+        .arg("--out")
+        .arg(&killed)
+        .assert()
+        .success();
+    let mut keys = result_keys(&killed);
+    assert_eq!(keys.len(), 16, "{keys:?}");
+    assert_eq!(
+        &keys[..before.len()],
+        &before[..],
+        "finished rows must be kept as they were"
+    );
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), 16, "no run may appear twice");
+
+    // The same search without interruption gives the same table (timings aside).
+    let clean = dir.path().join("clean");
+    nik()
+        .args(SEARCH)
+        .arg("--out")
+        .arg(&clean)
+        .assert()
+        .success();
+    nik()
+        .args(["search", "compare"])
+        .arg(killed.join("results.csv"))
+        .arg(clean.join("results.csv"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("PASS"));
+
+    // A rerun has nothing left to do.
+    nik()
+        .args(SEARCH)
+        .arg("--out")
+        .arg(&killed)
+        .assert()
+        .success();
+    assert_eq!(result_keys(&killed).len(), 16);
+
+    nik()
+        .args(["search", "report"])
+        .arg(&killed)
+        .assert()
+        .success();
+    let summary = std::fs::read_to_string(killed.join("report/summary.md")).unwrap();
+    for path in ["circle", "ellipse", "star"] {
+        assert!(summary.contains(path), "{summary}");
+        for opt in ["sgd", "adam"] {
+            assert!(
+                killed
+                    .join(format!("report/heatmap-{path}-{opt}.png"))
+                    .exists()
+            );
+        }
+    }
+
+    let script = nik()
+        .args(["search", "slurm", "--shards", "4"])
+        .args(&SEARCH[1..])
+        .arg("--out")
+        .arg(&killed)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let script = String::from_utf8(script).unwrap();
+    assert!(script.contains("#SBATCH --array=0-3"), "{script}");
+    assert!(script.contains("--shard"), "{script}");
+}
