@@ -823,6 +823,24 @@ mod tests {
                 worst <= 1e-5,
                 "{mode}: burn and reference differ by {worst}"
             );
+            // And the inference engine that evaluation, the CLI and ROS use.
+            let net = nik_infer::Network::new(&model);
+            let inputs: Vec<f32> = prep
+                .val_rows
+                .iter()
+                .flat_map(|&row| data.row(row)[..6].iter().map(|&v| v as f32))
+                .collect();
+            let mut out = vec![0f32; prep.val_rows.len() * 3];
+            net.forward_batch(&inputs, &mut out);
+            let engine_worst = out
+                .iter()
+                .zip(&joints)
+                .map(|(&e, &b)| (e as f64 - b).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                engine_worst <= 1e-5,
+                "{mode}: burn and the inference engine differ by {engine_worst}"
+            );
         }
     }
 
