@@ -17,7 +17,6 @@ pub fn spinner(quiet: bool, message: &str) -> ProgressBar {
 }
 
 /// A bar over `len` steps.
-#[allow(dead_code)]
 pub fn bar(quiet: bool, len: u64, message: &str) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
