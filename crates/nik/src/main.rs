@@ -61,13 +61,19 @@ enum Command {
     /// Draw pictures (PNG and SVG).
     #[command(subcommand)]
     Plot(cmd::plot::PlotCommand),
+    /// The ROS 2 node: IK, drawing, a mock arm (no ROS install needed).
+    #[command(subcommand)]
+    Ros2(cmd::ros2::Ros2Command),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = if cli.quiet { "error" } else { "info" };
-    let filter = tracing_subscriber::EnvFilter::try_from_env("NIK_LOG")
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    // The DDS stack (RustDDS, ros2-client) logs protocol chatter at info
+    // and warn; only its errors reach the user unless NIK_LOG says more.
+    let filter = tracing_subscriber::EnvFilter::try_from_env("NIK_LOG").unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new(format!("{level},rustdds=off,ros2_client=error"))
+    });
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
@@ -104,5 +110,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Model(c) => cmd::model::run(c),
         Command::Predict(a) => cmd::model::predict(a),
         Command::Demo(a) => cmd::demo::run(a, cli.threads.unwrap_or(0), cli.quiet),
+        Command::Ros2(c) => cmd::ros2::run(c),
     }
 }

@@ -5,6 +5,7 @@ pub mod kin;
 pub mod model;
 pub mod plot;
 pub mod robot;
+pub mod ros2;
 pub mod search;
 pub mod solvers;
 pub mod train;

@@ -1,0 +1,242 @@
+//! `nik ros2 draw`: the seed's light-painting demo. The whole path is
+//! solved from the arm's current joints and sent as one trajectory, with
+//! an approach from the current pose to the first point.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use nik_kinematics::Vec3;
+use ros2_client::ServiceMapping;
+
+use crate::action;
+use crate::core::{JointStateTracker, PathPlan, Planner};
+use crate::error::Ros2Error;
+use crate::ik_node::{Via, report_result};
+use crate::msg::{FollowJointTrajectoryGoal, JointState, JointTrajectory, RosType};
+use crate::node::{NetworkOptions, RosNode, best_effort, reliable, resolve_name};
+
+#[derive(Debug, Clone)]
+pub struct DrawConfig {
+    pub node_name: String,
+    pub joint_states_topic: String,
+    pub controller: String,
+    pub via: Via,
+    pub assume_home: bool,
+    pub network: NetworkOptions,
+    pub service_mapping: ServiceMapping,
+    /// How long to wait for the first joint state and for the controller.
+    pub discovery_timeout: f64,
+}
+
+/// How the drawing went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawOutcome {
+    pub plan: PathPlan,
+    /// Action result code (control_msgs), when sent through the action.
+    pub result_code: Option<i32>,
+    pub succeeded: bool,
+    /// Final tool position error from the joint states, m (topic mode,
+    /// and action mode when joint states kept coming).
+    pub final_error_m: Option<f64>,
+}
+
+pub fn run_draw(
+    mut planner: Planner,
+    points: &[Vec3],
+    duration: f64,
+    config: &DrawConfig,
+    stop: &AtomicBool,
+) -> Result<DrawOutcome, Ros2Error> {
+    let robot = planner.robot().clone();
+    let mut ros = RosNode::open(&config.node_name, &config.network)?;
+    let node = &mut ros.node;
+    let dds = |e: ros2_client::CreateError| Ros2Error::Dds(format!("{e:?}"));
+    let js_name = resolve_name(&config.joint_states_topic, &config.node_name)?;
+    let js_topic = node
+        .create_topic(&js_name, JointState::type_name(), &best_effort())
+        .map_err(dds)?;
+    let js_sub = node
+        .create_subscription::<JointState>(&js_topic, Some(best_effort()))
+        .map_err(dds)?;
+    let limit = Duration::from_secs_f64(config.discovery_timeout);
+
+    let mut tracker = JointStateTracker::new(&robot, config.assume_home);
+    let deadline = Instant::now() + limit;
+    let current = loop {
+        while let Ok(Some((msg, _))) = js_sub.take() {
+            if let Err(e) = tracker.update(&msg, Instant::now()) {
+                tracing::warn!("ignoring a joint state: {e}");
+            }
+        }
+        if let Ok(q) = tracker.current(Instant::now(), f64::INFINITY) {
+            break q.to_vec();
+        }
+        if Instant::now() > deadline || stop.load(Ordering::SeqCst) {
+            return Err(Ros2Error::Timeout(format!(
+                "no joint state on {} within {:.1} s (use --assume-home to start from home)",
+                crate::ik_node::topic_label(&js_name),
+                limit.as_secs_f64()
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+
+    let (message, plan) = planner.plan_path(points, &current, duration)?;
+    tracing::info!(
+        "path of {} points: approach {:.2} s, total {:.2} s, max tool error {:.3e} m{}",
+        plan.points,
+        plan.approach_seconds,
+        plan.total_seconds,
+        plan.max_error_m,
+        if plan.fallbacks > 0 {
+            format!(", {} points solved by the exact fallback", plan.fallbacks)
+        } else {
+            String::new()
+        }
+    );
+    let last = message
+        .points
+        .last()
+        .map(|p| p.positions.clone())
+        .unwrap_or_default();
+
+    let mut outcome = DrawOutcome {
+        plan: plan.clone(),
+        result_code: None,
+        succeeded: false,
+        final_error_m: None,
+    };
+    let finish_by = Duration::from_secs_f64(plan.total_seconds + 10.0);
+    match config.via {
+        Via::Topic => {
+            let traj_name = resolve_name(&action::trajectory_topic(&config.controller), "")?;
+            let topic = node
+                .create_topic(&traj_name, JointTrajectory::type_name(), &reliable())
+                .map_err(dds)?;
+            let publisher = node
+                .create_publisher::<JointTrajectory>(&topic, Some(reliable()))
+                .map_err(dds)?;
+            if action::block_on_timeout(publisher.wait_for_subscription(node), limit).is_none() {
+                return Err(Ros2Error::Timeout(format!(
+                    "no controller subscribes to {} within {:.1} s",
+                    crate::ik_node::topic_label(&traj_name),
+                    limit.as_secs_f64()
+                )));
+            }
+            // The reader's side of the match, as in `send_target`.
+            std::thread::sleep(Duration::from_millis(200));
+            publisher
+                .publish(message)
+                .map_err(|e| Ros2Error::Dds(format!("publishing the trajectory: {e:?}")))?;
+            tracing::info!(
+                "trajectory sent on {}",
+                crate::ik_node::topic_label(&traj_name)
+            );
+            outcome.final_error_m = watch_until_reached(
+                &js_sub,
+                &mut tracker,
+                &planner,
+                &last,
+                points,
+                finish_by,
+                stop,
+            );
+            outcome.succeeded = outcome.final_error_m.is_some_and(|e| e < 1e-3);
+        }
+        Via::Action => {
+            let client = action::create_client(node, &config.controller, config.service_mapping)?;
+            action::wait_for_server(&client, node, limit)?;
+            let goal = FollowJointTrajectoryGoal {
+                trajectory: message,
+                ..Default::default()
+            };
+            let (req, goal_id) = client
+                .send_goal(goal)
+                .map_err(|e| Ros2Error::Dds(format!("sending the goal: {e:?}")))?;
+            let deadline = Instant::now() + limit;
+            let accepted = loop {
+                match client.receive_goal_response(req) {
+                    Ok(Some(r)) => break r.accepted,
+                    Ok(None) if Instant::now() < deadline => {
+                        std::thread::sleep(Duration::from_millis(2))
+                    }
+                    Ok(None) => {
+                        return Err(Ros2Error::Timeout(
+                            "the action server did not answer the goal".into(),
+                        ));
+                    }
+                    Err(e) => return Err(Ros2Error::Dds(format!("goal response: {e:?}"))),
+                }
+            };
+            if !accepted {
+                return Err(Ros2Error::GoalRejected);
+            }
+            tracing::info!("goal accepted");
+            let result_req = client
+                .request_result(goal_id)
+                .map_err(|e| Ros2Error::Dds(format!("requesting the result: {e:?}")))?;
+            let deadline = Instant::now() + finish_by;
+            let (status, result) = loop {
+                while let Ok(Some((msg, _))) = js_sub.take() {
+                    let _ = tracker.update(&msg, Instant::now());
+                }
+                match client.receive_result(result_req) {
+                    Ok(Some(r)) => break r,
+                    Ok(None) if Instant::now() < deadline && !stop.load(Ordering::SeqCst) => {
+                        std::thread::sleep(Duration::from_millis(5))
+                    }
+                    Ok(None) => {
+                        return Err(Ros2Error::Timeout(
+                            "no action result before the trajectory's end + 10 s".into(),
+                        ));
+                    }
+                    Err(e) => return Err(Ros2Error::Dds(format!("goal result: {e:?}"))),
+                }
+            };
+            outcome.result_code = Some(result.error_code);
+            outcome.succeeded = report_result(status, &result);
+            std::thread::sleep(Duration::from_millis(100));
+            while let Ok(Some((msg, _))) = js_sub.take() {
+                let _ = tracker.update(&msg, Instant::now());
+            }
+            outcome.final_error_m = tool_error(&tracker, &planner, points);
+        }
+    }
+    if let Some(e) = outcome.final_error_m {
+        tracing::info!("final tool position is {:.3e} m from the path's end", e);
+    }
+    Ok(outcome)
+}
+
+fn tool_error(tracker: &JointStateTracker, planner: &Planner, points: &[Vec3]) -> Option<f64> {
+    let q = tracker.current(Instant::now(), f64::INFINITY).ok()?;
+    let p = planner.robot().fk(q).ok()?;
+    Some(nik_kinematics::distance(p, *points.last()?))
+}
+
+/// Follows the joint states until the arm rests at `last` (within 1e-4
+/// rad on every joint) or `limit` passes; the tool's final distance from
+/// the path's last point.
+fn watch_until_reached(
+    js_sub: &ros2_client::Subscription<JointState>,
+    tracker: &mut JointStateTracker,
+    planner: &Planner,
+    last: &[f64],
+    points: &[Vec3],
+    limit: Duration,
+    stop: &AtomicBool,
+) -> Option<f64> {
+    let deadline = Instant::now() + limit;
+    while Instant::now() < deadline && !stop.load(Ordering::SeqCst) {
+        while let Ok(Some((msg, _))) = js_sub.take() {
+            let _ = tracker.update(&msg, Instant::now());
+        }
+        if let Ok(q) = tracker.current(Instant::now(), f64::INFINITY)
+            && q.iter().zip(last).all(|(a, b)| (a - b).abs() < 1e-4)
+        {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    tool_error(tracker, planner, points)
+}

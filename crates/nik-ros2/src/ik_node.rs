@@ -1,0 +1,417 @@
+//! `nik ros2 ik`: targets in, joint trajectories out.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use ros2_client::action_msgs::GoalStatusEnum;
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use ros2_client::{RmwRequestId, ServiceMapping};
+
+use crate::action::{self, FjtClient};
+use crate::core::{JointStateTracker, Planner};
+use crate::error::Ros2Error;
+use crate::msg::{
+    FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, RosType, error_code,
+};
+use crate::node::{NetworkOptions, RosNode, best_effort, reliable, resolve_name};
+
+/// How trajectories reach the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Via {
+    /// `/<controller>/joint_trajectory` (trajectory_msgs/JointTrajectory).
+    Topic,
+    /// `/<controller>/follow_joint_trajectory` (FollowJointTrajectory).
+    Action,
+}
+
+/// The IK node's wiring.
+#[derive(Debug, Clone)]
+pub struct IkNodeConfig {
+    pub node_name: String,
+    pub target_topic: String,
+    pub joint_states_topic: String,
+    pub controller: String,
+    pub via: Via,
+    /// Joint states older than this stop output, s.
+    pub stale_timeout: f64,
+    /// Plan from the home pose until the first joint state arrives.
+    pub assume_home: bool,
+    pub network: NetworkOptions,
+    pub service_mapping: ServiceMapping,
+    /// Stop after this many published trajectories (tests, scripts).
+    pub max_trajectories: Option<u64>,
+}
+
+/// What the node did, printed when it stops.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct IkStats {
+    pub targets: u64,
+    /// Targets replaced by a newer one before they were solved.
+    pub superseded: u64,
+    pub published: u64,
+    pub rejected: u64,
+    /// Published targets the network missed and the exact fallback solved.
+    pub fallbacks: u64,
+    /// Receive-to-publish time of published targets, µs: median, p99, max.
+    pub latency_us: Option<(f64, f64, f64)>,
+}
+
+/// Latencies kept for the summary: a fixed ring, so a long run's memory
+/// stays flat.
+struct LatencyRing {
+    samples: Vec<f32>,
+    next: usize,
+    full: bool,
+}
+
+impl LatencyRing {
+    fn new(capacity: usize) -> LatencyRing {
+        LatencyRing {
+            samples: vec![0.0; capacity],
+            next: 0,
+            full: false,
+        }
+    }
+
+    fn push(&mut self, us: f32) {
+        self.samples[self.next] = us;
+        self.next = (self.next + 1) % self.samples.len();
+        self.full |= self.next == 0;
+    }
+
+    fn summary(&self) -> Option<(f64, f64, f64)> {
+        let n = if self.full {
+            self.samples.len()
+        } else {
+            self.next
+        };
+        if n == 0 {
+            return None;
+        }
+        let mut v: Vec<f32> = self.samples[..n].to_vec();
+        v.sort_by(f32::total_cmp);
+        let at = |q: f64| v[((n - 1) as f64 * q).round() as usize] as f64;
+        Some((at(0.5), at(0.99), v[n - 1] as f64))
+    }
+}
+
+/// Logs at most once a second per kind, counting what it held back.
+#[derive(Default)]
+pub(crate) struct Throttle {
+    last: Option<Instant>,
+    held: u64,
+}
+
+impl Throttle {
+    pub(crate) fn allow(&mut self, now: Instant) -> Option<u64> {
+        match self.last {
+            Some(t) if now.duration_since(t) < Duration::from_secs(1) => {
+                self.held += 1;
+                None
+            }
+            _ => {
+                self.last = Some(now);
+                Some(std::mem::take(&mut self.held))
+            }
+        }
+    }
+}
+
+fn suffix(held: u64) -> String {
+    if held == 0 {
+        String::new()
+    } else {
+        format!(" ({held} more like it in the last second)")
+    }
+}
+
+/// Runs the node until `stop` turns true (or `max_trajectories`).
+pub fn run_ik(
+    mut planner: Planner,
+    config: &IkNodeConfig,
+    stop: &AtomicBool,
+) -> Result<IkStats, Ros2Error> {
+    let robot = planner.robot().clone();
+    let mut ros = RosNode::open(&config.node_name, &config.network)?;
+    let node = &mut ros.node;
+    let dds = |e: ros2_client::CreateError| Ros2Error::Dds(format!("{e:?}"));
+
+    let js_name = resolve_name(&config.joint_states_topic, &config.node_name)?;
+    let js_topic = node
+        .create_topic(&js_name, JointState::type_name(), &best_effort())
+        .map_err(dds)?;
+    let mut js_sub = node
+        .create_subscription::<JointState>(&js_topic, Some(best_effort()))
+        .map_err(dds)?;
+    let target_name = resolve_name(&config.target_topic, &config.node_name)?;
+    let target_topic = node
+        .create_topic(&target_name, PointStamped::type_name(), &reliable())
+        .map_err(dds)?;
+    let mut target_sub = node
+        .create_subscription::<PointStamped>(&target_topic, Some(reliable()))
+        .map_err(dds)?;
+
+    let traj_name = resolve_name(&action::trajectory_topic(&config.controller), "")?;
+    let (publisher, client): (
+        Option<ros2_client::Publisher<JointTrajectory>>,
+        Option<FjtClient>,
+    ) = match config.via {
+        Via::Topic => {
+            let topic = node
+                .create_topic(&traj_name, JointTrajectory::type_name(), &reliable())
+                .map_err(dds)?;
+            (
+                Some(
+                    node.create_publisher(&topic, Some(reliable()))
+                        .map_err(dds)?,
+                ),
+                None,
+            )
+        }
+        Via::Action => (
+            None,
+            Some(action::create_client(
+                node,
+                &config.controller,
+                config.service_mapping,
+            )?),
+        ),
+    };
+
+    let mut poll = Poll::new().map_err(|e| Ros2Error::Dds(format!("poll: {e}")))?;
+    let reg = |e: std::io::Error| Ros2Error::Dds(format!("poll register: {e}"));
+    poll.registry()
+        .register(&mut js_sub, Token(0), Interest::READABLE)
+        .map_err(reg)?;
+    poll.registry()
+        .register(&mut target_sub, Token(1), Interest::READABLE)
+        .map_err(reg)?;
+    let mut events = Events::with_capacity(16);
+
+    tracing::info!(
+        "node /{} on domain {}: targets on {}, joint states on {}, trajectories to {} via {}",
+        config.node_name,
+        ros.domain_id(),
+        topic_label(&target_name),
+        topic_label(&js_name),
+        config.controller,
+        match config.via {
+            Via::Topic => format!("topic {}", topic_label(&traj_name)),
+            Via::Action => format!("action {}", action::action_name(&config.controller)),
+        }
+    );
+
+    let mut tracker = JointStateTracker::new(&robot, config.assume_home);
+    let mut stats = IkStats::default();
+    let mut latencies = LatencyRing::new(1 << 16);
+    let (mut warn_state, mut info_pub) = (Throttle::default(), Throttle::default());
+    // One throttle per kind of rejection, so a flood of one kind never
+    // hides another.
+    let mut warn_target: Vec<(std::mem::Discriminant<crate::error::Rejection>, Throttle)> =
+        Vec::new();
+    // Action goals in flight: (goal request, goal id, result request).
+    let mut goal_requests: Vec<(RmwRequestId, ros2_client::action_msgs::GoalId)> = Vec::new();
+    let mut result_requests: Vec<RmwRequestId> = Vec::new();
+    let mut first_state_logged = false;
+
+    while !stop.load(Ordering::SeqCst) {
+        let wait = if goal_requests.is_empty() && result_requests.is_empty() {
+            Duration::from_millis(50)
+        } else {
+            Duration::from_millis(2)
+        };
+        if let Err(e) = poll.poll(&mut events, Some(wait))
+            && e.kind() != std::io::ErrorKind::Interrupted
+        {
+            return Err(Ros2Error::Dds(format!("poll: {e}")));
+        }
+        let now = Instant::now();
+        while let Ok(Some((msg, _))) = js_sub.take() {
+            match tracker.update(&msg, now) {
+                Ok(()) if !first_state_logged => {
+                    first_state_logged = true;
+                    tracing::info!("first joint state received");
+                }
+                Ok(()) => {}
+                Err(e) => {
+                    if let Some(held) = warn_state.allow(now) {
+                        tracing::warn!("ignoring a joint state: {e}{}", suffix(held));
+                    }
+                }
+            }
+        }
+        // Only the latest target matters: older ones are superseded, so a
+        // flood costs one solve per wake-up, not a growing queue.
+        let mut latest: Option<PointStamped> = None;
+        while let Ok(Some((msg, _))) = target_sub.take() {
+            stats.targets += 1;
+            if latest.replace(msg).is_some() {
+                stats.superseded += 1;
+            }
+        }
+        if let Some(target) = latest {
+            let p = [target.point.x, target.point.y, target.point.z];
+            let planned = planner
+                .check_frame(&target.header.frame_id)
+                .and_then(|()| tracker.current(now, config.stale_timeout))
+                .map(|q| q.to_vec())
+                .and_then(|q| planner.plan(p, &q));
+            match planned {
+                Err(e) => {
+                    stats.rejected += 1;
+                    let kind = std::mem::discriminant(&e);
+                    let slot = match warn_target.iter().position(|(k, _)| *k == kind) {
+                        Some(i) => i,
+                        None => {
+                            warn_target.push((kind, Throttle::default()));
+                            warn_target.len() - 1
+                        }
+                    };
+                    if let Some(held) = warn_target[slot].1.allow(now) {
+                        tracing::warn!("target not sent: {e}{}", suffix(held));
+                    }
+                }
+                Ok((message, by)) => {
+                    if by == crate::core::SolvedBy::Fallback {
+                        stats.fallbacks += 1;
+                    }
+                    let duration = message
+                        .points
+                        .last()
+                        .map_or(0.0, |q| q.time_from_start.as_secs_f64());
+                    let joints = message.points.last().map(|q| q.positions.clone());
+                    let sent = match (&publisher, &client) {
+                        (Some(p), _) => p.publish(message).map_err(|e| format!("{e:?}")),
+                        (_, Some(c)) => {
+                            let goal = FollowJointTrajectoryGoal {
+                                trajectory: message,
+                                ..Default::default()
+                            };
+                            c.send_goal(goal)
+                                .map(|(req, id)| goal_requests.push((req, id)))
+                                .map_err(|e| format!("{e:?}"))
+                        }
+                        _ => unreachable!("one of publisher and client exists"),
+                    };
+                    match sent {
+                        Ok(()) => {
+                            stats.published += 1;
+                            latencies.push(now.elapsed().as_secs_f32() * 1e6);
+                            if let Some(held) = info_pub.allow(now) {
+                                tracing::info!(
+                                    "target ({:.4}, {:.4}, {:.4}) -> joints {:.4?} over {:.2} s{}",
+                                    p[0],
+                                    p[1],
+                                    p[2],
+                                    joints.unwrap_or_default(),
+                                    duration,
+                                    suffix(held)
+                                );
+                            }
+                        }
+                        Err(e) => {
+                            stats.rejected += 1;
+                            tracing::warn!("sending the trajectory failed: {e}");
+                        }
+                    }
+                    if config
+                        .max_trajectories
+                        .is_some_and(|m| stats.published >= m)
+                    {
+                        break;
+                    }
+                }
+            }
+        }
+        if let Some(c) = &client {
+            poll_goals(c, &mut goal_requests, &mut result_requests);
+        }
+    }
+    // Let the last goal's result arrive before leaving (bounded).
+    if let Some(c) = &client {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while (!goal_requests.is_empty() || !result_requests.is_empty())
+            && Instant::now() < deadline
+            && config.max_trajectories.is_some()
+        {
+            poll_goals(c, &mut goal_requests, &mut result_requests);
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    stats.latency_us = latencies.summary();
+    Ok(stats)
+}
+
+fn poll_goals(
+    client: &FjtClient,
+    goal_requests: &mut Vec<(RmwRequestId, ros2_client::action_msgs::GoalId)>,
+    result_requests: &mut Vec<RmwRequestId>,
+) {
+    goal_requests.retain(|&(req, id)| match client.receive_goal_response(req) {
+        Ok(Some(resp)) => {
+            if resp.accepted {
+                match client.request_result(id) {
+                    Ok(r) => result_requests.push(r),
+                    Err(e) => tracing::warn!("cannot request the goal's result: {e:?}"),
+                }
+            } else {
+                tracing::warn!("the controller rejected the goal");
+            }
+            false
+        }
+        Ok(None) => true,
+        Err(e) => {
+            tracing::warn!("goal response: {e:?}");
+            false
+        }
+    });
+    result_requests.retain(|&req| match client.receive_result(req) {
+        Ok(Some((status, result))) => {
+            report_result(status, &result);
+            false
+        }
+        Ok(None) => true,
+        Err(e) => {
+            tracing::warn!("goal result: {e:?}");
+            false
+        }
+    });
+}
+
+/// Logs a goal's end; returns whether it succeeded.
+pub(crate) fn report_result(
+    status: GoalStatusEnum,
+    result: &crate::msg::FollowJointTrajectoryResult,
+) -> bool {
+    let ok = status == GoalStatusEnum::Succeeded && result.error_code == error_code::SUCCESSFUL;
+    let line = format!(
+        "result: {} ({}), goal {:?}{}",
+        error_code::name(result.error_code),
+        result.error_code,
+        status,
+        if result.error_string.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", result.error_string)
+        }
+    );
+    if ok {
+        tracing::info!("{line}");
+    } else {
+        tracing::warn!("{line}");
+    }
+    ok
+}
+
+pub(crate) fn topic_label(name: &ros2_client::Name) -> String {
+    let dds = name.to_dds_name(
+        "",
+        &ros2_client::NodeName::new("/", "n").expect("valid node name"),
+        "",
+    );
+    if dds.starts_with('/') {
+        dds
+    } else {
+        format!("/{dds}")
+    }
+}

@@ -1,0 +1,353 @@
+//! `nik ros2 …`: the ROS 2 node (see the nik-ros2 crate).
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use nik_infer::{NetSolver, Network};
+use nik_kinematics::{Robot, Vec3};
+use nik_ros2::{
+    DrawConfig, IkNodeConfig, MockArmConfig, MotionLimits, NetworkOptions, Planner, PlannerConfig,
+    Via,
+};
+
+use super::eval::paths_for;
+use super::load_robot;
+use super::solvers::load_model;
+use crate::joints::joints_from_user;
+
+#[derive(Debug, Subcommand)]
+pub enum Ros2Command {
+    /// IK node: targets on `~/target` -> trajectories to the controller.
+    Ik(IkArgs),
+    /// Draw a path (the light-painting demo) as one trajectory.
+    Draw(DrawArgs),
+    /// A mock arm: joint_trajectory_controller + joint_state_broadcaster.
+    MockArm(MockArmArgs),
+    /// Publish one target point (geometry_msgs/PointStamped).
+    Target(TargetArgs),
+}
+
+/// How the node joins the network (shared by all ros2 commands).
+#[derive(Debug, Args)]
+pub struct NetArgs {
+    /// DDS domain (default: ROS_DOMAIN_ID, or 0 when unset).
+    #[arg(long, value_name = "ID")]
+    domain_id: Option<String>,
+    /// Only use 127.0.0.1 (discovery and data stay on this machine). The
+    /// default is standard DDS discovery on every interface.
+    #[arg(long)]
+    loopback_only: bool,
+}
+
+impl NetArgs {
+    fn options(&self) -> Result<NetworkOptions> {
+        Ok(NetworkOptions {
+            domain_id: match &self.domain_id {
+                Some(d) => Some(nik_ros2::parse_domain_id(d).map_err(|_| {
+                    anyhow::anyhow!("--domain-id `{d}` is not a domain id (an integer 0-232)")
+                })?),
+                None => None,
+            },
+            loopback_only: self.loopback_only,
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ViaChoice {
+    /// trajectory_msgs/JointTrajectory on /<controller>/joint_trajectory.
+    Topic,
+    /// control_msgs/action/FollowJointTrajectory (result code reported).
+    Action,
+}
+
+impl From<ViaChoice> for Via {
+    fn from(v: ViaChoice) -> Via {
+        match v {
+            ViaChoice::Topic => Via::Topic,
+            ViaChoice::Action => Via::Action,
+        }
+    }
+}
+
+/// Solving and motion settings shared by `ik` and `draw`.
+#[derive(Debug, Args)]
+pub struct MotionArgs {
+    /// The network model (.nikm) that solves the targets.
+    #[arg(long, value_name = "FILE")]
+    model: String,
+    /// Refinement steps after the network (0: network only).
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    refine: usize,
+    /// Largest joint speed, rad/s: longer moves are slowed, never cut.
+    #[arg(long, default_value_t = 0.5, value_name = "RAD_S")]
+    max_joint_velocity: f64,
+    /// Shortest move, s.
+    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    min_duration: f64,
+    /// Targets solved worse than this are unreachable and not sent, m.
+    #[arg(long, default_value_t = 1e-3, value_name = "M")]
+    max_error: f64,
+    /// Only accept targets whose header.frame_id is this frame.
+    #[arg(long, value_name = "FRAME")]
+    frame: Option<String>,
+    /// Plan from the home pose until a joint state arrives.
+    #[arg(long)]
+    assume_home: bool,
+    /// Joint-states topic (sensor_msgs/JointState).
+    #[arg(long, default_value = "/joint_states", value_name = "TOPIC")]
+    joint_states_topic: String,
+    /// The controller's name: trajectories go to /<controller>/joint_trajectory
+    /// or /<controller>/follow_joint_trajectory.
+    #[arg(
+        long,
+        default_value = "joint_trajectory_controller",
+        value_name = "NAME"
+    )]
+    controller: String,
+    /// Send through the topic or the FollowJointTrajectory action.
+    #[arg(long, value_enum, default_value = "topic")]
+    via: ViaChoice,
+    /// Action service mapping: enhanced (Fast DDS, the default RMW) or
+    /// cyclone (rmw_cyclonedds).
+    #[arg(long, default_value = "enhanced", value_name = "MAPPING")]
+    service_mapping: String,
+}
+
+impl MotionArgs {
+    fn planner(&self, robot: &Robot) -> Result<Planner> {
+        let model = load_model(&self.model, Some(robot))?;
+        let solver = NetSolver::from_network(Network::new(&model), robot, self.refine);
+        let config = PlannerConfig {
+            limits: MotionLimits {
+                max_joint_velocity: self.max_joint_velocity,
+                min_duration: self.min_duration,
+            },
+            max_error: self.max_error,
+            frame: self.frame.clone(),
+        };
+        Planner::new(robot, Box::new(solver), config).context("bad motion settings")
+    }
+
+    fn mapping(&self) -> Result<nik_ros2::ServiceMapping> {
+        nik_ros2::action::parse_service_mapping(&self.service_mapping)
+            .map_err(|e| anyhow::anyhow!("--service-mapping: {e}"))
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// Preset name or TOML robot file.
+    robot: String,
+    #[command(flatten)]
+    motion: MotionArgs,
+    /// The node's name.
+    #[arg(long, default_value = "nik_ik", value_name = "NAME")]
+    node_name: String,
+    /// Target topic (geometry_msgs/PointStamped, reliable); `~` is the node.
+    #[arg(long, default_value = "~/target", value_name = "TOPIC")]
+    target_topic: String,
+    /// Joint states older than this stop output, s.
+    #[arg(long, default_value_t = 0.5, value_name = "S")]
+    stale_timeout: f64,
+    /// Exit after publishing this many trajectories.
+    #[arg(long, value_name = "N")]
+    max_trajectories: Option<u64>,
+    #[command(flatten)]
+    net: NetArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct DrawArgs {
+    /// Preset name or TOML robot file.
+    robot: String,
+    #[command(flatten)]
+    motion: MotionArgs,
+    /// circle, ellipse, star (SPEC 4 for the presets) or a CSV path file.
+    #[arg(long, default_value = "star", value_name = "PATH")]
+    path: String,
+    /// Time to draw the path (after the approach), s.
+    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    duration: f64,
+    /// Use every k-th path point (the SPEC paths have 1000).
+    #[arg(long, default_value_t = 5, value_name = "K")]
+    every: usize,
+    /// The node's name.
+    #[arg(long, default_value = "nik_draw", value_name = "NAME")]
+    node_name: String,
+    /// How long to wait for the joint state and the controller, s.
+    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    wait: f64,
+    #[command(flatten)]
+    net: NetArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct MockArmArgs {
+    /// Preset name or TOML robot file.
+    robot: String,
+    /// Joint-state rate, Hz.
+    #[arg(long, default_value_t = 100.0, value_name = "HZ")]
+    rate: f64,
+    /// Starting joints, comma-separated (default: the robot's home).
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,…")]
+    initial: Option<String>,
+    /// Joint values are in degrees.
+    #[arg(long)]
+    deg: bool,
+    /// The controller's name.
+    #[arg(
+        long,
+        default_value = "joint_trajectory_controller",
+        value_name = "NAME"
+    )]
+    controller: String,
+    /// Joint-states topic to publish.
+    #[arg(long, default_value = "/joint_states", value_name = "TOPIC")]
+    joint_states_topic: String,
+    /// The node's name.
+    #[arg(long, default_value = "mock_arm", value_name = "NAME")]
+    node_name: String,
+    /// Action service mapping (enhanced or cyclone).
+    #[arg(long, default_value = "enhanced", value_name = "MAPPING")]
+    service_mapping: String,
+    #[command(flatten)]
+    net: NetArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct TargetArgs {
+    /// Target x, y, z in metres.
+    #[arg(num_args = 3, allow_negative_numbers = true, value_names = ["X", "Y", "Z"])]
+    point: Vec<f64>,
+    /// Topic (`~` is the default IK node, /nik_ik).
+    #[arg(long, default_value = "~/target", value_name = "TOPIC")]
+    topic: String,
+    /// header.frame_id.
+    #[arg(long, default_value = "world", value_name = "FRAME")]
+    frame: String,
+    /// How long to wait for a subscriber, s.
+    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    wait: f64,
+    #[command(flatten)]
+    net: NetArgs,
+}
+
+pub fn run(command: Ros2Command) -> Result<()> {
+    let stop = nik_ros2::stop_flag();
+    match command {
+        Ros2Command::Ik(a) => {
+            let robot = load_robot(&a.robot)?;
+            let planner = a.motion.planner(&robot)?;
+            if !(a.stale_timeout.is_finite() && a.stale_timeout > 0.0) {
+                bail!("--stale-timeout must be a positive number of seconds");
+            }
+            let config = IkNodeConfig {
+                node_name: a.node_name,
+                target_topic: a.target_topic,
+                joint_states_topic: a.motion.joint_states_topic.clone(),
+                controller: a.motion.controller.clone(),
+                via: a.motion.via.into(),
+                stale_timeout: a.stale_timeout,
+                assume_home: a.motion.assume_home,
+                network: a.net.options()?,
+                service_mapping: a.motion.mapping()?,
+                max_trajectories: a.max_trajectories,
+            };
+            let stats = nik_ros2::run_ik(planner, &config, &stop)?;
+            let latency = stats
+                .latency_us
+                .map(|(m, p, x)| {
+                    format!(", receive-to-send µs median {m:.0} p99 {p:.0} max {x:.0}")
+                })
+                .unwrap_or_default();
+            eprintln!(
+                "nik ros2 ik: {} targets, {} superseded, {} rejected, {} trajectories sent ({} by the exact fallback){latency}",
+                stats.targets, stats.superseded, stats.rejected, stats.published, stats.fallbacks
+            );
+            Ok(())
+        }
+        Ros2Command::Draw(a) => {
+            let robot = load_robot(&a.robot)?;
+            let planner = a.motion.planner(&robot)?;
+            if a.every == 0 {
+                bail!("--every must be at least 1");
+            }
+            let mut paths = paths_for(&robot, &a.path)?;
+            if paths.len() != 1 {
+                bail!("--path must name one path (circle, ellipse, star or a CSV file)");
+            }
+            let path = paths.remove(0);
+            let mut points: Vec<Vec3> = path.points.iter().step_by(a.every).copied().collect();
+            if let Some(&last) = path.points.last()
+                && points.last() != Some(&last)
+            {
+                points.push(last);
+            }
+            let config = DrawConfig {
+                node_name: a.node_name,
+                joint_states_topic: a.motion.joint_states_topic.clone(),
+                controller: a.motion.controller.clone(),
+                via: a.motion.via.into(),
+                assume_home: a.motion.assume_home,
+                network: a.net.options()?,
+                service_mapping: a.motion.mapping()?,
+                discovery_timeout: a.wait,
+            };
+            let outcome = nik_ros2::run_draw(planner, &points, a.duration, &config, &stop)
+                .with_context(|| format!("drawing `{}`", path.name))?;
+            if let Some(code) = outcome.result_code {
+                println!("result: {} ({code})", nik_ros2::msg::error_code::name(code));
+            }
+            if let Some(e) = outcome.final_error_m {
+                println!("final tool error: {:.3} mm", e * 1e3);
+            }
+            if !outcome.succeeded {
+                bail!("the drawing of `{}` did not complete", path.name);
+            }
+            Ok(())
+        }
+        Ros2Command::MockArm(a) => {
+            let robot = load_robot(&a.robot)?;
+            let initial = match &a.initial {
+                Some(text) => {
+                    let values: Vec<f64> = text
+                        .split(',')
+                        .map(|s| {
+                            s.trim()
+                                .parse::<f64>()
+                                .with_context(|| format!("--initial: `{s}` is not a number"))
+                        })
+                        .collect::<Result<_>>()?;
+                    Some(joints_from_user(&robot, &values, a.deg, "--initial")?)
+                }
+                None => None,
+            };
+            let config = MockArmConfig {
+                node_name: a.node_name,
+                controller: a.controller,
+                joint_states_topic: a.joint_states_topic,
+                rate_hz: a.rate,
+                initial,
+                network: a.net.options()?,
+                service_mapping: nik_ros2::action::parse_service_mapping(&a.service_mapping)
+                    .map_err(|e| anyhow::anyhow!("--service-mapping: {e}"))?,
+            };
+            let stats = nik_ros2::run_mock_arm(&robot, &config, &stop)?;
+            eprintln!(
+                "nik ros2 mock-arm: {} trajectories, {} goals, {} refused, {} joint states published",
+                stats.trajectories, stats.goals, stats.rejected, stats.joint_states
+            );
+            Ok(())
+        }
+        Ros2Command::Target(a) => {
+            let p = [a.point[0], a.point[1], a.point[2]];
+            if p.iter().any(|v| !v.is_finite()) {
+                // Publishing a non-finite target is allowed (the node must
+                // refuse it), but say so.
+                tracing::warn!("sending a non-finite target {p:?}");
+            }
+            nik_ros2::send_target(p, &a.frame, &a.topic, &a.net.options()?, a.wait)?;
+            Ok(())
+        }
+    }
+}
