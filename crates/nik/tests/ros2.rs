@@ -164,8 +164,9 @@ fn nik_drives_its_mock_arm_to_targets_and_draws_through_the_action() {
     // Targets: FK of joints inside the limits (an independent oracle is
     // the closed form, checked below through the mock arm's report).
     let targets = [[0.1, 0.2, 0.1], [-0.15, 0.25, 0.05], [0.05, 0.3, -0.1]];
+    // Every process on domain 7, through ROS_DOMAIN_ID as with ROS 2.
     let mut script = String::from(
-        "$NIK ros2 mock-arm sim --loopback-only > mock.log 2>&1 &\nM=$!\n\
+        "export ROS_DOMAIN_ID=7\n$NIK ros2 mock-arm sim --loopback-only > mock.log 2>&1 &\nM=$!\n\
          $NIK ros2 ik sim --model \"$MODEL\" --loopback-only --max-joint-velocity 1.5 > ik.log 2>&1 &\nI=$!\n",
     );
     for t in &targets {
@@ -189,6 +190,8 @@ fn nik_drives_its_mock_arm_to_targets_and_draws_through_the_action() {
     assert!(log.contains("result: SUCCESSFUL (0)"), "{log}");
     assert!(log.contains("draw rc=0"), "{log}");
     assert!(log.contains("3 trajectories sent"), "{log}");
+    assert!(log.contains("node /nik_ik on domain 7"), "{log}");
+    assert!(log.contains("mock arm `sim` on domain 7"), "{log}");
 }
 
 #[test]
@@ -204,7 +207,8 @@ fn nothing_is_published_before_a_joint_state_or_for_bad_targets() {
         $NIK ros2 mock-arm sim --loopback-only > mock.log 2>&1 &\nM=$!\nsleep 1.5\n\
         $NIK ros2 target nan 0.2 0.1 --loopback-only || exit 92\n\
         $NIK ros2 target 10 0 0 --loopback-only || exit 93\nsleep 1\n\
-        kill -INT $I $M; wait $I $M\ncat ik.log; echo ===; cat mock.log\n";
+        kill -INT $I $M; wait $I $M\ncat ik.log; echo ===; cat mock.log\n\
+        ROS_DOMAIN_ID=abc $NIK ros2 ik sim --model \"$MODEL\" --loopback-only; echo \"bad domain rc=$?\"\n";
     let (ok, log) = in_netns(script, work.path());
     assert!(ok, "{log}");
     assert!(log.contains("no joint state received yet"), "{log}");
@@ -212,10 +216,15 @@ fn nothing_is_published_before_a_joint_state_or_for_bad_targets() {
     assert!(log.contains("is unreachable"), "{log}");
     assert!(log.contains("3 rejected, 0 trajectories sent"), "{log}");
     assert!(log.contains("mock-arm: 0 trajectories"), "{log}");
+    assert!(
+        log.contains("ROS_DOMAIN_ID=`abc` is not a domain id"),
+        "{log}"
+    );
+    assert!(log.contains("bad domain rc=1"), "{log}");
 }
 
 /// One Cyclone DDS peer scenario (see crates/nik-ros2/tests/peer).
-fn cyclone(scenario: &str) {
+fn cyclone(scenario: &str, extra: &[&str]) {
     let _guard = serial();
     if !netns_ok() && skip_or_fail("`unshare --net` is not permitted here") {
         return;
@@ -239,6 +248,7 @@ fn cyclone(scenario: &str) {
         .arg(model())
         .arg("--workdir")
         .arg(work.path())
+        .args(extra)
         .output()
         .unwrap();
     let text = format!(
@@ -254,30 +264,37 @@ fn cyclone(scenario: &str) {
 
 #[test]
 fn cyclone_peer_checks_every_trajectory_field() {
-    cyclone("fields");
+    cyclone("fields", &[]);
 }
 
 #[test]
 fn cyclone_peer_safety_rules() {
-    cyclone("safety");
+    cyclone("safety", &[]);
 }
 
 #[test]
 fn cyclone_peer_qos_matching() {
-    cyclone("qos");
+    cyclone("qos", &[]);
 }
 
 #[test]
 fn cyclone_peer_mock_arm_loop_reaches_ten_targets() {
-    cyclone("loop");
+    // 2 rad/s keeps the ten moves short; the cap is checked in `safety`.
+    cyclone("loop", &["--loop-vmax", "2.0"]);
 }
 
 #[test]
 fn cyclone_peer_action_succeeds() {
-    cyclone("action");
+    cyclone("action", &[]);
+}
+
+#[test]
+fn cyclone_peer_action_in_cyclone_service_mapping() {
+    cyclone("action-cyclone", &[]);
 }
 
 #[test]
 fn cyclone_peer_flood_keeps_memory_flat_and_latency_bounded() {
-    cyclone("flood");
+    // 30 s: long enough to see the working set level off (a leak would not).
+    cyclone("flood", &["--flood-seconds", "30"]);
 }

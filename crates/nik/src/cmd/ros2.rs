@@ -168,8 +168,8 @@ pub struct DrawArgs {
     /// Time to draw the path (after the approach), s.
     #[arg(long, default_value_t = 10.0, value_name = "S")]
     duration: f64,
-    /// Use every k-th path point (the SPEC paths have 1000).
-    #[arg(long, default_value_t = 5, value_name = "K")]
+    /// Use every k-th path point (the SPEC paths have 400).
+    #[arg(long, default_value_t = 1, value_name = "K")]
     every: usize,
     /// The node's name.
     #[arg(long, default_value = "nik_draw", value_name = "NAME")]
