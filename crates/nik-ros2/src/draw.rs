@@ -12,8 +12,8 @@ use crate::action;
 use crate::core::{JointStateTracker, PathPlan, Planner};
 use crate::error::Ros2Error;
 use crate::ik_node::{Via, report_result};
-use crate::msg::{FollowJointTrajectoryGoal, JointState, JointTrajectory, RosType};
-use crate::node::{NetworkOptions, RosNode, best_effort, reliable, resolve_name};
+use crate::msg::{FollowJointTrajectoryGoal, JointState, JointTrajectory};
+use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
 
 #[derive(Debug, Clone)]
 pub struct DrawConfig {
@@ -49,15 +49,8 @@ pub fn run_draw(
 ) -> Result<DrawOutcome, Ros2Error> {
     let robot = planner.robot().clone();
     let mut ros = RosNode::open(&config.node_name, &config.network)?;
-    let node = &mut ros.node;
-    let dds = |e: ros2_client::CreateError| Ros2Error::Dds(format!("{e:?}"));
-    let js_name = resolve_name(&config.joint_states_topic, &config.node_name)?;
-    let js_topic = node
-        .create_topic(&js_name, JointState::type_name(), &best_effort())
-        .map_err(dds)?;
-    let js_sub = node
-        .create_subscription::<JointState>(&js_topic, Some(best_effort()))
-        .map_err(dds)?;
+    let (js_sub, js_name) =
+        ros.subscribe::<JointState>(&config.joint_states_topic, best_effort())?;
     let limit = Duration::from_secs_f64(config.discovery_timeout);
 
     let mut tracker = JointStateTracker::new(&robot, config.assume_home);
@@ -109,13 +102,11 @@ pub fn run_draw(
     let finish_by = Duration::from_secs_f64(plan.total_seconds + 10.0);
     match config.via {
         Via::Topic => {
-            let traj_name = resolve_name(&action::trajectory_topic(&config.controller), "")?;
-            let topic = node
-                .create_topic(&traj_name, JointTrajectory::type_name(), &reliable())
-                .map_err(dds)?;
-            let publisher = node
-                .create_publisher::<JointTrajectory>(&topic, Some(reliable()))
-                .map_err(dds)?;
+            let (publisher, traj_name) = ros.advertise::<JointTrajectory>(
+                &action::trajectory_topic(&config.controller),
+                reliable(),
+            )?;
+            let node = &ros.node;
             if action::block_on_timeout(publisher.wait_for_subscription(node), limit).is_none() {
                 return Err(Ros2Error::Timeout(format!(
                     "no controller subscribes to {} within {:.1} s",
@@ -144,8 +135,9 @@ pub fn run_draw(
             outcome.succeeded = outcome.final_error_m.is_some_and(|e| e < 1e-3);
         }
         Via::Action => {
-            let client = action::create_client(node, &config.controller, config.service_mapping)?;
-            action::wait_for_server(&client, node, limit)?;
+            let client =
+                action::create_client(&mut ros.node, &config.controller, config.service_mapping)?;
+            action::wait_for_server(&client, &ros.node, limit)?;
             let goal = FollowJointTrajectoryGoal {
                 trajectory: message,
                 ..Default::default()

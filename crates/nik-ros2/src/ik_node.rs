@@ -11,9 +11,9 @@ use crate::action::{self, FjtClient};
 use crate::core::{JointStateTracker, Planner};
 use crate::error::Ros2Error;
 use crate::msg::{
-    FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, RosType, error_code,
+    FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, error_code,
 };
-use crate::node::{NetworkOptions, RosNode, best_effort, reliable, resolve_name};
+use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
 
 /// How trajectories reach the controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,45 +133,20 @@ pub fn run_ik(
 ) -> Result<IkStats, Ros2Error> {
     let robot = planner.robot().clone();
     let mut ros = RosNode::open(&config.node_name, &config.network)?;
-    let node = &mut ros.node;
-    let dds = |e: ros2_client::CreateError| Ros2Error::Dds(format!("{e:?}"));
-
-    let js_name = resolve_name(&config.joint_states_topic, &config.node_name)?;
-    let js_topic = node
-        .create_topic(&js_name, JointState::type_name(), &best_effort())
-        .map_err(dds)?;
-    let mut js_sub = node
-        .create_subscription::<JointState>(&js_topic, Some(best_effort()))
-        .map_err(dds)?;
-    let target_name = resolve_name(&config.target_topic, &config.node_name)?;
-    let target_topic = node
-        .create_topic(&target_name, PointStamped::type_name(), &reliable())
-        .map_err(dds)?;
-    let mut target_sub = node
-        .create_subscription::<PointStamped>(&target_topic, Some(reliable()))
-        .map_err(dds)?;
-
-    let traj_name = resolve_name(&action::trajectory_topic(&config.controller), "")?;
+    let (mut js_sub, js_name) =
+        ros.subscribe::<JointState>(&config.joint_states_topic, best_effort())?;
+    let (mut target_sub, target_name) =
+        ros.subscribe::<PointStamped>(&config.target_topic, reliable())?;
+    let trajectory_topic = action::trajectory_topic(&config.controller);
     let (publisher, client): (
         Option<ros2_client::Publisher<JointTrajectory>>,
         Option<FjtClient>,
     ) = match config.via {
-        Via::Topic => {
-            let topic = node
-                .create_topic(&traj_name, JointTrajectory::type_name(), &reliable())
-                .map_err(dds)?;
-            (
-                Some(
-                    node.create_publisher(&topic, Some(reliable()))
-                        .map_err(dds)?,
-                ),
-                None,
-            )
-        }
+        Via::Topic => (Some(ros.advertise(&trajectory_topic, reliable())?.0), None),
         Via::Action => (
             None,
             Some(action::create_client(
-                node,
+                &mut ros.node,
                 &config.controller,
                 config.service_mapping,
             )?),
@@ -196,7 +171,7 @@ pub fn run_ik(
         topic_label(&js_name),
         config.controller,
         match config.via {
-            Via::Topic => format!("topic {}", topic_label(&traj_name)),
+            Via::Topic => format!("topic {trajectory_topic}"),
             Via::Action => format!("action {}", action::action_name(&config.controller)),
         }
     );

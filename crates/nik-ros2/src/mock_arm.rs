@@ -21,9 +21,9 @@ use crate::error::Ros2Error;
 use crate::ik_node::topic_label;
 use crate::msg::{
     FollowJointTrajectoryFeedback, FollowJointTrajectoryResult, Header, JointState,
-    JointTrajectory, JointTrajectoryPoint, RosType, Time, error_code,
+    JointTrajectory, JointTrajectoryPoint, Time, error_code,
 };
-use crate::node::{NetworkOptions, RosNode, reliable, resolve_name};
+use crate::node::{NetworkOptions, RosNode, reliable};
 use crate::trajectory::{Knot, knots_from_message, sample};
 
 #[derive(Debug, Clone)]
@@ -96,23 +96,10 @@ pub fn run_mock_arm(
     let mut v = vec![0.0; n];
 
     let mut ros = RosNode::open(&config.node_name, &config.network)?;
-    let node = &mut ros.node;
-    let dds = |e: ros2_client::CreateError| Ros2Error::Dds(format!("{e:?}"));
-    let js_name = resolve_name(&config.joint_states_topic, &config.node_name)?;
-    let js_topic = node
-        .create_topic(&js_name, JointState::type_name(), &reliable())
-        .map_err(dds)?;
-    let js_pub = node
-        .create_publisher::<JointState>(&js_topic, Some(reliable()))
-        .map_err(dds)?;
-    let traj_name = resolve_name(&action::trajectory_topic(&config.controller), "")?;
-    let traj_topic = node
-        .create_topic(&traj_name, JointTrajectory::type_name(), &reliable())
-        .map_err(dds)?;
-    let mut traj_sub = node
-        .create_subscription::<JointTrajectory>(&traj_topic, Some(reliable()))
-        .map_err(dds)?;
-    let server = action::create_server(node, &config.controller, config.service_mapping)?;
+    let (js_pub, js_name) = ros.advertise::<JointState>(&config.joint_states_topic, reliable())?;
+    let (mut traj_sub, traj_name) = ros
+        .subscribe::<JointTrajectory>(&action::trajectory_topic(&config.controller), reliable())?;
+    let server = action::create_server(&mut ros.node, &config.controller, config.service_mapping)?;
 
     let mut poll = Poll::new().map_err(|e| Ros2Error::Dds(format!("poll: {e}")))?;
     poll.registry()

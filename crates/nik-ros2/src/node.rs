@@ -10,9 +10,12 @@ use std::time::Duration;
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{Context, Name, Node, NodeName, NodeOptions, QosProfile};
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
+};
 
 use crate::error::Ros2Error;
+use crate::msg::RosType;
 
 /// How the node joins the DDS network.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -69,6 +72,7 @@ pub struct RosNode {
     pub node: Node,
     _context: Context,
     domain_id: u16,
+    name: String,
 }
 
 impl RosNode {
@@ -109,11 +113,49 @@ impl RosNode {
             node,
             _context: context,
             domain_id,
+            name: name.to_string(),
         })
     }
 
     pub fn domain_id(&self) -> u16 {
         self.domain_id
+    }
+
+    /// A subscription to `topic` (as the user wrote it, resolved for
+    /// this node) with `qos`.
+    pub fn subscribe<T: RosType + 'static>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<(Subscription<T>, Name), Ros2Error> {
+        let name = resolve_name(topic, &self.name)?;
+        let t = self
+            .node
+            .create_topic(&name, T::type_name(), &qos)
+            .map_err(|e| Ros2Error::Dds(format!("topic {topic}: {e:?}")))?;
+        let sub = self
+            .node
+            .create_subscription::<T>(&t, Some(qos))
+            .map_err(|e| Ros2Error::Dds(format!("subscribing to {topic}: {e:?}")))?;
+        Ok((sub, name))
+    }
+
+    /// A publisher on `topic` with `qos`.
+    pub fn advertise<T: RosType>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<(Publisher<T>, Name), Ros2Error> {
+        let name = resolve_name(topic, &self.name)?;
+        let t = self
+            .node
+            .create_topic(&name, T::type_name(), &qos)
+            .map_err(|e| Ros2Error::Dds(format!("topic {topic}: {e:?}")))?;
+        let publisher = self
+            .node
+            .create_publisher::<T>(&t, Some(qos))
+            .map_err(|e| Ros2Error::Dds(format!("publishing on {topic}: {e:?}")))?;
+        Ok((publisher, name))
     }
 }
 

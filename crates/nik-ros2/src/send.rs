@@ -7,8 +7,8 @@ use nik_kinematics::Vec3;
 
 use crate::error::Ros2Error;
 use crate::ik_node::topic_label;
-use crate::msg::{Header, Point, PointStamped, RosType, Time};
-use crate::node::{NetworkOptions, RosNode, reliable, resolve_name};
+use crate::msg::{Header, Point, PointStamped, Time};
+use crate::node::{NetworkOptions, RosNode, reliable};
 
 /// Publishes `point` once on `topic` after a subscriber has matched
 /// (waiting up to `timeout` s), then lingers briefly so a reliable
@@ -21,17 +21,14 @@ pub fn send_target(
     timeout: f64,
 ) -> Result<(), Ros2Error> {
     let mut ros = RosNode::open("nik_target", network)?;
-    let node = &mut ros.node;
-    let dds = |e: ros2_client::CreateError| Ros2Error::Dds(format!("{e:?}"));
     // `~/` names refer to the IK node's default name, which is where a
     // user sends targets.
-    let name = resolve_name(topic, "nik_ik")?;
-    let t = node
-        .create_topic(&name, PointStamped::type_name(), &reliable())
-        .map_err(dds)?;
-    let publisher = node
-        .create_publisher::<PointStamped>(&t, Some(reliable()))
-        .map_err(dds)?;
+    let topic = match topic.strip_prefix("~/") {
+        Some(rest) => format!("/nik_ik/{rest}"),
+        None => topic.to_string(),
+    };
+    let (publisher, name) = ros.advertise::<PointStamped>(&topic, reliable())?;
+    let node = &ros.node;
     // Matched on the writer's side (the node's match events), then a
     // moment for the reader's side: volatile data sent before both ends
     // know each other is lost.
