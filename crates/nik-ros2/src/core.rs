@@ -13,6 +13,13 @@ use crate::trajectory::{self, MotionLimits};
 /// Restarts of the exact fallback solver before a target counts as
 /// unreachable.
 pub const FALLBACK_RESTARTS: usize = 64;
+/// Longest step of the primary solver along a line to a far target, as a
+/// fraction of the arm's reach (`Σ|a|+|d|` plus the tool offset): about
+/// 0.05 rad of joint motion per step, well inside the ±0.1 rad moves the
+/// network is trained on (SPEC 2).
+pub const STEP_FRACTION: f64 = 0.02;
+/// More steps than this (a target many reaches away) is not worth trying.
+pub const MAX_STEPS: usize = 500;
 
 /// Where the arm's current joints come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,12 +140,18 @@ pub struct Planner {
     config: PlannerConfig,
     answer: Vec<f64>,
     start: Vec<f64>,
+    stepping: Vec<f64>,
+    reach: f64,
 }
 
-/// Which solver produced an answer.
+/// Which stage produced an answer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolvedBy {
+    /// The primary solver from the current joints.
     Primary,
+    /// The primary solver stepping along a line to the target.
+    Stepped,
+    /// Damped least squares with restarts.
     Fallback,
 }
 
@@ -163,6 +176,8 @@ impl Planner {
             config,
             answer: vec![0.0; robot.dof()],
             start: vec![0.0; robot.dof()],
+            stepping: vec![0.0; robot.dof()],
+            reach: reach(robot),
         })
     }
 
@@ -175,6 +190,13 @@ impl Planner {
     }
 
     /// Joints that reach `target` from `current`, inside the limits.
+    ///
+    /// In order: the primary solver straight from `current`; the primary
+    /// stepping along the straight line from the tool's present position
+    /// to the target, each step from the previous answer (how the network
+    /// is trained and how it tracks paths: small moves from known joints);
+    /// damped least squares with restarts. The first answer within
+    /// `max_error` wins; none means unreachable.
     pub fn solve(
         &mut self,
         target: Vec3,
@@ -186,29 +208,20 @@ impl Planner {
         }
         self.start.copy_from_slice(current);
         self.robot.clamp(&mut self.start);
-        // A primary that fails (a closed form finds no branch inside the
-        // limits, say) leaves the decision to the fallback.
-        let residual = match self
-            .primary
-            .solve_into(target, &self.start, &mut self.answer)
-        {
-            Ok(info) => info.residual,
-            Err(_) => f64::INFINITY,
-        };
         let allowed = self.config.max_error;
-        if residual <= allowed && self.robot.within_limits(&self.answer, 0.0) {
+        if self.primary_from_start(target) <= allowed {
             return Ok((&self.answer, SolvedBy::Primary));
+        }
+        if self.primary_stepping(target) <= allowed {
+            return Ok((&self.answer, SolvedBy::Stepped));
         }
         let info = self
             .fallback
             .solve_with_restarts(target, &self.start, FALLBACK_RESTARTS, &mut self.answer)
             .map_err(|e| Rejection::Solver(e.to_string()))?;
         self.robot.clamp(&mut self.answer);
-        let residual = self
-            .robot
-            .fk(&self.answer)
-            .map(|p| nik_kinematics::distance(p, target))
-            .unwrap_or(info.residual);
+        let _ = info;
+        let residual = self.miss(target);
         if residual <= allowed {
             Ok((&self.answer, SolvedBy::Fallback))
         } else {
@@ -220,6 +233,66 @@ impl Planner {
                 allowed,
             })
         }
+    }
+
+    /// How far FK of the current answer is from `target` (infinite for a
+    /// non-finite answer or one outside the limits): measured here, not
+    /// taken from the solver's report.
+    fn miss(&self, target: Vec3) -> f64 {
+        if !self.robot.within_limits(&self.answer, 0.0) {
+            return f64::INFINITY;
+        }
+        match self.robot.fk(&self.answer) {
+            Ok(p) if p.iter().all(|v| v.is_finite()) => nik_kinematics::distance(p, target),
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The primary solver once, from the (clamped) current joints. A
+    /// primary that fails (a closed form with no branch inside the
+    /// limits, say) leaves the decision to the next stage.
+    fn primary_from_start(&mut self, target: Vec3) -> f64 {
+        match self
+            .primary
+            .solve_into(target, &self.start, &mut self.answer)
+        {
+            Ok(_) => self.miss(target),
+            Err(_) => f64::INFINITY,
+        }
+    }
+
+    /// The primary along the line from FK(start) to `target` in steps of
+    /// at most [`STEP_FRACTION`] of the arm's reach; the miss at the end.
+    fn primary_stepping(&mut self, target: Vec3) -> f64 {
+        let Ok(from) = self.robot.fk(&self.start) else {
+            return f64::INFINITY;
+        };
+        let length = nik_kinematics::distance(from, target);
+        let steps = (length / (STEP_FRACTION * self.reach)).ceil().max(1.0);
+        if steps > MAX_STEPS as f64 {
+            return f64::INFINITY;
+        }
+        let steps = steps as usize;
+        self.stepping.copy_from_slice(&self.start);
+        for k in 1..=steps {
+            let t = k as f64 / steps as f64;
+            let p = [
+                from[0] + (target[0] - from[0]) * t,
+                from[1] + (target[1] - from[1]) * t,
+                from[2] + (target[2] - from[2]) * t,
+            ];
+            if self
+                .primary
+                .solve_into(p, &self.stepping, &mut self.answer)
+                .is_err()
+                || self.answer.iter().any(|v| !v.is_finite())
+            {
+                return f64::INFINITY;
+            }
+            self.robot.clamp(&mut self.answer);
+            self.stepping.copy_from_slice(&self.answer);
+        }
+        self.miss(target)
     }
 
     /// Checks the target's frame against the configured one.
@@ -313,6 +386,18 @@ impl Planner {
             },
         ))
     }
+}
+
+/// The arm's summed reach, m: `Σ|a_i| + |d_i|` plus the tool offset.
+fn reach(robot: &Robot) -> f64 {
+    let t = robot.tool();
+    let r: f64 = robot
+        .joints()
+        .iter()
+        .map(|j| j.a.abs() + j.d.abs())
+        .sum::<f64>()
+        + (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    if r > 0.0 { r } else { 1.0 }
 }
 
 /// What `plan_path` planned.
@@ -468,6 +553,52 @@ mod tests {
         let (q, by) = planner.solve(target, robot.home()).unwrap();
         assert_eq!(by, SolvedBy::Fallback);
         assert!(nik_kinematics::distance(robot.fk(q).unwrap(), target) < 1e-6);
+    }
+
+    /// A stand-in for the network: exact for small moves (within 2 cm of
+    /// the tool's present position), useless beyond.
+    struct LocalOnly(Robot, ClosedForm);
+    impl Solver for LocalOnly {
+        fn name(&self) -> &str {
+            "local"
+        }
+        fn dof(&self) -> usize {
+            self.0.dof()
+        }
+        fn solve_into(
+            &mut self,
+            target: Vec3,
+            current: &[f64],
+            out: &mut [f64],
+        ) -> Result<nik_kinematics::SolveInfo, nik_kinematics::IkError> {
+            let here = self.0.fk(current)?;
+            if nik_kinematics::distance(here, target) < 0.02 {
+                self.1.solve_into(target, current, out)
+            } else {
+                out.copy_from_slice(current);
+                Ok(nik_kinematics::SolveInfo {
+                    residual: nik_kinematics::distance(here, target),
+                    iterations: 0,
+                    converged: true,
+                })
+            }
+        }
+    }
+
+    #[test]
+    fn far_targets_are_reached_by_stepping_the_primary() {
+        let robot = sim();
+        let local = LocalOnly(robot.clone(), ClosedForm::new(&robot).unwrap());
+        let mut planner = Planner::new(&robot, Box::new(local), PlannerConfig::default()).unwrap();
+        let target = robot.fk(&[0.4, 1.1, 1.2]).unwrap();
+        let from = robot.home().to_vec();
+        assert!(nik_kinematics::distance(robot.fk(&from).unwrap(), target) > 0.1);
+        let (q, by) = planner.solve(target, &from).unwrap();
+        assert_eq!(by, SolvedBy::Stepped);
+        assert!(nik_kinematics::distance(robot.fk(q).unwrap(), target) < 1e-9);
+        // Close targets need no steps.
+        let near = robot.fk(&[0.01, 1.58, 1.56]).unwrap();
+        assert_eq!(planner.solve(near, &from).unwrap().1, SolvedBy::Primary);
     }
 
     #[test]

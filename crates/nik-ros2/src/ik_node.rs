@@ -50,6 +50,8 @@ pub struct IkStats {
     pub superseded: u64,
     pub published: u64,
     pub rejected: u64,
+    /// Published targets the network reached by stepping along a line.
+    pub stepped: u64,
     /// Published targets the network missed and the exact fallback solved.
     pub fallbacks: u64,
     /// Receive-to-publish time of published targets, µs: median, p99, max.
@@ -247,8 +249,10 @@ pub fn run_ik(
                     }
                 }
                 Ok((message, by)) => {
-                    if by == crate::core::SolvedBy::Fallback {
-                        stats.fallbacks += 1;
+                    match by {
+                        crate::core::SolvedBy::Primary => {}
+                        crate::core::SolvedBy::Stepped => stats.stepped += 1,
+                        crate::core::SolvedBy::Fallback => stats.fallbacks += 1,
                     }
                     let duration = message
                         .points

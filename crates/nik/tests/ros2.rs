@@ -298,3 +298,69 @@ fn cyclone_peer_flood_keeps_memory_flat_and_latency_bounded() {
     // 30 s: long enough to see the working set level off (a leak would not).
     cyclone("flood", &["--flood-seconds", "30"]);
 }
+
+#[test]
+fn bad_settings_are_clear_errors_before_joining_dds() {
+    let _guard = serial();
+    if !netns_ok() && skip_or_fail("`unshare --net` is not permitted here") {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    // Each must fail at once with a message naming the value; none may
+    // reach DDS (they would hang waiting for peers otherwise).
+    let cases = [
+        (
+            "$NIK ros2 ik sim --model missing.nikm --loopback-only",
+            "missing.nikm",
+        ),
+        (
+            "$NIK ros2 ik sim --model \"$MODEL\" --max-joint-velocity -1 --loopback-only",
+            "max joint velocity",
+        ),
+        (
+            "$NIK ros2 ik sim --model \"$MODEL\" --domain-id 999 --loopback-only",
+            "--domain-id `999`",
+        ),
+        (
+            "$NIK ros2 ik sim --model \"$MODEL\" --stale-timeout 0 --loopback-only",
+            "--stale-timeout",
+        ),
+        (
+            "$NIK ros2 ik sim --model \"$MODEL\" --service-mapping zenoh --loopback-only",
+            "unknown service mapping `zenoh`",
+        ),
+        (
+            "$NIK ros2 ik robots/four-link.toml --model \"$MODEL\" --loopback-only",
+            "4",
+        ),
+        (
+            "$NIK ros2 draw sim --model \"$MODEL\" --path nowhere.csv --loopback-only",
+            "nowhere.csv",
+        ),
+        (
+            "$NIK ros2 draw sim --model \"$MODEL\" --duration -2 --loopback-only",
+            "--duration",
+        ),
+        (
+            "$NIK ros2 mock-arm sim --initial 0,0 --loopback-only",
+            "--initial",
+        ),
+        (
+            "$NIK ros2 mock-arm sim --initial 5,5,5 --loopback-only",
+            "outside its limits",
+        ),
+        ("$NIK ros2 mock-arm sim --rate 0 --loopback-only", "--rate"),
+    ];
+    let mut script = String::new();
+    for (i, (cmd, _)) in cases.iter().enumerate() {
+        script += &format!(
+            "timeout 20 {cmd} > case{i}.txt 2>&1; echo \"case {i} rc=$?\"; cat case{i}.txt\n"
+        );
+    }
+    let (_, log) = in_netns(&script, work.path());
+    for (i, (cmd, needle)) in cases.iter().enumerate() {
+        assert!(log.contains(&format!("case {i} rc=1")), "{cmd}\n{log}");
+        assert!(log.contains(needle), "{cmd}: no `{needle}`\n{log}");
+    }
+    assert!(!log.contains("panicked"), "{log}");
+}

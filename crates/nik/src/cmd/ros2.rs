@@ -79,13 +79,28 @@ pub struct MotionArgs {
     #[arg(long, default_value_t = 3, value_name = "N")]
     refine: usize,
     /// Largest joint speed, rad/s: longer moves are slowed, never cut.
-    #[arg(long, default_value_t = 0.5, value_name = "RAD_S")]
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        value_name = "RAD_S",
+        allow_negative_numbers = true
+    )]
     max_joint_velocity: f64,
     /// Shortest move, s.
-    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 0.1,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     min_duration: f64,
     /// Targets solved worse than this are unreachable and not sent, m.
-    #[arg(long, default_value_t = 1e-3, value_name = "M")]
+    #[arg(
+        long,
+        default_value_t = 1e-3,
+        value_name = "M",
+        allow_negative_numbers = true
+    )]
     max_error: f64,
     /// Only accept targets whose header.frame_id is this frame.
     #[arg(long, value_name = "FRAME")]
@@ -147,7 +162,12 @@ pub struct IkArgs {
     #[arg(long, default_value = "~/target", value_name = "TOPIC")]
     target_topic: String,
     /// Joint states older than this stop output, s.
-    #[arg(long, default_value_t = 0.5, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     stale_timeout: f64,
     /// Exit after publishing this many trajectories.
     #[arg(long, value_name = "N")]
@@ -166,7 +186,12 @@ pub struct DrawArgs {
     #[arg(long, default_value = "star", value_name = "PATH")]
     path: String,
     /// Time to draw the path (after the approach), s.
-    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 10.0,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     duration: f64,
     /// Use every k-th path point (the SPEC paths have 400).
     #[arg(long, default_value_t = 1, value_name = "K")]
@@ -175,7 +200,12 @@ pub struct DrawArgs {
     #[arg(long, default_value = "nik_draw", value_name = "NAME")]
     node_name: String,
     /// How long to wait for the joint state and the controller, s.
-    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 10.0,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     wait: f64,
     #[command(flatten)]
     net: NetArgs,
@@ -186,7 +216,12 @@ pub struct MockArmArgs {
     /// Preset name or TOML robot file.
     robot: String,
     /// Joint-state rate, Hz.
-    #[arg(long, default_value_t = 100.0, value_name = "HZ")]
+    #[arg(
+        long,
+        default_value_t = 100.0,
+        value_name = "HZ",
+        allow_negative_numbers = true
+    )]
     rate: f64,
     /// Starting joints, comma-separated (default: the robot's home).
     #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,…")]
@@ -226,7 +261,12 @@ pub struct TargetArgs {
     #[arg(long, default_value = "world", value_name = "FRAME")]
     frame: String,
     /// How long to wait for a subscriber, s.
-    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 10.0,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     wait: f64,
     #[command(flatten)]
     net: NetArgs,
@@ -261,8 +301,13 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 })
                 .unwrap_or_default();
             eprintln!(
-                "nik ros2 ik: {} targets, {} superseded, {} rejected, {} trajectories sent ({} by the exact fallback){latency}",
-                stats.targets, stats.superseded, stats.rejected, stats.published, stats.fallbacks
+                "nik ros2 ik: {} targets, {} superseded, {} rejected, {} trajectories sent ({} by the network in steps, {} by the exact fallback){latency}",
+                stats.targets,
+                stats.superseded,
+                stats.rejected,
+                stats.published,
+                stats.stepped,
+                stats.fallbacks
             );
             Ok(())
         }
@@ -271,6 +316,12 @@ pub fn run(command: Ros2Command) -> Result<()> {
             let planner = a.motion.planner(&robot)?;
             if a.every == 0 {
                 bail!("--every must be at least 1");
+            }
+            if !(a.duration.is_finite() && a.duration > 0.0) {
+                bail!(
+                    "--duration must be a positive number of seconds, got {}",
+                    a.duration
+                );
             }
             let mut paths = paths_for(&robot, &a.path)?;
             if paths.len() != 1 {
