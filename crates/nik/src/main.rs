@@ -3,7 +3,10 @@
 //!
 //! This crate only parses arguments, wires the library crates together and
 //! reports: kinematics in `nik-kinematics`, datasets in `nik-data`, pictures
-//! in `nik-plot`. No kinematics, learning or file-format logic lives here.
+//! in `nik-plot`, training in `nik-train`, inference in `nik-infer`,
+//! evaluation in `nik-eval`, the grid search in `nik-search`, the ROS 2 node
+//! in `nik-ros2`. No kinematics, learning, file-format or DDS logic lives
+//! here.
 
 mod cmd;
 mod files;
