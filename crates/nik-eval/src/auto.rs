@@ -57,17 +57,6 @@ pub fn matches_preset(robot: &Robot) -> bool {
         && robot.tool().iter().zip(p.tool()).all(|(&a, b)| close(a, b))
 }
 
-/// The arm's summed reach: `sum |a_i| + |d_i|` plus the tool offset, m.
-pub fn summed_reach(robot: &Robot) -> f64 {
-    let t = robot.tool();
-    robot
-        .joints()
-        .iter()
-        .map(|j| j.a.abs() + j.d.abs())
-        .sum::<f64>()
-        + (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
-}
-
 /// `shape` derived for an arbitrary robot. The rule:
 ///
 /// - centre: the tool point at the home pose, `FK(home)`;
@@ -77,7 +66,7 @@ pub fn summed_reach(robot: &Robot) -> f64 {
 ///   (e1, e2), then (e1, e3), then (e2, e3); u is the first vector of the
 ///   pair (the ellipse's major axis, the star's 0° direction), each vector's
 ///   largest component made positive;
-/// - size: [`AUTO_SIZE_FRACTION`] of [`summed_reach`] (circle radius,
+/// - size: [`AUTO_SIZE_FRACTION`] of [`Robot::summed_reach`] (circle radius,
 ///   ellipse semi-axes that and half of it, star outer radius, inner
 ///   0.382 × outer), times each factor of [`AUTO_SHRINK`] in turn;
 /// - [`SPEC_POINTS`] points, closed, sampled as in SPEC 4.
@@ -94,7 +83,7 @@ pub fn auto_path(robot: &Robot, shape: Shape) -> Result<Path, EvalError> {
         shape: shape.name().to_string(),
         reason,
     };
-    let reach = summed_reach(robot);
+    let reach = robot.summed_reach();
     if reach <= 0.0 || !reach.is_finite() {
         return Err(fail("the arm has no link lengths".into()));
     }

@@ -19,7 +19,7 @@ mod track;
 
 pub use auto::{
     AUTO_MAX_STEP, AUTO_SHRINK, AUTO_SIZE_FRACTION, AUTO_TOLERANCE, auto_path, check_reachable,
-    matches_preset, path_for, summed_reach,
+    matches_preset, path_for,
 };
 pub use error::EvalError;
 pub use metrics::{Metrics, format_value, metrics, table, write_metrics_json};

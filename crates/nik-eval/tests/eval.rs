@@ -665,7 +665,7 @@ fn unfamiliar_arms_get_reachable_automatic_paths() {
     for text in [YPP, FOUR] {
         let robot = Robot::from_toml_str(text, "test.toml").unwrap();
         assert!(!matches_preset(&robot));
-        let reach = nik_eval::summed_reach(&robot);
+        let reach = robot.summed_reach();
         let centre = robot.fk(robot.home()).unwrap();
         for shape in Shape::ALL {
             let path = path_for(&robot, shape).unwrap();

@@ -292,6 +292,18 @@ impl Robot {
     pub fn home(&self) -> &[f64] {
         &self.home
     }
+    /// The arm's summed reach, m: `Σ|a_i| + |d_i|` plus the tool offset
+    /// (a bound on how far the tool gets from the base, and a length
+    /// scale for paths and steps).
+    pub fn summed_reach(&self) -> f64 {
+        let t = self.tool();
+        self.joints()
+            .iter()
+            .map(|j| j.a.abs() + j.d.abs())
+            .sum::<f64>()
+            + (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
+    }
+
     pub fn base_rotation(&self) -> &[[f64; 3]; 3] {
         &self.base_rotation
     }

@@ -177,7 +177,7 @@ impl Planner {
             answer: vec![0.0; robot.dof()],
             start: vec![0.0; robot.dof()],
             stepping: vec![0.0; robot.dof()],
-            reach: reach(robot),
+            reach: robot.summed_reach(),
         })
     }
 
@@ -215,12 +215,10 @@ impl Planner {
         if self.primary_stepping(target) <= allowed {
             return Ok((&self.answer, SolvedBy::Stepped));
         }
-        let info = self
-            .fallback
+        self.fallback
             .solve_with_restarts(target, &self.start, FALLBACK_RESTARTS, &mut self.answer)
             .map_err(|e| Rejection::Solver(e.to_string()))?;
         self.robot.clamp(&mut self.answer);
-        let _ = info;
         let residual = self.miss(target);
         if residual <= allowed {
             Ok((&self.answer, SolvedBy::Fallback))
@@ -386,18 +384,6 @@ impl Planner {
             },
         ))
     }
-}
-
-/// The arm's summed reach, m: `Σ|a_i| + |d_i|` plus the tool offset.
-fn reach(robot: &Robot) -> f64 {
-    let t = robot.tool();
-    let r: f64 = robot
-        .joints()
-        .iter()
-        .map(|j| j.a.abs() + j.d.abs())
-        .sum::<f64>()
-        + (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-    if r > 0.0 { r } else { 1.0 }
 }
 
 /// What `plan_path` planned.

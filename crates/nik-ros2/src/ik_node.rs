@@ -231,8 +231,7 @@ pub fn run_ik(
             let planned = planner
                 .check_frame(&target.header.frame_id)
                 .and_then(|()| tracker.current(now, config.stale_timeout))
-                .map(|q| q.to_vec())
-                .and_then(|q| planner.plan(p, &q));
+                .and_then(|q| planner.plan(p, q));
             match planned {
                 Err(e) => {
                     stats.rejected += 1;

@@ -206,8 +206,7 @@ pub fn run_mock_arm(
             // One goal runs at a time, so a cancel request cancels it.
             let response = match motion.as_ref().and_then(|m| m.goal) {
                 Some((id, stamp)) => {
-                    let m = motion.take().expect("motion with a goal");
-                    drop(m);
+                    motion = None;
                     finish(
                         &mut finished,
                         id,

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::{DomainParticipantBuilder, Topic};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
     Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
@@ -121,18 +121,24 @@ impl RosNode {
         self.domain_id
     }
 
-    /// A subscription to `topic` (as the user wrote it, resolved for
-    /// this node) with `qos`.
+    /// `topic` (as the user wrote it, resolved for this node) with the
+    /// DDS type name of `T`.
+    fn topic<T: RosType>(&self, topic: &str, qos: &QosProfile) -> Result<(Topic, Name), Ros2Error> {
+        let name = resolve_name(topic, &self.name)?;
+        let t = self
+            .node
+            .create_topic(&name, T::type_name(), qos)
+            .map_err(|e| Ros2Error::Dds(format!("topic {topic}: {e:?}")))?;
+        Ok((t, name))
+    }
+
+    /// A subscription to `topic` with `qos`.
     pub fn subscribe<T: RosType + 'static>(
         &mut self,
         topic: &str,
         qos: QosProfile,
     ) -> Result<(Subscription<T>, Name), Ros2Error> {
-        let name = resolve_name(topic, &self.name)?;
-        let t = self
-            .node
-            .create_topic(&name, T::type_name(), &qos)
-            .map_err(|e| Ros2Error::Dds(format!("topic {topic}: {e:?}")))?;
+        let (t, name) = self.topic::<T>(topic, &qos)?;
         let sub = self
             .node
             .create_subscription::<T>(&t, Some(qos))
@@ -146,11 +152,7 @@ impl RosNode {
         topic: &str,
         qos: QosProfile,
     ) -> Result<(Publisher<T>, Name), Ros2Error> {
-        let name = resolve_name(topic, &self.name)?;
-        let t = self
-            .node
-            .create_topic(&name, T::type_name(), &qos)
-            .map_err(|e| Ros2Error::Dds(format!("topic {topic}: {e:?}")))?;
+        let (t, name) = self.topic::<T>(topic, &qos)?;
         let publisher = self
             .node
             .create_publisher::<T>(&t, Some(qos))

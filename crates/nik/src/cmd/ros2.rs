@@ -108,6 +108,16 @@ pub struct MotionArgs {
     /// Plan from the home pose until a joint state arrives.
     #[arg(long)]
     assume_home: bool,
+    /// Send through the topic or the FollowJointTrajectory action.
+    #[arg(long, value_enum, default_value = "topic")]
+    via: ViaChoice,
+    #[command(flatten)]
+    controller: ControllerArgs,
+}
+
+/// The controller and its topics (shared by `ik`, `draw` and `mock-arm`).
+#[derive(Debug, Args)]
+pub struct ControllerArgs {
     /// Joint-states topic (sensor_msgs/JointState).
     #[arg(long, default_value = "/joint_states", value_name = "TOPIC")]
     joint_states_topic: String,
@@ -119,13 +129,17 @@ pub struct MotionArgs {
         value_name = "NAME"
     )]
     controller: String,
-    /// Send through the topic or the FollowJointTrajectory action.
-    #[arg(long, value_enum, default_value = "topic")]
-    via: ViaChoice,
     /// Action service mapping: enhanced (Fast DDS, the default RMW) or
     /// cyclone (rmw_cyclonedds).
     #[arg(long, default_value = "enhanced", value_name = "MAPPING")]
     service_mapping: String,
+}
+
+impl ControllerArgs {
+    fn mapping(&self) -> Result<nik_ros2::ServiceMapping> {
+        nik_ros2::action::parse_service_mapping(&self.service_mapping)
+            .map_err(|e| anyhow::anyhow!("--service-mapping: {e}"))
+    }
 }
 
 impl MotionArgs {
@@ -141,11 +155,6 @@ impl MotionArgs {
             frame: self.frame.clone(),
         };
         Planner::new(robot, Box::new(solver), config).context("bad motion settings")
-    }
-
-    fn mapping(&self) -> Result<nik_ros2::ServiceMapping> {
-        nik_ros2::action::parse_service_mapping(&self.service_mapping)
-            .map_err(|e| anyhow::anyhow!("--service-mapping: {e}"))
     }
 }
 
@@ -229,22 +238,11 @@ pub struct MockArmArgs {
     /// Joint values are in degrees.
     #[arg(long)]
     deg: bool,
-    /// The controller's name.
-    #[arg(
-        long,
-        default_value = "joint_trajectory_controller",
-        value_name = "NAME"
-    )]
-    controller: String,
-    /// Joint-states topic to publish.
-    #[arg(long, default_value = "/joint_states", value_name = "TOPIC")]
-    joint_states_topic: String,
+    #[command(flatten)]
+    controller: ControllerArgs,
     /// The node's name.
     #[arg(long, default_value = "mock_arm", value_name = "NAME")]
     node_name: String,
-    /// Action service mapping (enhanced or cyclone).
-    #[arg(long, default_value = "enhanced", value_name = "MAPPING")]
-    service_mapping: String,
     #[command(flatten)]
     net: NetArgs,
 }
@@ -284,13 +282,13 @@ pub fn run(command: Ros2Command) -> Result<()> {
             let config = IkNodeConfig {
                 node_name: a.node_name,
                 target_topic: a.target_topic,
-                joint_states_topic: a.motion.joint_states_topic.clone(),
-                controller: a.motion.controller.clone(),
+                joint_states_topic: a.motion.controller.joint_states_topic.clone(),
+                controller: a.motion.controller.controller.clone(),
                 via: a.motion.via.into(),
                 stale_timeout: a.stale_timeout,
                 assume_home: a.motion.assume_home,
                 network: a.net.options()?,
-                service_mapping: a.motion.mapping()?,
+                service_mapping: a.motion.controller.mapping()?,
                 max_trajectories: a.max_trajectories,
             };
             let stats = nik_ros2::run_ik(planner, &config, &stop)?;
@@ -336,12 +334,12 @@ pub fn run(command: Ros2Command) -> Result<()> {
             }
             let config = DrawConfig {
                 node_name: a.node_name,
-                joint_states_topic: a.motion.joint_states_topic.clone(),
-                controller: a.motion.controller.clone(),
+                joint_states_topic: a.motion.controller.joint_states_topic.clone(),
+                controller: a.motion.controller.controller.clone(),
                 via: a.motion.via.into(),
                 assume_home: a.motion.assume_home,
                 network: a.net.options()?,
-                service_mapping: a.motion.mapping()?,
+                service_mapping: a.motion.controller.mapping()?,
                 discovery_timeout: a.wait,
             };
             let outcome = nik_ros2::run_draw(planner, &points, a.duration, &config, &stop)
@@ -375,13 +373,12 @@ pub fn run(command: Ros2Command) -> Result<()> {
             };
             let config = MockArmConfig {
                 node_name: a.node_name,
-                controller: a.controller,
-                joint_states_topic: a.joint_states_topic,
+                controller: a.controller.controller.clone(),
+                joint_states_topic: a.controller.joint_states_topic.clone(),
                 rate_hz: a.rate,
                 initial,
                 network: a.net.options()?,
-                service_mapping: nik_ros2::action::parse_service_mapping(&a.service_mapping)
-                    .map_err(|e| anyhow::anyhow!("--service-mapping: {e}"))?,
+                service_mapping: a.controller.mapping()?,
             };
             let stats = nik_ros2::run_mock_arm(&robot, &config, &stop)?;
             eprintln!(
