@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Real Slurm test of `nik search` on one machine, for CI (root, Debian 12).
 #
-# Installs munge + Slurm if missing, starts munged, slurmctld and slurmd on
-# 127.0.0.1 with a private one-node configuration (everything under $WORK,
-# nothing in /etc/slurm), runs the same search once on this machine and
-# once as a Slurm job array of $SHARDS shards, merges the shard tables and
-# compares them with the single run in every column but train_seconds.
-# Prints PASS or FAIL; the daemons it started are always stopped.
+# Installs munge + Slurm if missing (in the machine's namespace: apt-get
+# needs the network), then runs everything else inside a network namespace
+# of its own (`unshare --net`, only `lo`; a PID namespace too, so nothing it
+# started can outlive it): a private munged (key, socket and logs under
+# $WORK), slurmctld and slurmd bound to 127.0.0.1 with a private one-node
+# configuration (nothing in /etc/slurm or /etc/munge), the same search once
+# on this machine and once as a Slurm job array of $SHARDS shards, the
+# merge of the shard tables and its comparison with the single run in every
+# column but train_seconds. Prints PASS or FAIL; the daemons it started are
+# always stopped.
 #
 # Environment:
 #   NIK_SEARCH_CMD   the search command (default: target/release/nik search);
@@ -43,25 +47,62 @@ read -r -a ARGS <<<"$NIK_SEARCH_ARGS"
 if [[ "${CMD[0]}" == */* ]]; then CMD[0]=$(realpath "${CMD[0]}"); fi
 command -v "${CMD[0]}" >/dev/null || fail "${CMD[0]}: not found (build it first)"
 
-# --- packages --------------------------------------------------------------
-t0=$(date +%s)
-need=()
-for bin in munged slurmctld slurmd sbatch; do
-    command -v "$bin" >/dev/null || need+=("$bin")
-done
-if [ "${#need[@]}" -gt 0 ]; then
-    [ "${NO_INSTALL:-0}" = 1 ] && fail "missing ${need[*]} and NO_INSTALL=1"
-    say "installing munge and Slurm (missing: ${need[*]})"
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-        munge slurmctld slurmd slurm-client >"$WORK/apt.log" 2>&1 ||
-        { tail -20 "$WORK/apt.log" >&2; fail "apt-get install failed"; }
+# --- packages (the machine's namespace) ---------------------------------------
+if [ -z "${NIK_SLURM_NETNS:-}" ]; then
+    t0=$(date +%s)
+    need=()
+    for bin in munged slurmctld slurmd sbatch; do
+        command -v "$bin" >/dev/null || need+=("$bin")
+    done
+    if [ "${#need[@]}" -gt 0 ]; then
+        [ "${NO_INSTALL:-0}" = 1 ] && fail "missing ${need[*]} and NO_INSTALL=1"
+        say "installing munge and Slurm (missing: ${need[*]})"
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+            munge slurmctld slurmd slurm-client >"$WORK/apt.log" 2>&1 ||
+            { tail -20 "$WORK/apt.log" >&2; fail "apt-get install failed"; }
+    fi
+    say "packages ready in $(($(date +%s) - t0)) s; work directory $WORK"
+    # THE NETWORK RULE: the cluster and its clients run in a private network
+    # namespace with only loopback (and a PID namespace, whose end kills
+    # whatever is left in it).
+    command -v unshare >/dev/null || fail "unshare (util-linux) not found"
+    export WORK NIK_SEARCH_CMD NIK_SEARCH_ARGS SHARDS DEADLINE
+    # With UTS and mount namespaces too: the host name `nikci` and a private
+    # /etc/hosts (nikci and localhost at 127.0.0.1), so the daemons can bind
+    # to 127.0.0.1 by name.
+    if unshare --net --uts --pid --fork --kill-child --mount-proc true 2>/dev/null; then
+        exec unshare --net --uts --pid --fork --kill-child --mount-proc -- \
+            env NIK_SLURM_NETNS=full NIK_SLURM_T0="$t0" bash "$0" "$@"
+    fi
+    unshare --net true 2>/dev/null || fail "cannot create a network namespace (unshare --net needs root)"
+    exec unshare --net --fork --kill-child -- env NIK_SLURM_NETNS=1 NIK_SLURM_T0="$t0" bash "$0" "$@"
 fi
+
+# --- inside the namespace -------------------------------------------------------
+ip link set lo up || fail "cannot bring lo up in the namespace"
+ifaces=$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/self/net/dev | sort | tr '\n' ' ')
+[ "$ifaces" = "lo " ] || fail "refusing to start daemons: this namespace has interfaces $ifaces, not only lo"
+say "in a private network namespace (interfaces: $ifaces)"
+# getaddrinfo's AI_ADDRCONFIG (Slurm uses it) resolves nothing where the
+# only IPv4 address is 127.0.0.1: a second loopback address on lo makes
+# names resolve, and keeps everything on loopback.
+ip addr add 127.0.0.2/8 dev lo || fail "cannot add 127.0.0.2 to lo"
+BIND_PARAMS=
+if [ "$NIK_SLURM_NETNS" = full ]; then
+    # This UTS and mount namespace's own host name and /etc/hosts: the node
+    # `nikci` is 127.0.0.1, so the daemons bind to 127.0.0.1 by name
+    # instead of INADDR_ANY.
+    hostname nikci
+    printf '127.0.0.1 nikci localhost\n' >"$WORK/hosts"
+    mount --bind "$WORK/hosts" /etc/hosts || fail "cannot bind-mount a private /etc/hosts"
+    BIND_PARAMS="CommunicationParameters=NoCtldInAddrAny,NoInAddrAny"
+fi
+HOST=$(hostname -s)
+t0=${NIK_SLURM_T0:-$(date +%s)}
 t1=$(date +%s)
-say "packages ready in $((t1 - t0)) s; work directory $WORK"
 end=$((t1 + DEADLINE))
 left() { echo $((end - $(date +%s))); }
-
 # --- daemons, stopped on every exit ------------------------------------------
 PIDS=()
 MUNGED_PID=
@@ -79,38 +120,31 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
-# munge: a key if there is none, then munged as user munge (no systemd).
-if [ ! -s /etc/munge/munge.key ]; then
-    say "creating /etc/munge/munge.key"
-    mkdir -p /etc/munge
-    if [ -x /usr/sbin/mungekey ]; then
-        /usr/sbin/mungekey --create --keyfile=/etc/munge/munge.key
-    elif command -v create-munge-key >/dev/null; then
-        create-munge-key -f
-    else
-        dd if=/dev/urandom of=/etc/munge/munge.key bs=1024 count=1 status=none
-    fi
-fi
-chown -R munge:munge /etc/munge
-chmod 700 /etc/munge
-chmod 400 /etc/munge/munge.key
-mkdir -p /run/munge /var/lib/munge /var/log/munge
-chown munge:munge /run/munge /var/lib/munge /var/log/munge
-chmod 755 /run/munge
-if timeout 5 munge -n 2>/dev/null | timeout 5 unmunge >/dev/null 2>&1; then
-    say "munged already running: using it"
+# munge: a private daemon (key, socket, pid, log and seed under $WORK), so
+# neither /etc/munge nor a munged of the machine is touched or used.
+MUNGE_DIR="$WORK/munge"
+mkdir -p "$MUNGE_DIR"
+chmod 700 "$WORK" "$MUNGE_DIR"
+MUNGE_SOCKET="$MUNGE_DIR/munge.socket"
+if [ -x /usr/sbin/mungekey ]; then
+    /usr/sbin/mungekey --create --keyfile="$MUNGE_DIR/munge.key" >/dev/null
 else
-    rm -f /run/munge/munged.pid
-    runuser -u munge -- /usr/sbin/munged || fail "munged did not start (see /var/log/munge/munged.log)"
-    for _ in $(seq 50); do [ -s /run/munge/munged.pid ] && break; sleep 0.1; done
-    MUNGED_PID=$(cat /run/munge/munged.pid 2>/dev/null || true)
-    timeout 5 munge -n | timeout 5 unmunge >/dev/null || fail "munge credentials do not round-trip"
-    say "munged started (pid $MUNGED_PID)"
+    dd if=/dev/urandom of="$MUNGE_DIR/munge.key" bs=1024 count=1 status=none
 fi
+chmod 400 "$MUNGE_DIR/munge.key"
+/usr/sbin/munged --foreground --force --socket="$MUNGE_SOCKET" --key-file="$MUNGE_DIR/munge.key" \
+    --pid-file="$MUNGE_DIR/munged.pid" --log-file="$MUNGE_DIR/munged.log" \
+    --seed-file="$MUNGE_DIR/munged.seed" >>"$MUNGE_DIR/munged.stderr" 2>&1 &
+MUNGED_PID=$!
+for _ in $(seq 50); do [ -S "$MUNGE_SOCKET" ] && break; sleep 0.1; done
+timeout 5 munge -S "$MUNGE_SOCKET" -n | timeout 5 unmunge -S "$MUNGE_SOCKET" >/dev/null ||
+    { tail -5 "$MUNGE_DIR"/munged.* >&2; fail "munge credentials do not round-trip"; }
+say "munged started (pid $MUNGED_PID, socket $MUNGE_SOCKET)"
 
 # Slurm: a private one-node configuration, found through SLURM_CONF by the
-# daemons, the clients and the job's own environment.
-HOST=$(hostname -s)
+# daemons, the clients and the job's own environment. The controller and
+# the node are at 127.0.0.1 and bind there (without the UTS/mount
+# namespaces, on INADDR_ANY of a namespace whose only interface is lo).
 mkdir -p "$WORK/etc" "$WORK/spool/ctld" "$WORK/spool/d" "$WORK/log" "$WORK/run"
 # The node as slurmd detects it, so it is not drained for a mismatch; a
 # little less memory than detected (RealMemory may not exceed the real one).
@@ -123,6 +157,8 @@ export SLURM_CONF="$WORK/etc/slurm.conf"
 cat >"$SLURM_CONF" <<EOF
 ClusterName=nikci
 SlurmctldHost=$HOST(127.0.0.1)
+AuthInfo=socket=$MUNGE_SOCKET
+$BIND_PARAMS
 SlurmUser=root
 SlurmdUser=root
 SlurmctldPort=6817
@@ -166,7 +202,7 @@ show_logs() {
 # -D: foreground (we own the pid and stop it); -c / default: fresh state.
 slurmctld -D -c -f "$SLURM_CONF" >>"$WORK/log/slurmctld.stderr" 2>&1 &
 PIDS+=($!)
-slurmd -D -f "$SLURM_CONF" >>"$WORK/log/slurmd.stderr" 2>&1 &
+slurmd -D -N "$HOST" -f "$SLURM_CONF" >>"$WORK/log/slurmd.stderr" 2>&1 &
 PIDS+=($!)
 say "slurmctld (pid ${PIDS[0]}) and slurmd (pid ${PIDS[1]}) started; waiting for node $HOST"
 
@@ -182,6 +218,19 @@ while :; do
     sleep 1
 done
 say "node $HOST idle ($CPUS CPUs, ${MEM} MB), $(( $(date +%s) - t1 )) s after start"
+# What listens: 127.0.0.1 only (or, without the UTS/mount namespaces, any
+# address of this namespace, whose only interface is lo).
+if command -v ss >/dev/null; then
+    listening=$(ss -ltnH | awk '{print $4}' | sort -u | tr '\n' ' ')
+    say "listening: $listening"
+    if [ -n "$BIND_PARAMS" ]; then
+        for a in $listening; do
+            case "$a" in 127.0.0.1:*) ;; *) fail "a daemon listens on $a, not on 127.0.0.1" ;; esac
+        done
+    fi
+fi
+ifaces=$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/self/net/dev | sort | tr '\n' ' ')
+[ "$ifaces" = "lo " ] || fail "interfaces $ifaces appeared in the namespace"
 
 # --- the same search on this machine and as a job array -----------------------
 "${CMD[@]}" "${ARGS[@]}" --out "$WORK/single" --jobs 2 >&2 || fail "single-machine search failed"

@@ -41,11 +41,20 @@ pub(crate) fn dof_from_columns(path: &Path, names: &[String]) -> Result<usize, D
         }
         (None, None) => unreachable!("i < max(len)"),
     };
+    // Without a single `q<i>_in` column the file says nothing about the
+    // arm: describe the layout instead of guessing a joint count.
+    let layout = if ins > 0 {
+        format!(
+            "its {ins} q<i>_in columns describe a {ins}-joint arm, whose dataset has the columns {}",
+            expected.join(",")
+        )
+    } else {
+        "a dataset for an n-joint arm has 3 + 2n columns: x,y,z, then q1_in..qn_in, \
+         then q1..qn (for 3 joints: x,y,z,q1_in,q2_in,q3_in,q1,q2,q3)"
+            .to_string()
+    };
     Err(DataError::Columns {
         path: path.to_path_buf(),
-        message: format!(
-            "{problem}; a {dof}-joint dataset has the columns {}",
-            expected.join(",")
-        ),
+        message: format!("{problem}; {layout}"),
     })
 }

@@ -8,8 +8,8 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use crate::atomic::io_error;
 use crate::columns::dof_from_columns;
+use crate::error::io_error;
 use crate::{DataError, Dataset};
 
 /// Rows formatted per rayon task.

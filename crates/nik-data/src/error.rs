@@ -1,4 +1,4 @@
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Everything that can go wrong generating, writing or reading a dataset.
 ///
@@ -40,6 +40,16 @@ pub enum DataError {
         column: String,
         value: f64,
     },
+    #[error("{path}: the file has no rows (a header only); a dataset needs at least one row")]
+    NoRows { path: PathBuf },
+    #[error("{path}: row {row} (0-based), column `{column}`: {value:?} is implausible: {message}")]
+    Implausible {
+        path: PathBuf,
+        row: usize,
+        column: String,
+        value: f64,
+        message: String,
+    },
     #[error("{path}: row {row} (0-based), column `{column}`: the value is missing (null)")]
     Null {
         path: PathBuf,
@@ -65,4 +75,34 @@ pub enum DataError {
     Corrupt { path: PathBuf, message: String },
     #[error("forward kinematics: {0}")]
     Kinematics(#[from] nik_kinematics::IkError),
+}
+
+pub(crate) fn io_error(action: &'static str, path: &Path, source: std::io::Error) -> DataError {
+    DataError::Io {
+        action,
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// An output refused or not written by nik-fs: an I/O error about the file.
+impl From<nik_fs::FsError> for DataError {
+    fn from(e: nik_fs::FsError) -> DataError {
+        match e {
+            nik_fs::FsError::Io {
+                action,
+                path,
+                source,
+            } => DataError::Io {
+                action,
+                path,
+                source,
+            },
+            other => DataError::Io {
+                action: "write",
+                path: other.path().to_path_buf(),
+                source: other.into(),
+            },
+        }
+    }
 }

@@ -11,6 +11,10 @@ use crate::{DataError, Dataset};
 /// on any machine nik targets, nor train in reasonable time).
 pub const MAX_ROWS: u64 = 2_000_000_000;
 
+/// Largest perturbation width `eps`, rad: a full turn. Input joints then
+/// lie within π of their targets.
+pub const MAX_EPS: f64 = std::f64::consts::TAU;
+
 /// Target joint vectors handled per rayon task: big enough to amortise task
 /// overhead, small enough to balance over many cores.
 const CHUNK_TARGETS: usize = 512;
@@ -56,7 +60,7 @@ pub struct DatasetConfig {
     /// Width of the input-joint perturbation, rad: every joint of
     /// `theta_input` is `theta_target + eps * (U(0,1) - 0.5)`, so it differs
     /// from the target by at most `eps / 2` (plus the rounding of that sum).
-    /// Any finite value `>= 0`; larger values train a solver that tolerates
+    /// Any finite value in `[0, MAX_EPS]`; larger values train a solver that tolerates
     /// a worse starting guess. SPEC default 0.2.
     pub eps: f64,
     /// Makes the dataset reproducible bit for bit, whatever the thread count.
@@ -109,11 +113,12 @@ fn available_memory() -> Option<u64> {
 /// Number of targets and rows; refuses sizes that overflow, exceed
 /// [`MAX_ROWS`] or cannot fit in memory.
 fn plan(cfg: &DatasetConfig, dof: usize) -> Result<(usize, usize, usize), DataError> {
-    if !cfg.eps.is_finite() || cfg.eps < 0.0 {
+    if !cfg.eps.is_finite() || cfg.eps < 0.0 || cfg.eps > MAX_EPS {
         return Err(config_error(
             "eps",
-            cfg.eps,
-            "the perturbation width must be a finite number >= 0 (rad)",
+            format!("{:?}", cfg.eps),
+            "the perturbation width must be a finite number >= 0 and at most 2π (6.2832) rad \
+             (a wider one wraps around the joint circle and only adds noise)",
         ));
     }
     let (targets, samples, describe, advice) = match cfg.sampling {

@@ -16,9 +16,9 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::{ColumnPath, Type};
 use rayon::prelude::*;
 
-use crate::atomic::io_error;
 use crate::columns::dof_from_columns;
 use crate::dataset::first_non_finite;
+use crate::error::io_error;
 use crate::generate::MAX_ROWS;
 use crate::{DataError, Dataset};
 

@@ -23,7 +23,11 @@ pub enum EvalError {
     UnknownShape { name: String },
     #[error("path `{name}` has no points")]
     EmptyPath { name: String },
-    #[error("path `{path}` point {index} {point:?} is not finite")]
+    #[error(
+        "failure tolerance {value:?} m: must be a finite number > 0 (an answer missing its point by more is a failure)"
+    )]
+    Tolerance { value: f64 },
+    #[error("path `{path}` point {index} {point:?} is not finite or implausibly far (over 10 km)")]
     NonFinitePoint {
         path: String,
         index: usize,
@@ -59,4 +63,26 @@ pub enum EvalError {
     Kinematics(#[from] IkError),
     #[error("cannot encode metrics as JSON: {0}")]
     Json(#[from] serde_json::Error),
+}
+
+/// An output refused or not written by nik-fs: an I/O error about the file.
+impl From<nik_fs::FsError> for EvalError {
+    fn from(e: nik_fs::FsError) -> EvalError {
+        match e {
+            nik_fs::FsError::Io {
+                action,
+                path,
+                source,
+            } => EvalError::Io {
+                action,
+                path,
+                source,
+            },
+            other => EvalError::Io {
+                action: "write",
+                path: other.path().to_path_buf(),
+                source: other.into(),
+            },
+        }
+    }
 }

@@ -22,12 +22,16 @@ pub use auto::{
     matches_preset, path_for,
 };
 pub use error::EvalError;
-pub use metrics::{Metrics, format_value, metrics, table, write_metrics_json};
+pub use metrics::{
+    Metrics, format_value, metrics, table, write_metrics_json, write_metrics_json_into,
+};
 pub use path::{
     Path, SPEC_POINTS, STAR_INNER_RATIO, Shape, U3, V3, closed_polygon_points, ellipse_points,
-    read_csv, shape_path, spec_path, star_vertices, write_csv,
+    load_csv, read_csv, shape_path, spec_path, star_vertices, write_csv, write_csv_into,
 };
-pub use track::{START_RESTARTS, START_TOLERANCE, Tracking, start_joints, track};
+pub use track::{
+    FAILURE_TOLERANCE_M, START_RESTARTS, START_TOLERANCE, Tracking, start_joints, track, track_with,
+};
 
 use nik_kinematics::{Robot, Solver};
 
@@ -38,7 +42,17 @@ pub fn evaluate(
     solver: &mut dyn Solver,
     path: &Path,
 ) -> Result<(Tracking, Metrics), EvalError> {
-    let tracking = track(robot, solver, path)?;
+    evaluate_with(robot, solver, path, FAILURE_TOLERANCE_M)
+}
+
+/// [`evaluate`] with a failure tolerance of its own (see [`track_with`]).
+pub fn evaluate_with(
+    robot: &Robot,
+    solver: &mut dyn Solver,
+    path: &Path,
+    failure_tolerance_m: f64,
+) -> Result<(Tracking, Metrics), EvalError> {
+    let tracking = track_with(robot, solver, path, failure_tolerance_m)?;
     let m = metrics(robot.name(), &path.name, solver.name(), &tracking);
     Ok((tracking, m))
 }

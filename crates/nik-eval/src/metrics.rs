@@ -174,11 +174,24 @@ pub fn table(rows: &[Metrics]) -> String {
     out
 }
 
-/// Writes `rows` as a pretty JSON array, atomically.
+/// Writes `rows` as a pretty JSON array through nik-fs (atomically, fsynced).
 pub fn write_metrics_json(rows: &[Metrics], file: &std::path::Path) -> Result<(), EvalError> {
+    let mut set = nik_fs::OutputSet::new();
+    write_metrics_json_into(&mut set, rows, file)?;
+    set.commit()?;
+    Ok(())
+}
+
+/// [`write_metrics_json`] staged into an output set.
+pub fn write_metrics_json_into(
+    set: &mut nik_fs::OutputSet,
+    rows: &[Metrics],
+    file: &std::path::Path,
+) -> Result<(), EvalError> {
     let mut text = serde_json::to_string_pretty(rows)?;
     text.push('\n');
-    crate::path::write_atomic(file, text.as_bytes())
+    set.stage(file, text.as_bytes())?;
+    Ok(())
 }
 
 #[cfg(test)]

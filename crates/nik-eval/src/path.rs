@@ -2,10 +2,9 @@
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt;
-use std::io::Write;
 use std::str::FromStr;
 
-use nik_kinematics::{Vec3, distance};
+use nik_kinematics::{MAX_POSITION_M, Vec3, distance};
 use serde::{Deserialize, Serialize};
 
 use crate::error::EvalError;
@@ -239,6 +238,7 @@ pub fn read_csv(file: &std::path::Path) -> Result<Path, EvalError> {
             if !v.is_finite() {
                 return Err(bad(line, format!("`{name}` = {text} is not finite")));
             }
+
             p[i] = v;
         }
         points.push(p);
@@ -258,11 +258,50 @@ pub fn read_csv(file: &std::path::Path) -> Result<Path, EvalError> {
     })
 }
 
-/// Writes `path` as CSV (header `x,y,z`), atomically: a temporary file in
-/// the same directory, renamed over `file`. Rust's `{}` formatting of f64
-/// is the shortest text that parses back to the same value, so
-/// [`read_csv`] returns identical points.
+/// Reads a user path to track it: [`read_csv`] (which reads any finite
+/// point, so that files round-trip), then physical sanity: every
+/// coordinate within [`MAX_POSITION_M`] (no robot nik accepts reaches
+/// farther). Errors name the file, line and coordinate.
+pub fn load_csv(file: &std::path::Path) -> Result<Path, EvalError> {
+    let path = read_csv(file)?;
+    for (k, p) in path.points.iter().enumerate() {
+        if let Some((v, name)) = p
+            .iter()
+            .zip(["x", "y", "z"])
+            .find(|(v, _)| v.abs() > MAX_POSITION_M)
+        {
+            return Err(EvalError::Csv {
+                path: file.to_path_buf(),
+                // The header is line 1; point k is on line k + 2.
+                line: Some(k as u64 + 2),
+                message: format!(
+                    "`{name}` = {v:?} m is implausible: |value| must be at most \
+                     {MAX_POSITION_M} m (no robot nik accepts reaches that far)"
+                ),
+            });
+        }
+    }
+    Ok(path)
+}
+
+/// Writes `path` as CSV (header `x,y,z`) through nik-fs (atomically,
+/// fsynced; a path that is not a regular file is refused). Rust's `{}`
+/// formatting of f64 is the shortest text that parses back to the same
+/// value, so [`read_csv`] returns identical points.
 pub fn write_csv(path: &Path, file: &std::path::Path) -> Result<(), EvalError> {
+    let mut set = nik_fs::OutputSet::new();
+    write_csv_into(&mut set, path, file)?;
+    set.commit()?;
+    Ok(())
+}
+
+/// [`write_csv`] staged into an output set (written when `set` is
+/// committed, with the command's other outputs, or not at all).
+pub fn write_csv_into(
+    set: &mut nik_fs::OutputSet,
+    path: &Path,
+    file: &std::path::Path,
+) -> Result<(), EvalError> {
     let mut text = String::with_capacity(16 + path.points.len() * 64);
     text.push_str("x,y,z\n");
     for (index, p) in path.points.iter().enumerate() {
@@ -275,41 +314,8 @@ pub fn write_csv(path: &Path, file: &std::path::Path) -> Result<(), EvalError> {
         }
         text.push_str(&format!("{},{},{}\n", p[0], p[1], p[2]));
     }
-    write_atomic(file, text.as_bytes())
-}
-
-/// Writes `bytes` to `<name>.tmp-<pid>` beside `file`, then renames it over
-/// `file`, so a reader never sees a half-written file.
-pub(crate) fn write_atomic(file: &std::path::Path, bytes: &[u8]) -> Result<(), EvalError> {
-    let io = |action: &'static str, path: &std::path::Path| {
-        let path = path.to_path_buf();
-        move |source| EvalError::Io {
-            action,
-            path,
-            source,
-        }
-    };
-    let name = file
-        .file_name()
-        .ok_or_else(|| EvalError::Io {
-            action: "write",
-            path: file.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"),
-        })?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = file.with_file_name(format!("{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp).map_err(io("create", &tmp))?;
-        f.write_all(bytes).map_err(io("write", &tmp))?;
-        f.sync_all().map_err(io("flush", &tmp))?;
-        drop(f);
-        std::fs::rename(&tmp, file).map_err(io("replace", file))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    set.stage(file, text.as_bytes())?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -2,7 +2,9 @@
 
 use std::time::Instant;
 
-use nik_kinematics::{ClosedForm, Dls, DlsConfig, MAX_JOINTS, Robot, Solver, Vec3, distance};
+use nik_kinematics::{
+    ClosedForm, Dls, DlsConfig, MAX_JOINTS, MAX_POSITION_M, Robot, Solver, Vec3, distance,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::EvalError;
@@ -12,6 +14,10 @@ use crate::path::Path;
 pub const START_TOLERANCE: f64 = 1e-9;
 /// DLS restarts when no closed form gives the start.
 pub const START_RESTARTS: usize = 256;
+/// An answer that misses its point by more than this (on the robot being
+/// tracked, after clamping) is a failure in [`track`], m: whatever the
+/// solver says about convergence, it did not reach the point.
+pub const FAILURE_TOLERANCE_M: f64 = 0.01;
 
 /// The outcome of tracking one path.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -22,8 +28,10 @@ pub struct Tracking {
     pub achieved: Vec<Vec3>,
     /// `e_k = |FK(q_k) - p_k|`, m.
     pub errors_m: Vec<f64>,
-    /// Points where the solver returned an error or a non-finite answer
-    /// (the previous joints were kept there).
+    /// Points the solver did not reach: it returned an error or a
+    /// non-finite answer (the previous joints were kept there), or an
+    /// answer missing the point by more than the failure tolerance (kept,
+    /// as SPEC 4's closed loop says; its error shows in the metrics).
     pub failures: usize,
     /// Wall time spent inside `solve_into` over k = 1..N-1, s.
     pub solve_seconds: f64,
@@ -68,12 +76,32 @@ pub fn start_joints(robot: &Robot, p0: Vec3) -> Result<Vec<f64>, EvalError> {
     Ok(q)
 }
 
+/// Tracks `path` closed-loop (SPEC 4) with the failure tolerance
+/// [`FAILURE_TOLERANCE_M`]; see [`track_with`].
+pub fn track(robot: &Robot, solver: &mut dyn Solver, path: &Path) -> Result<Tracking, EvalError> {
+    track_with(robot, solver, path, FAILURE_TOLERANCE_M)
+}
+
 /// Tracks `path` closed-loop (SPEC 4): `q_0` from [`start_joints`], then
 /// `q_k = clamp(solver(p_k, q_{k-1}))`. A solver error or a non-finite
-/// answer at a point keeps `q_{k-1}` and counts as a failure; an answer a
-/// solver returns without converging is kept (its error shows in the
-/// metrics). Only the solver calls are timed.
-pub fn track(robot: &Robot, solver: &mut dyn Solver, path: &Path) -> Result<Tracking, EvalError> {
+/// answer at a point keeps `q_{k-1}` and counts as a failure; an answer
+/// whose error `|FK(q_k) - p_k|` on `robot` exceeds `failure_tolerance_m`
+/// is kept (its error shows in the metrics) and counts as a failure too,
+/// for every solver alike — converged or not, an answer that does not
+/// reach the point is not a solution. Path points must be finite and
+/// within [`nik_kinematics::MAX_POSITION_M`]; `failure_tolerance_m` finite
+/// and > 0. Only the solver calls are timed.
+pub fn track_with(
+    robot: &Robot,
+    solver: &mut dyn Solver,
+    path: &Path,
+    failure_tolerance_m: f64,
+) -> Result<Tracking, EvalError> {
+    if !(failure_tolerance_m.is_finite() && failure_tolerance_m > 0.0) {
+        return Err(EvalError::Tolerance {
+            value: failure_tolerance_m,
+        });
+    }
     let n = robot.dof();
     if solver.dof() != n {
         return Err(EvalError::DofMismatch {
@@ -90,7 +118,7 @@ pub fn track(robot: &Robot, solver: &mut dyn Solver, path: &Path) -> Result<Trac
         .points
         .iter()
         .enumerate()
-        .find(|(_, p)| p.iter().any(|v| !v.is_finite()))
+        .find(|(_, p)| p.iter().any(|v| !v.is_finite() || v.abs() > MAX_POSITION_M))
     {
         return Err(EvalError::NonFinitePoint {
             path: path.name.clone(),
@@ -112,6 +140,9 @@ pub fn track(robot: &Robot, solver: &mut dyn Solver, path: &Path) -> Result<Trac
         let q = if result.is_ok() && out[..n].iter().all(|v| v.is_finite()) {
             let mut q = out[..n].to_vec();
             robot.clamp(&mut q);
+            if distance(robot.fk(&q)?, p) > failure_tolerance_m {
+                failures += 1;
+            }
             q
         } else {
             failures += 1;

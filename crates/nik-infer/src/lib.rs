@@ -13,7 +13,7 @@
 //! This crate must not depend on an ML framework (burn, onnxruntime, ...)
 //! or on ROS: it is plain Rust over `nik-kinematics`.
 
-mod fsutil;
+mod files;
 mod kernels;
 mod model;
 mod network;
@@ -26,6 +26,8 @@ pub use model::{
     Normalisation, OutputMode, ParseNameError, bias_name, weight_name,
 };
 pub use network::{Kernel, Network, Scratch};
-pub use onnx::{ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, export_onnx, onnx_bytes};
+pub use onnx::{
+    ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, export_onnx, export_onnx_into, onnx_bytes,
+};
 pub use rng::SplitMix64;
 pub use solver::{NetSolver, REFINE_DAMPING, REFINE_MAX_STEP, REFINE_TOLERANCE};

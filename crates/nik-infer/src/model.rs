@@ -18,8 +18,6 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use crate::fsutil::atomic_write;
-
 /// The model-file format version this nik writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
 /// Conventional file extension of model files (any name is accepted).
@@ -231,6 +229,17 @@ pub enum ModelError {
         tensor: String,
         message: String,
     },
+    /// The model was trained for an arm whose geometry differs from the
+    /// robot it is asked to serve (see [`Model::check_robot`]).
+    #[error(
+        "the model was trained for robot `{trained}`, whose geometry differs from robot `{robot}` \
+         ({difference}): its answers are for the other arm"
+    )]
+    OtherRobot {
+        trained: String,
+        robot: String,
+        difference: String,
+    },
     #[error("model file {path}: field `{field}`: {message}")]
     Invalid {
         path: String,
@@ -352,15 +361,20 @@ impl Model {
         Ok(())
     }
 
-    /// Validates, then writes the model file atomically (a temporary file
-    /// in the same directory renamed over `path`).
+    /// Validates, then writes the model file through nik-fs (atomically,
+    /// fsynced; a path that is not a regular file is refused).
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        let shown = path.display().to_string();
-        let bytes = self.encode(&shown)?;
-        atomic_write(path, &bytes).map_err(|source| ModelError::Write {
-            path: shown,
-            source,
-        })
+        let mut set = nik_fs::OutputSet::new();
+        self.save_into(&mut set, path)?;
+        set.commit().map_err(crate::files::write_error)?;
+        Ok(())
+    }
+
+    /// The model file staged into an output set (written when `set` is
+    /// committed, with the command's other outputs, or not at all).
+    pub fn save_into(&self, set: &mut nik_fs::OutputSet, path: &Path) -> Result<(), ModelError> {
+        let bytes = self.encode(&path.display().to_string())?;
+        set.stage(path, &bytes).map_err(crate::files::write_error)
     }
 
     /// The model file's bytes (validated first).

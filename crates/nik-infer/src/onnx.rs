@@ -10,7 +10,6 @@
 
 use std::path::Path;
 
-use crate::fsutil::atomic_write;
 use crate::model::{Activation, Model, ModelError, OutputMode};
 use crate::network::folded_layers;
 
@@ -308,11 +307,21 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
     Ok(m.0)
 }
 
-/// Writes `model` as an ONNX file (atomically).
+/// Writes `model` as an ONNX file through nik-fs (atomically, fsynced; a
+/// path that is not a regular file, e.g. `/dev/full`, is refused).
 pub fn export_onnx(model: &Model, path: &Path) -> Result<(), ModelError> {
+    let mut set = nik_fs::OutputSet::new();
+    export_onnx_into(&mut set, model, path)?;
+    set.commit().map_err(crate::files::write_error)?;
+    Ok(())
+}
+
+/// [`export_onnx`] staged into an output set.
+pub fn export_onnx_into(
+    set: &mut nik_fs::OutputSet,
+    model: &Model,
+    path: &Path,
+) -> Result<(), ModelError> {
     let bytes = onnx_bytes(model)?;
-    atomic_write(path, &bytes).map_err(|source| ModelError::Write {
-        path: path.display().to_string(),
-        source,
-    })
+    set.stage(path, &bytes).map_err(crate::files::write_error)
 }

@@ -40,6 +40,30 @@ impl NetSolver {
         NetSolver::from_network(Network::new(model), model.robot(), refine_steps)
     }
 
+    /// A solver of `model`'s network answering for `robot`: the answer is
+    /// clamped to `robot`'s limits, refined on `robot`'s Jacobian and its
+    /// residual measured on `robot` — the requested arm, never the one the
+    /// model file names. Only the joint count is checked here; whether the
+    /// geometry must match is the caller's decision ([`Model::check_robot`]).
+    pub fn for_robot(
+        model: &Model,
+        robot: &Robot,
+        refine_steps: usize,
+    ) -> Result<NetSolver, crate::ModelError> {
+        if model.robot().dof() != robot.dof() {
+            return Err(crate::ModelError::OtherRobot {
+                trained: model.robot().name().to_string(),
+                robot: robot.name().to_string(),
+                difference: format!("{} joints vs {}", model.robot().dof(), robot.dof()),
+            });
+        }
+        Ok(NetSolver::from_network(
+            Network::new(model),
+            robot,
+            refine_steps,
+        ))
+    }
+
     /// A solver over an already prepared network (e.g. on a chosen kernel).
     ///
     /// # Panics

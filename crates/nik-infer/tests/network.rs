@@ -145,6 +145,23 @@ fn empty_batch_is_fine() {
     let mut out: Vec<f32> = vec![];
     net.forward_batch(&[], &mut out);
     net.forward_batch_single_thread(&[], &mut out);
+    assert!(out.is_empty(), "an empty batch produced {out:?}");
+    // An empty batch is a row count of zero, not a length mismatch: one
+    // whole row with no room for its output is still refused.
+    let row = to_f32(&random_input(&robot, &mut SplitMix64::new(4), 1.0));
+    let refused = std::panic::catch_unwind(|| {
+        let mut none: Vec<f32> = vec![];
+        net.forward_batch(&row, &mut none);
+    });
+    assert!(
+        refused.is_err(),
+        "a row without room for its output was accepted"
+    );
+    // And the engine is unaffected: the next batch matches the oracle.
+    let mut y = vec![0.0f32; net.outputs()];
+    net.forward_batch(&row, &mut y);
+    let x64: Vec<f64> = row.iter().map(|&v| v as f64).collect();
+    assert!(max_diff(&y, &model.forward_reference(&x64)) <= TOL, "{y:?}");
 }
 
 #[test]

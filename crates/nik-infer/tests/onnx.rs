@@ -402,16 +402,12 @@ fn export_writes_the_file_atomically_and_refuses_invalid_models() {
     assert!(!dir.path().join("bad.onnx").exists());
 }
 
-/// For CI: `NIK_ONNX_CHECK_DIR=dir cargo test --release -p nik-infer --test onnx`
-/// then `python3 crates/nik-infer/tests/onnx_check.py dir`.
-#[test]
-fn write_onnx_runtime_check_files_when_asked() {
-    let Some(dir) = std::env::var_os("NIK_ONNX_CHECK_DIR") else {
-        eprintln!("NIK_ONNX_CHECK_DIR not set: no onnxruntime check files written");
-        return;
-    };
-    let dir = std::path::PathBuf::from(dir);
-    std::fs::create_dir_all(&dir).unwrap();
+/// Writes `<name>.onnx` and `<name>.json` (inputs, engine and reference
+/// outputs) for random models of two arms, every activation and output
+/// mode, into `dir`; returns how many models.
+fn write_check_files(dir: &std::path::Path) -> usize {
+    std::fs::create_dir_all(dir).unwrap();
+    let mut written = 0;
     let mut seed = 100;
     for robot in [preset("sim").unwrap(), common::five_joint()] {
         for act in Activation::ALL {
@@ -439,8 +435,58 @@ fn write_onnx_runtime_check_files_when_asked() {
                     serde_json::to_string(&doc).unwrap(),
                 )
                 .unwrap();
+                written += 1;
             }
         }
     }
-    eprintln!("wrote ONNX check files to {}", dir.display());
+    written
+}
+
+/// `NIK_ONNX_CHECK_DIR=dir cargo test --release -p nik-infer --test onnx`
+/// leaves the check files in `dir` for `onnx_check.py`; without it they
+/// go to a temporary folder and are only counted.
+#[test]
+fn writes_onnx_runtime_check_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = std::env::var_os("NIK_ONNX_CHECK_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| tmp.path().to_path_buf());
+    let n = write_check_files(&dir);
+    assert_eq!(n, 2 * Activation::ALL.len() * OutputMode::ALL.len());
+    for ext in ["onnx", "json"] {
+        let count = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == ext)
+            })
+            .count();
+        assert!(count >= n, "{count} .{ext} files in {}", dir.display());
+    }
+}
+
+/// onnxruntime runs every exported model and agrees with nik's engine and
+/// its f64 reference within 1e-5 (`onnx_check.py`).
+#[test]
+#[ignore = "needs python3 with onnxruntime==1.32.0 and numpy: run scripts/test"]
+fn onnxruntime_agrees_with_the_engine() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = write_check_files(dir.path());
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/onnx_check.py");
+    let out = std::process::Command::new("python3")
+        .arg(&script)
+        .arg(dir.path())
+        .output()
+        .expect("python3 runs");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    println!("{text}");
+    assert!(out.status.success(), "onnx_check.py failed:\n{text}");
+    assert!(text.contains(&format!("{n} passed, 0 failed")), "{text}");
 }

@@ -193,6 +193,13 @@ fn converged_means_the_refinement_tolerance() {
         info.converged && info.residual <= REFINE_TOLERANCE,
         "{info:?}"
     );
+    // Recomputed, not taken from the solver: FK of the answer.
+    let miss = distance(robot.fk(&out).unwrap(), target);
+    assert!(
+        miss <= REFINE_TOLERANCE,
+        "converged, but FK misses by {miss} m"
+    );
+    assert!((miss - info.residual).abs() <= 1e-15, "{miss} vs {info:?}");
 }
 
 #[test]

@@ -30,6 +30,48 @@ impl Default for DlsConfig {
     }
 }
 
+impl DlsConfig {
+    /// Largest `tolerance` accepted, m: above it any answer "converges".
+    pub const MAX_TOLERANCE_M: f64 = 1.0;
+
+    /// Checks that the settings can work: `tolerance` finite, > 0 and at
+    /// most [`DlsConfig::MAX_TOLERANCE_M`] (`inf` would accept the start as
+    /// the answer), `max_iterations` ≥ 1, `damping` finite and ≥ 0,
+    /// `max_step` finite and > 0. Every solve checks this first.
+    pub fn validate(&self) -> Result<(), IkError> {
+        let bad = |field: &'static str, value: f64, message: &str| {
+            Err(IkError::Config {
+                solver: "dls".into(),
+                field,
+                value,
+                message: message.into(),
+            })
+        };
+        let t = self.tolerance;
+        if !(t.is_finite() && t > 0.0 && t <= Self::MAX_TOLERANCE_M) {
+            return bad(
+                "tolerance",
+                t,
+                "the position tolerance must be a finite number > 0 and at most 1 m",
+            );
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations", 0.0, "at least one iteration is needed");
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return bad("damping", self.damping, "must be a finite number >= 0 (m²)");
+        }
+        if !(self.max_step.is_finite() && self.max_step > 0.0) {
+            return bad(
+                "max_step",
+                self.max_step,
+                "must be a finite number > 0 (rad)",
+            );
+        }
+        Ok(())
+    }
+}
+
 const MU_MIN: f64 = 1e-12;
 const MU_MAX: f64 = 1e3;
 
@@ -65,6 +107,7 @@ impl Dls {
         out: &mut [f64],
     ) -> Result<SolveInfo, IkError> {
         check_query(self.robot.dof(), target, current, out.len())?;
+        self.config.validate()?;
         let n = self.robot.dof();
         let mut best = self.run(target, current, out);
         let mut q = [0.0; MAX_JOINTS];
@@ -219,6 +262,7 @@ impl Solver for Dls {
         out: &mut [f64],
     ) -> Result<SolveInfo, IkError> {
         check_query(self.robot.dof(), target, current, out.len())?;
+        self.config.validate()?;
         Ok(self.run(target, current, out))
     }
 }

@@ -35,6 +35,44 @@ pub enum IkError {
         target: [f64; 3],
         distance_m: Option<f64>,
     },
+    /// The target is farther from the base than the arm's summed reach.
+    #[error(
+        "target {target:?} is unreachable: {} m from the base, reach {} m ({} m too far)",
+        metres(*.distance_m),
+        metres(*.reach_m),
+        metres(.distance_m - .reach_m)
+    )]
+    OutOfReach {
+        target: [f64; 3],
+        distance_m: f64,
+        reach_m: f64,
+    },
+    /// A joint value (1-based `joint`) outside the limits.
+    #[error("joint {joint} ({name}) = {value:?} rad is outside its limits [{min}, {max}] rad")]
+    OutsideLimits {
+        joint: usize,
+        name: String,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    /// A solver setting that cannot work (a tolerance of inf or 0, ...).
+    #[error("{solver} setting `{field}` = {value:?}: {message}")]
+    Config {
+        solver: String,
+        field: &'static str,
+        value: f64,
+        message: String,
+    },
     #[error("{solver} solver does not apply to this robot: {reason}")]
     NotApplicable { solver: String, reason: String },
+}
+
+/// A length for messages: 4 decimals, or scientific notation when huge.
+fn metres(v: f64) -> String {
+    if v.abs() < 1e5 {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.3e}")
+    }
 }

@@ -21,6 +21,7 @@ mod dls;
 mod error;
 mod presets;
 mod robot;
+mod sanity;
 mod solver;
 
 pub use analytic::ClosedForm;
@@ -29,6 +30,7 @@ pub use dls::{Dls, DlsConfig};
 pub use error::{IkError, RobotError};
 pub use presets::{PRESETS, preset};
 pub use robot::{Joint, JointSpec, Robot, RobotSpec};
+pub use sanity::{LIMIT_SLACK_RAD, MAX_ANGLE_RAD, MAX_LENGTH_M, MAX_POSITION_M};
 pub use solver::{Solution, SolveInfo, Solver, check_query};
 
 /// A point or vector in world coordinates, metres.

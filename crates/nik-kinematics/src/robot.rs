@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::Vec3;
 use crate::chain::MAX_JOINTS;
 use crate::error::{IkError, RobotError};
+use crate::sanity::{MAX_LENGTH_M, check_angle, check_length, norm};
 
 /// One joint as written in a robot file (SPEC 1.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -116,17 +117,16 @@ impl Robot {
         let mut joints = Vec::with_capacity(n);
         for (i, j) in spec.joint.iter().enumerate() {
             let at = |f: &str| format!("joint[{}].{f}", i + 1);
+            for (name, v) in [("a", j.a), ("d", j.d)] {
+                check_length(v).map_err(|m| invalid(at(name), m))?;
+            }
             for (name, v) in [
-                ("a", j.a),
                 ("alpha", j.alpha),
-                ("d", j.d),
                 ("offset", j.offset),
                 ("min", j.min),
                 ("max", j.max),
             ] {
-                if !v.is_finite() {
-                    return Err(invalid(at(name), format!("{v} is not a finite number")));
-                }
+                check_angle(v).map_err(|m| invalid(at(name), m))?;
             }
             if j.min > j.max {
                 return Err(invalid(
@@ -198,6 +198,14 @@ impl Robot {
         let tool = spec.tool.unwrap_or([0.0; 3]);
         if tool.iter().any(|v| !v.is_finite()) {
             return Err(invalid("tool".into(), format!("{tool:?} is not finite")));
+        }
+        if norm(tool) > MAX_LENGTH_M {
+            return Err(invalid(
+                "tool".into(),
+                format!(
+                    "{tool:?} is not a plausible tool offset: it must be at most {MAX_LENGTH_M} m long"
+                ),
+            ));
         }
         let alpha_cs = joints
             .iter()

@@ -152,8 +152,14 @@ fn dls_reports_failure_for_an_unreachable_target() {
     let far = [0.0, 1.0, 0.0];
     let sol = dls.solve(far, robot.home()).unwrap();
     assert!(!sol.info.converged);
-    // The arm's reach is 0.45 m, so at least 0.55 m remains.
+    // The arm's reach is 0.45 m, so at least 0.55 m remains, by FK too.
     assert!(sol.info.residual > 0.549, "{:?}", sol.info);
+    let miss = distance(robot.fk(&sol.joints).unwrap(), far);
+    assert!(
+        (miss - sol.info.residual).abs() <= 1e-12,
+        "{miss} vs {:?}",
+        sol.info
+    );
     assert!(robot.within_limits(&sol.joints, 0.0));
 }
 
@@ -241,6 +247,15 @@ fn an_unfamiliar_arm_loads_and_both_solvers_work() {
     let mut dls = Dls::new(&robot, DlsConfig::default());
     let sol = dls.solve(p, robot.home()).unwrap();
     assert!(sol.info.converged, "{:?}", sol.info);
+    // Not the solver's word for it: FK of its answer, inside the limits.
+    let miss = distance(robot.fk(&sol.joints).unwrap(), p);
+    assert!(miss <= 1e-9, "DLS says converged but misses by {miss} m");
+    assert!(
+        (miss - sol.info.residual).abs() <= 1e-12,
+        "{miss} vs {:?}",
+        sol.info
+    );
+    assert!(robot.within_limits(&sol.joints, 0.0), "{:?}", sol.joints);
     let cf = ClosedForm::new(&robot).unwrap();
     assert!(
         cf.solve_all(p, &q)

@@ -114,7 +114,7 @@ pub(crate) fn viridis(t: f64) -> RGBColor {
 
 /// Largest figure side: 12,000 px is a ~430 MB RGB buffer at the limit.
 const MAX_SIDE: i32 = 12_000;
-const MISSING: RGBColor = RGBColor(205, 205, 205);
+pub(crate) const MISSING: RGBColor = RGBColor(205, 205, 205);
 const MARGIN: i32 = 30;
 const TITLE_H: i32 = 70;
 const CELL_H: i32 = 80;
@@ -148,7 +148,7 @@ pub(crate) struct HeatFigure {
     cols_vertical: bool,
 }
 
-fn text_w(text: &str, size: f64) -> i32 {
+pub(crate) fn text_w(text: &str, size: f64) -> i32 {
     // Measured with the bundled font, so the layout matches the PNG.
     let fallback = (size * 0.6) as i32 * text.chars().count() as i32;
     (crate::render::FAMILY, size)
@@ -458,7 +458,7 @@ fn tick_texts(ticks: &[f64], format: CellFormat) -> Vec<String> {
 
 /// Relative luminance (Rec. 709 weights on sRGB, good enough to pick black
 /// or white ink).
-fn luminance(c: RGBColor) -> f64 {
+pub(crate) fn luminance(c: RGBColor) -> f64 {
     (0.2126 * f64::from(c.0) + 0.7152 * f64::from(c.1) + 0.0722 * f64::from(c.2)) / 255.0
 }
 

@@ -2,8 +2,11 @@
 //! training curves and heat maps, each written as both PNG and SVG.
 //!
 //! Every function writes `<dir>/<stem>.png` and `<dir>/<stem>.svg`
-//! atomically (temporary names in `dir`, then renames) and returns both
-//! paths; on error nothing new is left in `dir`. Text is rendered from the
+//! together through nik-fs (temporary names in `dir`, fsynced, then
+//! renamed; a path that is not a regular file is refused) and returns both
+//! paths; on error nothing new is left in `dir`. The `_into` variants
+//! stage the two files into a caller's [`OutputSet`] instead, so a command
+//! commits its pictures together with its other outputs. Text is rendered from the
 //! DejaVu Sans font bundled in the binary (the `dejavu` crate, through
 //! plotters' `ab_glyph` support), so drawing needs no system fonts and works
 //! on a bare machine. The SVG files name the family `sans-serif` and leave
@@ -19,11 +22,12 @@
 //!
 //! This crate draws; it must not depend on the data set, training or
 //! inference crates (callers hand it plain numbers), and uses
-//! `nik-kinematics` only for its [`Vec3`] type.
+//! `nik-kinematics` only for its [`Vec3`] type (and nik-fs to write).
 
 mod chart;
 mod data;
 mod heat;
+mod heat_panels;
 mod render;
 mod space;
 mod style;
@@ -31,6 +35,8 @@ mod style;
 use std::path::{Path, PathBuf};
 
 pub use heat::{CellFormat, Heatmap};
+pub use heat_panels::{HeatCell, HeatPanel, HeatPanels, Outline};
+pub use nik_fs::OutputSet;
 
 /// A point in metres, world frame.
 pub type Vec3 = nik_kinematics::Vec3;
@@ -65,6 +71,17 @@ pub enum PlotError {
     /// The bundled font did not parse (a broken build, never bad input).
     #[error("the bundled DejaVu Sans font could not be registered with plotters")]
     Font,
+}
+
+/// Runs `stage` on a fresh output set and commits it: the figure's two
+/// files appear together or not at all.
+fn committed(
+    stage: impl FnOnce(&mut OutputSet) -> Result<Written, PlotError>,
+) -> Result<Written, PlotError> {
+    let mut set = OutputSet::new();
+    let written = stage(&mut set)?;
+    set.commit().map_err(render::fs_error)?;
+    Ok(written)
 }
 
 /// One named curve of a line chart, points as `(x, y)`.
@@ -102,9 +119,21 @@ pub fn workspace(
     dir: &Path,
     stem: &str,
 ) -> Result<Written, PlotError> {
+    committed(|set| workspace_into(set, points, arm, title, dir, stem))
+}
+
+/// [`workspace`] staged into an output set (see [`OutputSet`]).
+pub fn workspace_into(
+    set: &mut OutputSet,
+    points: &[Vec3],
+    arm: &[Vec3],
+    title: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
     let base = render::figure_base(dir, stem)?;
     let fig = space::SpaceFigure::workspace(points, arm, title, &base)?;
-    render::write_figure(&fig, &base)
+    render::stage_figure(set, &fig, &base)
 }
 
 /// Seed Figures 4.1-4.3: the target path against the achieved one, in the
@@ -118,9 +147,21 @@ pub fn tracking(
     dir: &Path,
     stem: &str,
 ) -> Result<Written, PlotError> {
+    committed(|set| tracking_into(set, target, achieved, title, dir, stem))
+}
+
+/// [`tracking`] staged into an output set (see [`OutputSet`]).
+pub fn tracking_into(
+    set: &mut OutputSet,
+    target: &[Vec3],
+    achieved: &[Vec3],
+    title: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
     let base = render::figure_base(dir, stem)?;
     let fig = space::SpaceFigure::tracking(target, achieved, title, &base)?;
-    render::write_figure(&fig, &base)
+    render::stage_figure(set, &fig, &base)
 }
 
 /// A line chart (1200x700) of several series, e.g. loss and validation error
@@ -136,6 +177,21 @@ pub fn lines(
     dir: &Path,
     stem: &str,
 ) -> Result<Written, PlotError> {
+    committed(|set| lines_into(set, series, title, x_label, y_label, log_y, dir, stem))
+}
+
+/// [`lines`] staged into an output set (see [`OutputSet`]).
+#[allow(clippy::too_many_arguments)] // lines' arguments and the set
+pub fn lines_into(
+    set: &mut OutputSet,
+    series: &[Series],
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    log_y: bool,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
     let base = render::figure_base(dir, stem)?;
     let panels = [chart::PanelInput {
         y_label,
@@ -143,7 +199,7 @@ pub fn lines(
         log_y,
     }];
     let fig = chart::LineFigure::new(&panels, title, x_label, &base)?;
-    render::write_figure(&fig, &base)
+    render::stage_figure(set, &fig, &base)
 }
 
 /// Several line charts stacked vertically, sharing one x axis (range and
@@ -152,6 +208,18 @@ pub fn lines(
 /// `(y label, series, log_y)`. Errors: no panels, or a panel without a
 /// usable point; a bad `stem`; I/O.
 pub fn line_panels(
+    panels: &[(String, Vec<Series>, bool)],
+    title: &str,
+    x_label: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    committed(|set| line_panels_into(set, panels, title, x_label, dir, stem))
+}
+
+/// [`line_panels`] staged into an output set (see [`OutputSet`]).
+pub fn line_panels_into(
+    set: &mut OutputSet,
     panels: &[(String, Vec<Series>, bool)],
     title: &str,
     x_label: &str,
@@ -168,7 +236,7 @@ pub fn line_panels(
         })
         .collect();
     let fig = chart::LineFigure::new(&inputs, title, x_label, &base)?;
-    render::write_figure(&fig, &base)
+    render::stage_figure(set, &fig, &base)
 }
 
 /// Seed Figure 4.4: a heat map of `rows x columns` cells (e.g. activation x
@@ -201,5 +269,22 @@ pub fn heatmap(
 pub fn heatmap_with(map: &Heatmap<'_>, dir: &Path, stem: &str) -> Result<Written, PlotError> {
     let base = render::figure_base(dir, stem)?;
     let fig = heat::HeatFigure::new(map, &base)?;
+    render::write_figure(&fig, &base)
+}
+
+/// Seed Figure 4.4 for several panels at once (e.g. one per optimizer):
+/// heat maps of the same rows and columns side by side (`columns` panels a
+/// row, about square by default), all on one colour scale (viridis,
+/// logarithmic with `log_colour`) with one colour bar, so panels compare
+/// at a glance. Each cell writes its [`HeatCell::lines`] centred; cells
+/// whose value cannot be coloured are grey, [`HeatCell::hatched`] ones are
+/// hatched, and [`Outline`]s frame cells; a legend under the panels names
+/// the outlines and the hatching. Colour-bar ticks read like `1.0e-6`.
+/// Errors: no panels, rows or columns, a panel of the wrong shape, an
+/// outline outside the panels, no colourable value in any panel; a bad
+/// `stem`; I/O.
+pub fn heat_panels(fig: &HeatPanels<'_>, dir: &Path, stem: &str) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let fig = heat_panels::PanelsFigure::new(fig, &base)?;
     render::write_figure(&fig, &base)
 }

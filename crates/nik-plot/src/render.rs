@@ -1,11 +1,10 @@
-//! Rendering one figure to both backends and writing the pair atomically.
+//! Rendering one figure to both backends and writing the pair together.
 
-use std::fs;
-use std::io;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use nik_fs::{FsError, OutputSet};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
@@ -90,10 +89,23 @@ fn with_ext(base: &Path, ext: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Draws `fig` to an in-memory RGB buffer and an SVG string, then writes
-/// `<base>.png` and `<base>.svg` atomically. Nothing is created unless both
-/// renderings succeeded.
+/// Draws `fig` and writes `<base>.png` and `<base>.svg` together (one
+/// nik-fs output set): nothing is created unless both renderings and both
+/// writes succeed.
 pub(crate) fn write_figure<F: Figure>(fig: &F, base: &Path) -> Result<Written, PlotError> {
+    let mut set = OutputSet::new();
+    let written = stage_figure(&mut set, fig, base)?;
+    set.commit().map_err(fs_error)?;
+    Ok(written)
+}
+
+/// Draws `fig` to an in-memory RGB buffer and an SVG string, then stages
+/// `<base>.png` and `<base>.svg` into `set`.
+pub(crate) fn stage_figure<F: Figure>(
+    set: &mut OutputSet,
+    fig: &F,
+    base: &Path,
+) -> Result<Written, PlotError> {
     ensure_font()?;
     let (w, h) = fig.size();
     let png_path = with_ext(base, "png");
@@ -121,11 +133,24 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, base: &Path) -> Result<Written, P
     })
     .map_err(|m| draw_err(&svg_path, m))?;
 
-    write_pair(&png_path, &png_bytes, &svg_path, svg.as_bytes())?;
+    set.stage(&png_path, &png_bytes).map_err(fs_error)?;
+    set.stage(&svg_path, svg.as_bytes()).map_err(fs_error)?;
     Ok(Written {
         png: png_path,
         svg: svg_path,
     })
+}
+
+/// A refused or failed write as [`PlotError::Io`], naming the file.
+pub(crate) fn fs_error(e: FsError) -> PlotError {
+    let file = e.path().to_path_buf();
+    match e {
+        FsError::Io { source, .. } => PlotError::Io { file, source },
+        other => PlotError::Io {
+            file,
+            source: other.into(),
+        },
+    }
 }
 
 /// Runs a drawing closure, turning a panic inside plotters into an error:
@@ -160,55 +185,6 @@ pub(crate) fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, String> 
     Ok(out)
 }
 
-/// `<name>.tmp-<pid>.<ext>` next to `path`, so the rename stays on one file system.
-fn temp_path(path: &Path) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!("{stem}.tmp-{}.{ext}", std::process::id()))
-}
-
-fn io_err(file: &Path) -> impl FnOnce(io::Error) -> PlotError + '_ {
-    move |source| PlotError::Io {
-        file: file.to_owned(),
-        source,
-    }
-}
-
-/// Writes both files to temporary names, then renames them into place. On
-/// any failure the temporaries (and a PNG already renamed) are removed, so
-/// an error leaves no new file behind.
-fn write_pair(png: &Path, png_bytes: &[u8], svg: &Path, svg_bytes: &[u8]) -> Result<(), PlotError> {
-    let (png_tmp, svg_tmp) = (temp_path(png), temp_path(svg));
-    let cleanup = |paths: &[&Path]| {
-        for p in paths {
-            let _ = fs::remove_file(p);
-        }
-    };
-    if let Err(e) = fs::write(&png_tmp, png_bytes) {
-        cleanup(&[&png_tmp]);
-        return Err(io_err(&png_tmp)(e));
-    }
-    if let Err(e) = fs::write(&svg_tmp, svg_bytes) {
-        cleanup(&[&png_tmp, &svg_tmp]);
-        return Err(io_err(&svg_tmp)(e));
-    }
-    if let Err(e) = fs::rename(&png_tmp, png) {
-        cleanup(&[&png_tmp, &svg_tmp]);
-        return Err(io_err(png)(e));
-    }
-    if let Err(e) = fs::rename(&svg_tmp, svg) {
-        cleanup(&[png, &svg_tmp]);
-        return Err(io_err(svg)(e));
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,15 +200,6 @@ mod tests {
                 "{bad:?}"
             );
         }
-    }
-
-    #[test]
-    fn temp_names_sit_next_to_the_target() {
-        let t = temp_path(Path::new("/out/fig.png"));
-        assert_eq!(
-            t,
-            PathBuf::from(format!("/out/fig.tmp-{}.png", std::process::id()))
-        );
     }
 
     #[test]

@@ -248,11 +248,18 @@ pub fn run_ik(
                     }
                 }
                 Ok((message, by)) => {
-                    match by {
-                        crate::core::SolvedBy::Primary => {}
-                        crate::core::SolvedBy::Stepped => stats.stepped += 1,
-                        crate::core::SolvedBy::Fallback => stats.fallbacks += 1,
-                    }
+                    // Which solver answered goes into the log line below.
+                    let solved_by = match by {
+                        crate::core::SolvedBy::Primary => "the network",
+                        crate::core::SolvedBy::Stepped => {
+                            stats.stepped += 1;
+                            "the network in steps"
+                        }
+                        crate::core::SolvedBy::Fallback => {
+                            stats.fallbacks += 1;
+                            "the exact fallback (dls)"
+                        }
+                    };
                     let duration = message
                         .points
                         .last()
@@ -277,7 +284,7 @@ pub fn run_ik(
                             latencies.push(now.elapsed().as_secs_f32() * 1e6);
                             if let Some(held) = info_pub.allow(now) {
                                 tracing::info!(
-                                    "target ({:.4}, {:.4}, {:.4}) -> joints {:.4?} over {:.2} s{}",
+                                    "target ({:.4}, {:.4}, {:.4}) -> joints {:.4?} over {:.2} s, solved by {solved_by}{}",
                                     p[0],
                                     p[1],
                                     p[2],

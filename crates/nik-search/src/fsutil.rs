@@ -1,5 +1,6 @@
-//! File writing that survives a kill at any moment: whole files through a
-//! temporary name and a rename, tables through single-write appends.
+//! File writing that survives a kill at any moment: whole files through
+//! nik-fs (a temporary name, fsync and a rename), tables through
+//! single-write appends.
 
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
@@ -7,58 +8,29 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{SearchError, io_err};
 
-fn tmp_name(file: &Path) -> PathBuf {
-    let name = file
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    file.with_file_name(format!("{name}.tmp-{}", std::process::id()))
-}
-
-fn write_tmp(file: &Path, bytes: &[u8]) -> Result<PathBuf, SearchError> {
-    let tmp = tmp_name(file);
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(&tmp)(e));
+/// A refused or failed nik-fs write as [`SearchError::Io`] naming the file.
+fn fs_err(e: nik_fs::FsError) -> SearchError {
+    let file = e.path().to_path_buf();
+    match e {
+        nik_fs::FsError::Io { source, .. } => io_err(&file)(source),
+        other => io_err(&file)(other.into()),
     }
-    Ok(tmp)
 }
 
-/// Writes `file` whole: `<name>.tmp-<pid>` in the same directory, synced,
-/// then renamed over `file`, so readers see the old or the new content.
+/// Writes `file` whole through nik-fs: a temporary file in the same
+/// directory, fsynced, renamed over `file`, the directory fsynced, so
+/// readers see the old or the new content; a path that is not a regular
+/// file is refused.
 pub(crate) fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SearchError> {
-    let tmp = write_tmp(file, bytes)?;
-    std::fs::rename(&tmp, file).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_err(file)(e)
-    })
+    nik_fs::write(file, bytes).map_err(fs_err)
 }
 
-/// Creates `file` with `bytes` unless it exists; `Ok(false)` if it did.
-/// The complete temporary file is hard-linked to the name, which fails
-/// when the name is taken, so two processes never both "create" it and a
-/// reader never sees it half written. File systems without hard links get
-/// a rename, which is atomic but may overwrite a file created meanwhile.
+/// Creates `file` with `bytes` unless it exists; `Ok(false)` if it did
+/// (nik-fs's [`nik_fs::create_new`]: a hard link of the complete file, so
+/// two processes never both create it and a reader never sees it half
+/// written).
 pub(crate) fn create_new_atomic(file: &Path, bytes: &[u8]) -> Result<bool, SearchError> {
-    if file.exists() {
-        return Ok(false);
-    }
-    let tmp = write_tmp(file, bytes)?;
-    let linked = std::fs::hard_link(&tmp, file);
-    let result = match linked {
-        Ok(()) => Ok(true),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
-        Err(_) => std::fs::rename(&tmp, file)
-            .map(|_| true)
-            .map_err(io_err(file)),
-    };
-    let _ = std::fs::remove_file(&tmp);
-    result
+    nik_fs::create_new(file, bytes).map_err(fs_err)
 }
 
 /// Reads `file`, `None` if it does not exist.
@@ -95,6 +67,9 @@ impl Appender {
     /// `header` (a line without `\n`) if the file has none, and checks it
     /// against the header there otherwise.
     pub(crate) fn open(path: &Path, header: &str) -> Result<Appender, SearchError> {
+        // Appending never replaces the file, but a FIFO or device there
+        // would block or swallow the results: refuse it like nik-fs does.
+        nik_fs::check_output(path, &[]).map_err(fs_err)?;
         let mut file = OpenOptions::new()
             .read(true)
             .append(true)

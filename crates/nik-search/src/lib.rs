@@ -25,12 +25,14 @@ mod table;
 
 pub use error::{Conflict, SearchError};
 pub use report::{
-    BestConfig, ConfigStats, PathStats, ReportSummary, aggregate, best_per_path, report,
+    BestConfig, ConfigStats, Incomplete, PathStats, ReportSummary, RunStats, SEED_TABLE_4_1,
+    SeedChoice, aggregate, best_per_path, report, run_stats, seed_choices,
 };
 pub use run::{Runner, SearchSummary, read_failures, run_search};
 pub use slurm::{SlurmOptions, shell_quote, slurm_script};
 pub use spec::{
-    RunSpec, SPEC_FILE, SearchSpec, check_shard, parse_shard, read_spec, run_seed, shard,
+    RunSpec, SPEC_FILE, SearchSpec, check_resumable, check_shard, parse_shard, read_spec, run_seed,
+    shard,
 };
 pub use table::{
     FIXED_COLUMNS, MERGED_FILE, PATH_COLUMNS, PathMetrics, Row, RunOutcome, TIMING_COLUMN, Table,

@@ -317,6 +317,17 @@ pub fn read_spec(dir: &Path) -> Result<Option<SearchSpec>, SearchError> {
         })
 }
 
+/// Checks `spec` against the one recorded in `dir`, if any, without
+/// writing anything: a search is refused before any work when it would
+/// resume a directory under different run-relevant settings.
+pub fn check_resumable(dir: &Path, spec: &SearchSpec) -> Result<(), SearchError> {
+    spec.validate()?;
+    match read_spec(dir)? {
+        Some(recorded) => compare_specs(&dir.join(SPEC_FILE), &recorded, spec),
+        None => Ok(()),
+    }
+}
+
 /// Records `spec` in `dir/search.json`, or checks it against the one there.
 /// Creating the file is race-free between shards started at once (hard
 /// link of a complete temporary file, which fails if the name exists); a

@@ -513,7 +513,7 @@ fn a_different_search_in_the_same_directory_is_refused() {
 }
 
 #[test]
-fn report_draws_every_heatmap_and_names_the_best_configs() {
+fn report_draws_a_heatmap_per_path_and_names_the_best_configs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let spec = small_spec();
@@ -525,19 +525,20 @@ fn report_draws_every_heatmap_and_names_the_best_configs() {
     run_search(&spec, dir.path(), Some((1, 2)), 1, &runner, &quiet).unwrap();
     let r = report(dir.path(), &out).unwrap();
     assert_eq!(r.runs, 35);
-    assert_eq!(r.heatmaps.len(), 3 * 2);
+    assert_eq!(r.heatmaps.len(), 3, "one figure per path");
     for path in ["circle", "ellipse", "star"] {
+        for ext in ["png", "svg"] {
+            let f = out.join(format!("heatmap-{path}.{ext}"));
+            let bytes = std::fs::read(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            assert!(bytes.len() > 1000, "{}", f.display());
+        }
+        assert!(
+            std::fs::read(out.join(format!("heatmap-{path}.png")))
+                .unwrap()
+                .starts_with(b"\x89PNG")
+        );
         for opt in ["sgd", "adam"] {
-            for ext in ["png", "svg"] {
-                let f = out.join(format!("heatmap-{path}-{opt}.{ext}"));
-                let bytes = std::fs::read(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-                assert!(bytes.len() > 1000, "{}", f.display());
-            }
-            assert!(
-                std::fs::read(out.join(format!("heatmap-{path}-{opt}.png")))
-                    .unwrap()
-                    .starts_with(b"\x89PNG")
-            );
+            assert!(!out.join(format!("heatmap-{path}-{opt}.png")).exists());
         }
     }
     // The oracle: brute-force mean ISE over repeats from the fake's formula.

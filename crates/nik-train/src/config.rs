@@ -6,6 +6,8 @@ use std::str::FromStr;
 use nik_infer::{Activation, OutputMode, ParseNameError};
 use serde::{Deserialize, Serialize};
 
+use crate::error::TrainError;
+
 fn parse_name<T: Copy>(
     what: &'static str,
     s: &str,
@@ -51,7 +53,7 @@ pub enum OptimizerKind {
     Rmsprop,
     /// Adam: beta1 0.9, beta2 0.999, epsilon 1e-7.
     Adam,
-    /// Nadam (Keras 3 formulation, see [`crate::Nadam`]): beta1 0.9, beta2 0.999, epsilon 1e-7.
+    /// Nadam (Keras 3 formulation, see [`crate::KerasOptimizer`]): beta1 0.9, beta2 0.999, epsilon 1e-7.
     Nadam,
 }
 
@@ -163,6 +165,59 @@ impl Schedule {
 }
 named_enum!(Schedule, "schedule");
 
+/// Where a run's training rows come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TrainRows {
+    /// The dataset's training split, every epoch (SPEC 3).
+    #[default]
+    Dataset,
+    /// Rows drawn fresh from the forward kinematics every epoch: target
+    /// joints uniform inside the limits, perturbed as SPEC 2 with the
+    /// config's `fresh_eps`.
+    Fresh,
+}
+
+impl TrainRows {
+    pub const ALL: [TrainRows; 2] = [TrainRows::Dataset, TrainRows::Fresh];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TrainRows::Dataset => "dataset",
+            TrainRows::Fresh => "fresh",
+        }
+    }
+}
+named_enum!(TrainRows, "training rows");
+
+/// The training protocol (SPEC 3.1): what is fixed besides the flags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Protocol {
+    /// The seed's Keras experiment: inputs standardised on the training
+    /// split (Keras `Normalization`), outputs and losses in raw radians,
+    /// Glorot-uniform weights and zero biases. Its defaults
+    /// ([`TrainConfig::seed`]) are the constant Keras rate and absolute
+    /// outputs.
+    Seed,
+    /// nik's measured recipe: standardised inputs and outputs, PyTorch-style
+    /// initialisation, and the defaults of [`TrainConfig::nik`].
+    #[default]
+    Nik,
+}
+
+impl Protocol {
+    pub const ALL: [Protocol; 2] = [Protocol::Seed, Protocol::Nik];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::Seed => "seed",
+            Protocol::Nik => "nik",
+        }
+    }
+}
+named_enum!(Protocol, "protocol");
+
 /// Where training runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -197,6 +252,9 @@ named_enum!(TrainDevice, "device");
 /// nik's measured choices of schedule and output mode (see the crate docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
+    /// Older model files, written before protocols existed, were trained with nik's.
+    #[serde(default)]
+    pub protocol: Protocol,
     pub optimizer: OptimizerKind,
     pub activation: Activation,
     pub loss: LossKind,
@@ -221,6 +279,30 @@ pub struct TrainConfig {
     /// Hidden layer widths.
     pub hidden: Vec<usize>,
     pub output_mode: OutputMode,
+    /// Stop on SPEC 3's rule (`patience`, `min_delta`); when false every
+    /// run trains its whole `epochs` budget, so the schedule completes.
+    /// The weights kept are those of the lowest validation error either way.
+    #[serde(default = "yes")]
+    pub early_stopping: bool,
+    /// Where the training rows come from. With [`TrainRows::Fresh`] the
+    /// dataset still gives the normalisation and the validation rows.
+    #[serde(default)]
+    pub rows: TrainRows,
+    /// Fresh rows per epoch; `None` = as many as the dataset's training split.
+    #[serde(default)]
+    pub fresh_rows: Option<usize>,
+    /// Perturbation widths of the fresh rows (rad, SPEC 2's `eps`), the rows
+    /// split evenly between them.
+    #[serde(default = "spec_eps")]
+    pub fresh_eps: Vec<f64>,
+    /// Keep an exponential moving average of the weights with this decay per
+    /// batch and validate and export the average (None = the raw weights).
+    #[serde(default)]
+    pub ema: Option<f64>,
+    /// Weight of a loss on the tool position the predicted joints reach,
+    /// added to the joint loss (0 = off).
+    #[serde(default)]
+    pub position_loss: f64,
     /// Worker threads for the data-parallel gradient computation (each
     /// batch is split into this many contiguous parts whose gradients are
     /// summed in a fixed order). `0` means the number of available cores.
@@ -229,18 +311,78 @@ pub struct TrainConfig {
     pub device: TrainDevice,
 }
 
+fn yes() -> bool {
+    true
+}
+
+fn spec_eps() -> Vec<f64> {
+    vec![0.2]
+}
+
 /// Default epochs, batch, patience, min delta and validation fraction (SPEC 3).
 pub const DEFAULT_EPOCHS: usize = 170;
 pub const DEFAULT_BATCH: usize = 450;
 pub const DEFAULT_PATIENCE: usize = 10;
 pub const DEFAULT_MIN_DELTA: f64 = 0.0005;
 pub const DEFAULT_VAL_FRACTION: f64 = 0.1;
+/// The `nik` protocol's perturbation widths, rows split evenly between them.
+pub const NIK_FRESH_EPS: [f64; 4] = [0.2, 0.02, 0.02, 0.02];
+/// The `nik` protocol's weight of the position loss.
+pub const NIK_POSITION_LOSS: f64 = 100.0;
+/// Most weights a network may have (80 MB of f32 per copy).
+pub const MAX_WEIGHTS: usize = 20_000_000;
 /// The seed's hidden layers.
 pub const DEFAULT_HIDDEN: [usize; 3] = [128, 128, 64];
 
 impl Default for TrainConfig {
+    /// [`TrainConfig::nik`].
     fn default() -> Self {
+        TrainConfig::nik()
+    }
+}
+
+impl TrainConfig {
+    /// The defaults of `protocol`.
+    pub fn for_protocol(protocol: Protocol) -> TrainConfig {
+        match protocol {
+            Protocol::Seed => TrainConfig::seed(),
+            Protocol::Nik => TrainConfig::nik(),
+        }
+    }
+
+    /// SPEC 3.1's `seed` protocol: Keras's constant default rate, absolute
+    /// outputs, SPEC 3 early stopping.
+    pub fn seed() -> TrainConfig {
         TrainConfig {
+            protocol: Protocol::Seed,
+            schedule: Schedule::Constant,
+            output_mode: OutputMode::Absolute,
+            ..TrainConfig::spec3()
+        }
+    }
+
+    /// SPEC 3.1's `nik` protocol: nik's measured recipe (docs/BENCHMARKS.md,
+    /// "nik's recipe"). Rows drawn fresh from the forward kinematics every
+    /// epoch, three quarters of them with small perturbations (eps 0.02,
+    /// the steps a tracking arm takes) and a quarter with SPEC 2's 0.2; a
+    /// loss on the reached tool position (weight 100) beside the joint
+    /// loss; one-cycle over the whole budget with no early stop.
+    pub fn nik() -> TrainConfig {
+        TrainConfig {
+            schedule: Schedule::OneCycle,
+            early_stopping: false,
+            rows: TrainRows::Fresh,
+            fresh_eps: NIK_FRESH_EPS.to_vec(),
+            position_loss: NIK_POSITION_LOSS,
+            ..TrainConfig::spec3()
+        }
+    }
+
+    /// SPEC 3 as the CLI had it before the protocols: plateau schedule,
+    /// residual outputs, SPEC 3 early stopping, the dataset's rows.
+    pub fn spec3() -> TrainConfig {
+        TrainConfig {
+            protocol: Protocol::Nik,
             optimizer: OptimizerKind::Adam,
             activation: Activation::Swish,
             loss: LossKind::Mse,
@@ -254,6 +396,12 @@ impl Default for TrainConfig {
             seed: 0,
             hidden: DEFAULT_HIDDEN.to_vec(),
             output_mode: OutputMode::Residual,
+            early_stopping: true,
+            rows: TrainRows::Dataset,
+            fresh_rows: None,
+            fresh_eps: spec_eps(),
+            ema: None,
+            position_loss: 0.0,
             threads: 0,
             device: TrainDevice::Cpu,
         }
@@ -261,6 +409,98 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// Checks the values that need no data: counts at least 1, a
+    /// validation fraction in (0, 1), finite non-negative min delta,
+    /// finite positive learning rate, non-empty hidden layers.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |field: &'static str, value: String, reason: &str| {
+            Err(TrainError::Config {
+                field,
+                value,
+                reason: reason.to_string(),
+            })
+        };
+        if self.epochs == 0 {
+            return bad("epochs", "0".into(), "must be at least 1");
+        }
+        if self.batch == 0 {
+            return bad("batch", "0".into(), "must be at least 1");
+        }
+        if !(self.val_fraction > 0.0 && self.val_fraction < 1.0) {
+            return bad(
+                "val_fraction",
+                self.val_fraction.to_string(),
+                "must lie strictly between 0 and 1",
+            );
+        }
+        if !(self.min_delta.is_finite() && self.min_delta >= 0.0) {
+            return bad(
+                "min_delta",
+                self.min_delta.to_string(),
+                "must be finite and >= 0",
+            );
+        }
+        if let Some(lr) = self.lr
+            && !(lr.is_finite() && lr > 0.0)
+        {
+            return bad("lr", lr.to_string(), "must be finite and > 0");
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return bad(
+                "hidden",
+                format!("{:?}", self.hidden),
+                "needs at least one layer, each at least 1 wide",
+            );
+        }
+        if !(self.position_loss.is_finite() && self.position_loss >= 0.0) {
+            return bad(
+                "position_loss",
+                self.position_loss.to_string(),
+                "must be finite and >= 0",
+            );
+        }
+        if self.fresh_rows == Some(0) {
+            return bad("fresh_rows", "0".into(), "must be at least 1");
+        }
+        if self.fresh_eps.is_empty()
+            || self
+                .fresh_eps
+                .iter()
+                .any(|e| !(e.is_finite() && *e >= 0.0 && *e <= 2.0 * std::f64::consts::PI))
+        {
+            return bad(
+                "fresh_eps",
+                format!("{:?}", self.fresh_eps),
+                "needs at least one width, each finite in [0, 2 pi] rad",
+            );
+        }
+        if let Some(d) = self.ema
+            && !(d.is_finite() && (0.0..1.0).contains(&d))
+        {
+            return bad("ema", d.to_string(), "must be a decay in [0, 1)");
+        }
+        // A network that cannot be allocated is refused with its size
+        // rather than aborting the process (inputs counted as 3 + 7 joints).
+        let mut widths = vec![10];
+        widths.extend(&self.hidden);
+        widths.push(7);
+        let weights: u128 = widths
+            .windows(2)
+            .map(|w| (w[0] as u128 + 1) * w[1] as u128)
+            .sum();
+        if weights > MAX_WEIGHTS as u128 {
+            return bad(
+                "hidden",
+                format!("{:?}", self.hidden),
+                &format!(
+                    "has about {weights} weights ({:.1} GB per copy, training keeps several); at most {MAX_WEIGHTS} are supported",
+                    weights as f64 * 4.0 / 1e9
+                ),
+            );
+        }
+        Ok(())
+    }
+
     /// The learning rate actually used: `lr`, or the optimizer's Keras default.
     pub fn resolved_lr(&self) -> f64 {
         self.lr.unwrap_or_else(|| self.optimizer.default_lr())

@@ -36,6 +36,8 @@ pub enum TrainError {
     Diverged { epoch: usize },
     #[error("forward kinematics of a predicted joint vector failed: {0}")]
     Kinematics(String),
+    #[error("drawing fresh training rows failed: {0}")]
+    Data(String),
     #[error("could not start the training threads: {0}")]
     ThreadPool(String),
     #[error(transparent)]

@@ -11,52 +11,42 @@
 //! kinematics (`nik-kinematics`), data (`nik-data`), the model file
 //! (`nik-infer`) and burn.
 //!
+//! # Two protocols (SPEC 3.1)
+//!
+//! * [`TrainConfig::seed`] reruns the seed's Keras experiment: inputs
+//!   standardised on the training split, raw radian outputs and losses,
+//!   Glorot-uniform weights and zero biases, the constant Keras rate and
+//!   Keras 3's optimizer formulas ([`KerasOptimizer`]), SPEC 3 early
+//!   stopping.
+//! * [`TrainConfig::nik`] (the default) is nik's recipe: standardised
+//!   inputs and residual outputs, rows drawn fresh from the forward
+//!   kinematics every epoch (mostly small perturbations, the steps a
+//!   tracking arm takes), a loss on the reached tool position beside the
+//!   joint loss, one-cycle over the whole budget without early stopping.
+//!   The experiments that chose it are in docs/BENCHMARKS.md.
+//!
 //! # What a run does
 //!
-//! * A seeded random 10 % of the rows is held out for validation (not the
-//!   last rows). Inputs are standardised with the mean and std of the
-//!   training rows, and so are the outputs (`q`, or `q - q_in` with
-//!   [`OutputMode::Residual`](nik_infer::OutputMode)); the statistics go
-//!   into the model's `Normalisation` (a constant column gets std 1).
-//! * Batches (450) are reshuffled every epoch from the seed. The loss
-//!   ([`LossKind`]) is the mean over the batch's standardised outputs.
+//! * A seeded random 10 % of the dataset's rows is held out for validation
+//!   (not the last rows); the training rows are the rest, or fresh rows
+//!   every epoch ([`TrainRows::Fresh`]). The normalisation statistics come from
+//!   the training split and go into the model's `Normalisation`.
+//! * Batches are reshuffled every epoch from the seed. The loss
+//!   ([`LossKind`]) is the mean over the batch's outputs, plus the
+//!   position loss where it is on.
 //! * After every epoch the validation mean absolute joint error in radians
-//!   (de-normalised, whatever the loss) drives early stopping exactly as
-//!   SPEC 3: an epoch counts as an improvement only if it beats the last
-//!   counted one by `min_delta` (0.0005 rad); `patience` (10) epochs without
-//!   one stop the run; the weights kept are those of the epoch with the
-//!   lowest value.
+//!   (de-normalised, whatever the loss) is measured; SPEC 3 early stopping
+//!   (where on) watches it: an epoch counts as an improvement only if it
+//!   beats the last counted one by `min_delta` (0.0005 rad); `patience`
+//!   (10) epochs without one stop the run. The weights kept are those of
+//!   the epoch with the lowest value.
 //! * The metrics include the validation position error (forward kinematics
 //!   of the predicted joints against the row's target position), mean and
 //!   max in mm.
 //!
-//! # Optimizers, losses, schedules
-//!
-//! [`OptimizerKind`]: SGD (no momentum), RMSprop (rho 0.9, no momentum),
-//! Adam and Nadam, all with Keras's defaults (lr 0.01 for SGD, 0.001 for the
-//! others, betas 0.9/0.999, epsilon 1e-7). Nadam is [`Nadam`], a burn
-//! `Optimizer` in the Keras 3 formulation. Losses: mse, mae, Huber (delta 1)
-//! and a stable log-cosh. Schedules: see [`Schedule`].
-//!
-//! # Measured defaults
-//!
-//! Adam / swish / mse, default 135,000-row sim dataset, seed 0, 2 threads;
-//! validation position error in mm (mean / max) of the kept model:
-//!
-//! | schedule (SPEC 3 early stopping) | residual | absolute |
-//! |---|---|---|
-//! | constant 1e-3 (the seed's) | 1.42 / 10.6 (79 epochs) | 1.93 / 13.1 (63) |
-//! | one-cycle, peak 3e-3 | 2.44 / 11.8 (55) | 2.75 / 15.0 (63) |
-//! | one-cycle, peak 1e-2 (the default peak) | 2.00 / 11.7 (62) | – |
-//! | cosine 1e-3 | 1.68 / 9.0 (58) | 1.93 / 13.4 (61) |
-//! | **plateau** (3e-3, annealed at the first plateau) | **1.01 / 7.3 (55)**; seeds 1, 2: 1.10 / 7.9, 1.17 / 10.8 | 1.69 / 12.0 (61) |
-//!
-//! Without early stopping (all 170 epochs) one-cycle with peak 1e-2 reaches
-//! 0.46 / 3.9 mm (residual; 0.0014 rad), peak 3e-3 0.59 / 4.8 mm (absolute
-//! 0.62 / 6.9). SPEC 3's `min_delta` of 0.0005 rad is larger than the joint
-//! error that 0.2 mm needs (~0.0004 rad), so SPEC 3 early stopping ends
-//! every schedule at about 1 mm; the default is the schedule that does best
-//! under it ([`Schedule::ReduceOnPlateau`]) with residual outputs.
+//! Optimizers: SGD, RMSprop, Adam and Nadam in Keras 3's formulation
+//! ([`KerasOptimizer`]) with Keras's defaults. Losses: mse, mae, Huber
+//! (delta 1) and a stable log-cosh. Schedules: see [`Schedule`].
 //!
 //! # Speed and reproducibility
 //!
@@ -79,21 +69,24 @@ mod config;
 mod error;
 mod fused;
 mod history;
+mod keras;
 mod loss;
-mod nadam;
 mod net;
-mod optim;
+mod rows;
 mod schedule;
 mod train;
 
 pub use config::{
     DEFAULT_BATCH, DEFAULT_EPOCHS, DEFAULT_HIDDEN, DEFAULT_MIN_DELTA, DEFAULT_PATIENCE,
-    DEFAULT_VAL_FRACTION, LossKind, OptimizerKind, Schedule, TrainConfig, TrainDevice,
+    DEFAULT_VAL_FRACTION, LossKind, MAX_WEIGHTS, NIK_FRESH_EPS, NIK_POSITION_LOSS, OptimizerKind,
+    Protocol, Schedule, TrainConfig, TrainDevice, TrainRows,
 };
 pub use error::TrainError;
 pub use history::{HISTORY_HEADER, history_csv, write_history_csv};
+pub use keras::{
+    KERAS3_MOMENTUM_DECAY, KerasConfig, KerasOptimizer, KerasState, LEGACY_MOMENTUM_DECAY,
+};
 pub use loss::loss_reference;
-pub use nadam::{KERAS3_MOMENTUM_DECAY, LEGACY_MOMENTUM_DECAY, Nadam, NadamConfig, NadamState};
 pub use schedule::{
     COSINE_END_DIVISOR, ONE_CYCLE_DIV, ONE_CYCLE_FINAL_DIV, ONE_CYCLE_PEAK_FACTOR,
     ONE_CYCLE_WARMUP, PLATEAU_ANNEAL_EPOCHS, PLATEAU_DROP, PLATEAU_END_DIVISOR, PLATEAU_PATIENCE,

@@ -10,6 +10,17 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::loss::activate;
 
+/// How the initial weights are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Init {
+    /// PyTorch's `nn.Linear` default: weights and biases uniform in
+    /// `±1/sqrt(fan_in)`.
+    PyTorch,
+    /// Keras's `Dense` default: Glorot-uniform weights in
+    /// `±sqrt(6 / (fan_in + fan_out))`, zero biases.
+    Glorot,
+}
+
 /// `[inputs] -> hidden... -> outputs`, the last layer linear. burn's
 /// `Linear` stores its weight as `[inputs, outputs]` (`y = x W + b`).
 #[derive(Module, Debug)]
@@ -40,11 +51,10 @@ pub(crate) fn forward_layers(
 }
 
 impl Mlp {
-    /// PyTorch's default initialisation (the reference trainer's): weights
-    /// and biases uniform in `±1/sqrt(fan_in)`, drawn from a ChaCha8 stream
-    /// of `seed` layer by layer, weight row-major `[inputs][outputs]` then
-    /// bias, so the result depends on the seed only.
-    pub fn init(sizes: &[usize], seed: u64, device: &Device) -> Mlp {
+    /// Seeded initial weights, drawn from a ChaCha8 stream of `seed` layer
+    /// by layer (weight row-major `[inputs][outputs]`, then bias), so the
+    /// result depends on the seed only.
+    pub fn init(sizes: &[usize], seed: u64, init: Init, device: &Device) -> Mlp {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut uniform = |bound: f64| {
             let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
@@ -54,9 +64,18 @@ impl Mlp {
             .windows(2)
             .map(|w| {
                 let (i, o) = (w[0], w[1]);
-                let bound = 1.0 / (i as f64).sqrt();
-                let weight: Vec<f32> = (0..i * o).map(|_| uniform(bound)).collect();
-                let bias: Vec<f32> = (0..o).map(|_| uniform(bound)).collect();
+                let (weight_bound, bias_bound) = match init {
+                    Init::PyTorch => {
+                        let b = 1.0 / (i as f64).sqrt();
+                        (b, Some(b))
+                    }
+                    Init::Glorot => ((6.0 / (i + o) as f64).sqrt(), None),
+                };
+                let weight: Vec<f32> = (0..i * o).map(|_| uniform(weight_bound)).collect();
+                let bias: Vec<f32> = match bias_bound {
+                    Some(b) => (0..o).map(|_| uniform(b)).collect(),
+                    None => vec![0.0; o],
+                };
                 Linear {
                     weight: Param::from_tensor(Tensor::from_data(
                         TensorData::new(weight, [i, o]),
@@ -66,6 +85,27 @@ impl Mlp {
                         TensorData::new(bias, [o]),
                         device,
                     ))),
+                }
+            })
+            .collect();
+        Mlp { layers }
+    }
+
+    /// `decay * self + (1 - decay) * other`, detached: one step of an
+    /// exponential moving average of `other`'s weights.
+    pub(crate) fn blend(&self, other: &Mlp, decay: f64) -> Mlp {
+        let mix = |a: Tensor<2>, b: Tensor<2>| {
+            (a.mul_scalar(decay) + b.detach().mul_scalar(1.0 - decay)).detach()
+        };
+        let layers = self
+            .tensors()
+            .into_iter()
+            .zip(other.tensors())
+            .map(|((aw, ab), (bw, bb))| {
+                let bias = (ab.mul_scalar(decay) + bb.detach().mul_scalar(1.0 - decay)).detach();
+                Linear {
+                    weight: Param::from_tensor(mix(aw, bw)),
+                    bias: Some(Param::from_tensor(bias)),
                 }
             })
             .collect();
@@ -128,9 +168,9 @@ mod tests {
     #[test]
     fn init_is_seeded_bounded_and_export_transposes() {
         let dev = Device::flex();
-        let a = Mlp::init(&[6, 5, 3], 7, &dev).export();
-        let b = Mlp::init(&[6, 5, 3], 7, &dev).export();
-        let c = Mlp::init(&[6, 5, 3], 8, &dev).export();
+        let a = Mlp::init(&[6, 5, 3], 7, Init::PyTorch, &dev).export();
+        let b = Mlp::init(&[6, 5, 3], 7, Init::PyTorch, &dev).export();
+        let c = Mlp::init(&[6, 5, 3], 8, Init::PyTorch, &dev).export();
         assert_eq!(a, b);
         assert_ne!(a, c);
         assert_eq!(
@@ -148,7 +188,7 @@ mod tests {
         }
         // Export is the transpose of burn's [in, out] storage: check with a
         // hand forward of one input against burn's.
-        let mlp = Mlp::init(&[6, 5, 3], 7, &dev);
+        let mlp = Mlp::init(&[6, 5, 3], 7, Init::PyTorch, &dev);
         let x = [0.3f32, -0.2, 0.9, 0.1, -0.7, 0.5];
         let t = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [1, 6]), &dev);
         let burn_out = to_vec(mlp.forward(Activation::Tanh, true, t).into_data());
@@ -167,5 +207,50 @@ mod tests {
         for (b, r) in burn_out.iter().zip(&h) {
             assert!((*b as f64 - r).abs() < 1e-5, "{b} vs {r}");
         }
+    }
+
+    #[test]
+    fn glorot_init_has_keras_statistics() {
+        // Keras's GlorotUniform: U(-l, l) with l = sqrt(6 / (fan_in + fan_out)),
+        // so mean 0 and variance l² / 3 = 2 / (fan_in + fan_out); zero biases.
+        let dev = Device::flex();
+        let layers = Mlp::init(&[6, 128, 128, 64, 3], 3, Init::Glorot, &dev).export();
+        for l in &layers {
+            let limit = (6.0 / (l.inputs + l.outputs) as f64).sqrt();
+            let n = l.weight.len() as f64;
+            let mean = l.weight.iter().map(|&w| w as f64).sum::<f64>() / n;
+            let var = l
+                .weight
+                .iter()
+                .map(|&w| (w as f64 - mean).powi(2))
+                .sum::<f64>()
+                / n;
+            let max = l.weight.iter().fold(0f64, |m, &w| m.max((w as f64).abs()));
+            let want_var = 2.0 / (l.inputs + l.outputs) as f64;
+            // Standard error of the mean: sqrt(var / n); of the variance: ~var * sqrt(0.8 / n).
+            assert!(
+                mean.abs() < 4.0 * (want_var / n).sqrt(),
+                "{}x{}: mean {mean}",
+                l.inputs,
+                l.outputs
+            );
+            assert!(
+                (var - want_var).abs() < 4.0 * want_var * (0.8 / n).sqrt(),
+                "{}x{}: variance {var} vs {want_var}",
+                l.inputs,
+                l.outputs
+            );
+            assert!(
+                max <= limit && max > 0.9 * limit,
+                "{}x{}: max {max} vs limit {limit}",
+                l.inputs,
+                l.outputs
+            );
+            assert!(l.bias.iter().all(|&b| b == 0.0));
+        }
+        // The 6x128 layer's limit is sqrt(6 / 134) = 0.2116, not PyTorch's 1/sqrt(6) = 0.408.
+        let pytorch = Mlp::init(&[6, 128, 128, 64, 3], 3, Init::PyTorch, &dev).export();
+        assert!(pytorch[0].weight.iter().any(|w| w.abs() > 0.3));
+        assert!(pytorch[0].bias.iter().any(|&b| b != 0.0));
     }
 }

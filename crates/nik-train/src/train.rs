@@ -7,18 +7,19 @@ use burn::module::Module;
 use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use nik_data::Dataset;
-use nik_infer::{Activation, FORMAT_VERSION, Model, ModelMeta, Normalisation, OutputMode};
+use nik_infer::{Activation, FORMAT_VERSION, Model, ModelMeta, OutputMode};
 use nik_kinematics::Robot;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use serde_json::json;
 
-use crate::config::{LossKind, TrainConfig, TrainDevice};
+use crate::config::{LossKind, Protocol, TrainConfig, TrainDevice, TrainRows};
 use crate::error::TrainError;
+use crate::keras::KerasConfig;
 use crate::loss::{elementwise, loss_sum};
-use crate::net::{LayerTensors, Mlp, forward_layers, to_vec};
-use crate::optim::optimizer;
+use crate::net::{Init, LayerTensors, Mlp, forward_layers, to_vec};
+use crate::rows::{Prepared, STREAM_INIT, STREAM_SHUFFLE, derive_seed, prepare, shuffle};
 use crate::schedule::LrSchedule;
 
 /// One epoch of training, as reported to the callback and in the history.
@@ -26,9 +27,10 @@ use crate::schedule::LrSchedule;
 pub struct EpochRecord {
     /// 1-based.
     pub epoch: usize,
-    /// Mean training loss over the epoch's batches (standardised units).
+    /// Mean training loss over the epoch's batches (in the units of the
+    /// network's outputs: standardised under `nik`, radians under `seed`).
     pub train_loss: f64,
-    /// Loss on the validation rows after the epoch (standardised units).
+    /// Loss on the validation rows after the epoch (units as `train_loss`).
     pub val_loss: f64,
     /// Validation mean absolute joint error, radians (de-normalised): what
     /// early stopping watches.
@@ -56,194 +58,8 @@ pub struct TrainOutcome {
 /// Rows of the validation set in which errors are computed at once.
 const EVAL_CHUNK: usize = 4096;
 
-/// Distinct seed streams derived from the one user seed.
-const STREAM_SPLIT: u64 = 1;
-const STREAM_INIT: u64 = 2;
-const STREAM_SHUFFLE: u64 = 3;
-
-/// SplitMix64 finaliser: a well-mixed seed for stream `tag` of `seed`.
-fn derive_seed(seed: u64, tag: u64) -> u64 {
-    let mut z = seed ^ tag.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// Fisher–Yates shuffle with an explicit, portable index draw.
-fn shuffle(v: &mut [usize], rng: &mut ChaCha8Rng) {
-    for i in (1..v.len()).rev() {
-        let j = ((rng.next_u64() as u128 * (i as u128 + 1)) >> 64) as usize;
-        v.swap(i, j);
-    }
-}
-
-/// Mean and population standard deviation of each column; a constant
-/// column gets std 1 so that normalising it is well defined. Both are
-/// rounded to f32, the precision the model file stores.
-fn column_stats(cols: usize, rows: impl Iterator<Item = Vec<f64>> + Clone) -> (Vec<f32>, Vec<f32>) {
-    let mut n = 0usize;
-    let mut sum = vec![0.0; cols];
-    for r in rows.clone() {
-        n += 1;
-        for (s, v) in sum.iter_mut().zip(&r) {
-            *s += v;
-        }
-    }
-    let mean: Vec<f64> = sum.iter().map(|s| s / n as f64).collect();
-    let mut var = vec![0.0; cols];
-    for r in rows {
-        for ((s, v), m) in var.iter_mut().zip(&r).zip(&mean) {
-            *s += (v - m) * (v - m);
-        }
-    }
-    let std = var
-        .iter()
-        .map(|s| {
-            let sd = (s / n as f64).sqrt();
-            if sd > 1e-9 { sd as f32 } else { 1.0 }
-        })
-        .collect();
-    (mean.iter().map(|&m| m as f32).collect(), std)
-}
-
-/// The prepared data: normalised f32 inputs and standardised outputs.
-struct Prepared {
-    inputs: usize,
-    dof: usize,
-    norm: Normalisation,
-    train_x: Vec<f32>,
-    train_y: Vec<f32>,
-    val_rows: Vec<usize>,
-    val_x: Vec<f32>,
-    val_y: Vec<f32>,
-}
-
-/// The target of the network for one row (before standardisation).
-fn raw_target(row: &[f64], dof: usize, mode: OutputMode, j: usize) -> f64 {
-    let q = row[3 + dof + j];
-    match mode {
-        OutputMode::Absolute => q,
-        OutputMode::Residual => q - row[3 + j],
-    }
-}
-
-fn prepare(data: &Dataset, cfg: &TrainConfig) -> Result<Prepared, TrainError> {
-    let rows = data.rows();
-    let dof = data.dof();
-    let inputs = 3 + dof;
-    let n_val = (rows as f64 * cfg.val_fraction).round() as usize;
-    if n_val == 0 || n_val >= rows {
-        return Err(TrainError::TooFewRows {
-            rows,
-            val_fraction: cfg.val_fraction,
-            val_rows: n_val,
-        });
-    }
-    let mut order: Vec<usize> = (0..rows).collect();
-    shuffle(
-        &mut order,
-        &mut ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, STREAM_SPLIT)),
-    );
-    let (val, train) = order.split_at(n_val);
-    let mut val_rows = val.to_vec();
-    let mut train_rows = train.to_vec();
-    val_rows.sort_unstable();
-    train_rows.sort_unstable();
-
-    let (input_mean, input_std) = column_stats(
-        inputs,
-        train_rows.iter().map(|&i| data.row(i)[..inputs].to_vec()),
-    );
-    let mode = cfg.output_mode;
-    let (output_mean, output_std) = column_stats(
-        dof,
-        train_rows.iter().map(|&i| {
-            (0..dof)
-                .map(|j| raw_target(data.row(i), dof, mode, j))
-                .collect()
-        }),
-    );
-    let norm = Normalisation {
-        input_mean,
-        input_std,
-        output_mean,
-        output_std,
-    };
-    // Normalise with the f32-rounded statistics the model file will hold,
-    // so that training and inference see exactly the same transform.
-    let fill = |idx: &[usize]| {
-        let mut x = Vec::with_capacity(idx.len() * inputs);
-        let mut y = Vec::with_capacity(idx.len() * dof);
-        for &i in idx {
-            let r = data.row(i);
-            for ((&v, &m), &s) in r[..inputs]
-                .iter()
-                .zip(&norm.input_mean)
-                .zip(&norm.input_std)
-            {
-                x.push(((v - m as f64) / s as f64) as f32);
-            }
-            for j in 0..dof {
-                let t = raw_target(r, dof, mode, j);
-                y.push(((t - norm.output_mean[j] as f64) / norm.output_std[j] as f64) as f32);
-            }
-        }
-        (x, y)
-    };
-    let (train_x, train_y) = fill(&train_rows);
-    let (val_x, val_y) = fill(&val_rows);
-    Ok(Prepared {
-        inputs,
-        dof,
-        norm,
-        train_x,
-        train_y,
-        val_rows,
-        val_x,
-        val_y,
-    })
-}
-
 fn check_config(robot: &Robot, data: &Dataset, cfg: &TrainConfig) -> Result<(), TrainError> {
-    let bad = |field: &'static str, value: String, reason: &str| {
-        Err(TrainError::Config {
-            field,
-            value,
-            reason: reason.to_string(),
-        })
-    };
-    if cfg.epochs == 0 {
-        return bad("epochs", "0".into(), "must be at least 1");
-    }
-    if cfg.batch == 0 {
-        return bad("batch", "0".into(), "must be at least 1");
-    }
-    if !(cfg.val_fraction > 0.0 && cfg.val_fraction < 1.0) {
-        return bad(
-            "val_fraction",
-            cfg.val_fraction.to_string(),
-            "must lie strictly between 0 and 1",
-        );
-    }
-    if !(cfg.min_delta.is_finite() && cfg.min_delta >= 0.0) {
-        return bad(
-            "min_delta",
-            cfg.min_delta.to_string(),
-            "must be finite and >= 0",
-        );
-    }
-    if let Some(lr) = cfg.lr
-        && !(lr.is_finite() && lr > 0.0)
-    {
-        return bad("lr", lr.to_string(), "must be finite and > 0");
-    }
-    if cfg.hidden.is_empty() || cfg.hidden.contains(&0) {
-        return bad(
-            "hidden",
-            format!("{:?}", cfg.hidden),
-            "needs at least one layer, each at least 1 wide",
-        );
-    }
+    cfg.validate()?;
     if data.dof() != robot.dof() {
         return Err(TrainError::DofMismatch {
             dataset: data.dof(),
@@ -378,6 +194,61 @@ struct PartGrads {
 /// the parameters' storage, so parts on different threads build separate
 /// autodiff graphs. The loss is `sum / batch_elements` so that the part
 /// gradients add up to the gradient of the batch mean.
+/// A loss on the tool position the predicted joints reach:
+/// `weight * |FK(q) - p|² / scale²` per row, averaged like the joint loss.
+/// Its gradient with respect to the network output is computed on the host
+/// from the Jacobian (`2 weight J^T e / scale²`, chained through the output
+/// standardisation) and enters burn's graph as `sum(output * gradient)`.
+pub(crate) struct PositionLoss<'a> {
+    pub(crate) robot: &'a Robot,
+    pub(crate) norm: &'a nik_infer::Normalisation,
+    pub(crate) mode: OutputMode,
+    pub(crate) weight: f64,
+    /// Length that makes the position error comparable to a standardised
+    /// joint error: the arm's reach times the mean output std.
+    pub(crate) scale: f64,
+}
+
+impl PositionLoss<'_> {
+    /// Loss sum and `d loss_sum / d output` of `rows` rows with normalised
+    /// inputs `x` and network outputs `out` (both row-major, f32).
+    pub(crate) fn loss_and_gradient(&self, x: &[f32], out: &[f32], grad: &mut Vec<f32>) -> f64 {
+        let n = self.norm.output_mean.len();
+        let inputs = 3 + n;
+        let rows = out.len() / n;
+        let mut q = [0.0f64; nik_kinematics::MAX_JOINTS];
+        let mut jac = [0.0f64; 3 * nik_kinematics::MAX_JOINTS];
+        let input = |r: usize, c: usize| {
+            x[r * inputs + c] as f64 * self.norm.input_std[c] as f64
+                + self.norm.input_mean[c] as f64
+        };
+        grad.clear();
+        let k = self.weight / (self.scale * self.scale);
+        let mut total = 0.0;
+        for r in 0..rows {
+            for j in 0..n {
+                q[j] = out[r * n + j] as f64 * self.norm.output_std[j] as f64
+                    + self.norm.output_mean[j] as f64;
+                if self.mode == OutputMode::Residual {
+                    q[j] += input(r, 3 + j);
+                }
+            }
+            let Ok(p) = self.robot.fk_jacobian(&q[..n], &mut jac[..3 * n]) else {
+                grad.extend(std::iter::repeat_n(0.0, n));
+                continue;
+            };
+            let e = [p[0] - input(r, 0), p[1] - input(r, 1), p[2] - input(r, 2)];
+            total += k * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+            for j in 0..n {
+                let dq = 2.0 * k * (0..3).map(|i| jac[i * n + j] * e[i]).sum::<f64>();
+                grad.push((dq * self.norm.output_std[j] as f64) as f32);
+            }
+        }
+        total
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn part_gradients(
     layers: &[LayerTensors],
     act: Activation,
@@ -386,6 +257,7 @@ fn part_gradients(
     x: Tensor<2>,
     y: Tensor<2>,
     batch_elements: usize,
+    position: Option<(&PositionLoss, &[f32])>,
 ) -> PartGrads {
     let leaves: Vec<LayerTensors> = layers
         .iter()
@@ -397,9 +269,26 @@ fn part_gradients(
         })
         .collect();
     let pred = forward_layers(&leaves, act, fused, x);
-    let l = loss_sum(loss, pred, y).div_scalar(batch_elements as f64);
+    let joint = loss_sum(loss, pred.clone(), y).div_scalar(batch_elements as f64);
+    // The position term's value per batch element, so that the reported
+    // loss is the joint loss plus the position loss (both batch means).
+    let mut position_sum = 0.0;
+    let l = match position {
+        Some((pos, x_host)) => {
+            let out = to_vec(pred.clone().into_data());
+            let mut g = Vec::with_capacity(out.len());
+            let dof = pos.norm.output_mean.len();
+            let rows = batch_elements / dof;
+            position_sum = pos.loss_and_gradient(x_host, &out, &mut g) * dof as f64;
+            let [r, c] = pred.dims();
+            let g = Tensor::<2>::from_data(TensorData::new(g, [r, c]), &pred.device())
+                .div_scalar(rows as f64);
+            joint.clone() + (pred * g).sum()
+        }
+        None => joint.clone(),
+    };
     let grads = l.backward();
-    let loss_sum = f64::from(to_vec(l.into_data())[0]) * batch_elements as f64;
+    let loss_sum = f64::from(to_vec(joint.into_data())[0]) * batch_elements as f64 + position_sum;
     let grads = leaves
         .iter()
         .map(|(w, b)| {
@@ -512,20 +401,41 @@ fn train_in_pool(
     on_epoch: &mut dyn FnMut(&EpochRecord),
 ) -> Result<TrainOutcome, TrainError> {
     let started = Instant::now();
-    let prep = prepare(data, cfg)?;
+    let mut prep = prepare(data, cfg)?;
     let (inputs, dof) = (prep.inputs, prep.dof);
+    let fresh_rows = match cfg.rows {
+        TrainRows::Dataset => None,
+        TrainRows::Fresh => Some(cfg.fresh_rows.unwrap_or(prep.train_x.len() / inputs)),
+    };
+    if let Some(rows) = fresh_rows {
+        pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, 0))?;
+    }
     let hw = hardware(cfg.device, threads)?;
     let dev = hw.train.clone();
     let mut sizes = vec![inputs];
     sizes.extend(&cfg.hidden);
     sizes.push(dof);
-    let mut model = Mlp::init(&sizes, derive_seed(cfg.seed, STREAM_INIT), &dev);
-    let mut optim = optimizer(cfg.optimizer);
+    let init = match cfg.protocol {
+        Protocol::Seed => Init::Glorot,
+        Protocol::Nik => Init::PyTorch,
+    };
+    let mut model = Mlp::init(&sizes, derive_seed(cfg.seed, STREAM_INIT), init, &dev);
+    let mut optim = KerasConfig::new(cfg.optimizer).module_optimizer();
     let lr = cfg.resolved_lr();
     let n_train = prep.train_x.len() / inputs;
     let steps_per_epoch = n_train.div_ceil(cfg.batch);
     let mut schedule = LrSchedule::new(cfg.schedule, lr, cfg.epochs, steps_per_epoch);
     let mut order: Vec<usize> = (0..n_train).collect();
+    let mut ema = cfg.ema.map(|_| model.clone());
+    let norm = prep.norm.clone();
+    let position = (cfg.position_loss > 0.0).then(|| PositionLoss {
+        robot,
+        norm: &norm,
+        mode: cfg.output_mode,
+        weight: cfg.position_loss,
+        scale: robot.summed_reach() * norm.output_std.iter().map(|&s| s as f64).sum::<f64>()
+            / dof as f64,
+    });
     let mut shuffle_rng = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, STREAM_SHUFFLE));
     let (mut bx, mut by) = (Vec::new(), Vec::new());
 
@@ -537,6 +447,11 @@ fn train_in_pool(
 
     for epoch in 1..=cfg.epochs {
         let t0 = Instant::now();
+        if let Some(rows) = fresh_rows
+            && epoch > 1
+        {
+            pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, epoch - 1))?;
+        }
         shuffle(&mut order, &mut shuffle_rng);
         let mut loss_total = 0.0;
         let mut batch_lr = lr;
@@ -549,13 +464,14 @@ fn train_in_pool(
             let layers = model.tensors();
             let parts = hw.parts.min(rows);
             let per = rows.div_ceil(parts);
-            let chunks: Vec<(Tensor<2>, Tensor<2>)> = (0..rows)
+            let chunks: Vec<(Tensor<2>, Tensor<2>, &[f32])> = (0..rows)
                 .step_by(per)
                 .map(|s| {
                     let e = (s + per).min(rows);
                     (
                         tensor2(bx[s * inputs..e * inputs].to_vec(), e - s, inputs, &dev),
                         tensor2(by[s * dof..e * dof].to_vec(), e - s, dof, &dev),
+                        &bx[s * inputs..e * inputs],
                     )
                 })
                 .collect();
@@ -564,8 +480,17 @@ fn train_in_pool(
                 use rayon::prelude::*;
                 chunks
                     .into_par_iter()
-                    .map(|(x, y)| {
-                        part_gradients(&layers, cfg.activation, hw.fused, cfg.loss, x, y, elements)
+                    .map(|(x, y, xh)| {
+                        part_gradients(
+                            &layers,
+                            cfg.activation,
+                            hw.fused,
+                            cfg.loss,
+                            x,
+                            y,
+                            elements,
+                            position.as_ref().map(|p| (p, xh)),
+                        )
                     })
                     .collect()
             });
@@ -588,9 +513,14 @@ fn train_in_pool(
                 grads.register(bias.id, gb);
             }
             model = optim.step(batch_lr, model, grads);
+            if let (Some(avg), Some(decay)) = (ema.as_mut(), cfg.ema) {
+                *avg = avg.blend(&model, decay);
+            }
         }
         let train_loss = loss_total / (n_train * dof) as f64;
-        let eval = pool.install(|| evaluate(&model, &prep, data, cfg, &hw, false));
+        // The model validated and kept: the weight average where there is one.
+        let current = ema.as_ref().unwrap_or(&model);
+        let eval = pool.install(|| evaluate(current, &prep, data, cfg, &hw, false));
         let record = EpochRecord {
             epoch,
             train_loss,
@@ -610,11 +540,11 @@ fn train_in_pool(
             break;
         }
         if best.as_ref().is_none_or(|(_, v, _)| eval.mae_rad < *v) {
-            best = Some((epoch, eval.mae_rad, model.clone()));
+            best = Some((epoch, eval.mae_rad, current.clone()));
         }
         let stop = stopper.update(eval.mae_rad);
         schedule.end_epoch(stopper.wait(), step);
-        if stop && epoch < cfg.epochs {
+        if stop && cfg.early_stopping && epoch < cfg.epochs {
             stopped_early = true;
             break;
         }
@@ -688,6 +618,7 @@ fn train_in_pool(
 mod tests {
     use super::*;
     use nik_data::{DatasetConfig, Sampling, generate};
+    use rand::Rng;
 
     #[test]
     fn early_stopping_follows_spec_3() {
@@ -762,6 +693,92 @@ mod tests {
     }
 
     #[test]
+    fn seed_protocol_trains_on_raw_radians() {
+        // SPEC 3.1 `seed`: inputs standardised (Keras Normalization),
+        // outputs the raw target joints, so the loss and Huber's delta of
+        // 1.0 are in radians.
+        let robot = nik_kinematics::preset("real").unwrap();
+        let data = generate(
+            &robot,
+            &DatasetConfig {
+                sampling: Sampling::Grid {
+                    points_per_joint: 4,
+                    samples: 3,
+                },
+                eps: 0.2,
+                seed: 1,
+            },
+        )
+        .unwrap();
+        let prep = prepare(&data, &TrainConfig::seed()).unwrap();
+        assert_eq!(prep.norm.output_mean, vec![0.0; 3]);
+        assert_eq!(prep.norm.output_std, vec![1.0; 3]);
+        let train_rows: Vec<usize> = (0..data.rows())
+            .filter(|r| prep.val_rows.binary_search(r).is_err())
+            .collect();
+        for (k, &row) in train_rows.iter().enumerate() {
+            for j in 0..3 {
+                assert_eq!(prep.train_y[k * 3 + j], data.row(row)[6 + j] as f32);
+            }
+        }
+        // Under `nik` the same rows are standardised residuals instead.
+        let nik = prepare(&data, &TrainConfig::nik()).unwrap();
+        assert_ne!(nik.train_y, prep.train_y);
+        // Huber with delta 1 rad on errors of 0.5 rad and 2 rad:
+        // 0.5 * 0.5² = 0.125 and 1 * 2 - 0.5 = 1.5 (Keras's formula).
+        let dev = Device::flex();
+        let e = Tensor::<1>::from_data(TensorData::new(vec![0.5f32, -2.0], [2]), &dev);
+        let h = to_vec(elementwise(LossKind::Huber, e).into_data());
+        assert_eq!(h, vec![0.125, 1.5]);
+    }
+
+    #[test]
+    fn position_loss_gradient_matches_finite_differences() {
+        // d/d(output) of sum_rows weight |FK(q(output)) - p|² / scale², with
+        // q de-standardised (and q_in added for residual outputs).
+        let robot = nik_kinematics::preset("real").unwrap();
+        let norm = nik_infer::Normalisation {
+            input_mean: vec![0.05, -0.02, 0.2, -0.3, 0.1, 0.4],
+            input_std: vec![0.1, 0.12, 0.08, 0.9, 0.8, 0.7],
+            output_mean: vec![0.01, -0.2, 0.3],
+            output_std: vec![0.06, 0.5, 0.4],
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut u = || ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0;
+        let rows = 5;
+        let x: Vec<f32> = (0..rows * 6).map(|_| u()).collect();
+        let out: Vec<f32> = (0..rows * 3).map(|_| u()).collect();
+        for mode in [OutputMode::Residual, OutputMode::Absolute] {
+            let pos = PositionLoss {
+                robot: &robot,
+                norm: &norm,
+                mode,
+                weight: 2.0,
+                scale: 0.01,
+            };
+            let mut g = Vec::new();
+            let l0 = pos.loss_and_gradient(&x, &out, &mut g);
+            assert!(l0 > 0.0);
+            assert_eq!(g.len(), out.len());
+            let h = 1e-3f32;
+            let mut scratch = Vec::new();
+            for i in 0..out.len() {
+                let (mut plus, mut minus) = (out.clone(), out.clone());
+                plus[i] += h;
+                minus[i] -= h;
+                let fd = (pos.loss_and_gradient(&x, &plus, &mut scratch)
+                    - pos.loss_and_gradient(&x, &minus, &mut scratch))
+                    / (plus[i] - minus[i]) as f64;
+                assert!(
+                    (g[i] as f64 - fd).abs() <= 1e-3 * fd.abs().max(1.0),
+                    "{mode} output {i}: analytic {} vs finite difference {fd}",
+                    g[i]
+                );
+            }
+        }
+    }
+
+    #[test]
     fn exported_model_reproduces_burns_forward_pass() {
         // burn -> Model -> f64 reference, through the training code's own
         // normalisation and de-normalisation, for both output modes.
@@ -789,7 +806,7 @@ mod tests {
             };
             let prep = prepare(&data, &cfg).unwrap();
             let hw = hardware(TrainDevice::Cpu, 1).unwrap();
-            let mlp = Mlp::init(&[6, 128, 128, 64, 3], 5, &hw.train);
+            let mlp = Mlp::init(&[6, 128, 128, 64, 3], 5, Init::PyTorch, &hw.train);
             let eval = evaluate(&mlp, &prep, &data, &cfg, &hw, true);
             let joints = eval.joints.unwrap();
             let model = Model {
@@ -886,7 +903,7 @@ mod tests {
     fn network_gradients_match_finite_differences_and_split_exactly() {
         let dev = Device::flex().autodiff();
         let sizes = [6, 8, 5, 3];
-        let mlp = Mlp::init(&sizes, 11, &dev);
+        let mlp = Mlp::init(&sizes, 11, Init::PyTorch, &dev);
         let dense = mlp.export();
         let rows = 10;
         let mut rng = ChaCha8Rng::seed_from_u64(4);
@@ -905,6 +922,7 @@ mod tests {
                 tensor2(x.clone(), rows, 6, &dev),
                 tensor2(y.clone(), rows, 3, &dev),
                 rows * 3,
+                None,
             );
             let halves: Vec<PartGrads> = [(0, 4), (4, 10)]
                 .iter()
@@ -917,6 +935,7 @@ mod tests {
                         tensor2(x[a * 6..b * 6].to_vec(), b - a, 6, &dev),
                         tensor2(y[a * 3..b * 3].to_vec(), b - a, 3, &dev),
                         rows * 3,
+                        None,
                     )
                 })
                 .collect();

@@ -25,13 +25,15 @@ fn sim_data(grid: usize, samples: usize, seed: u64) -> (Robot, Dataset) {
     (robot, data)
 }
 
-/// A quick config: small batches so that a 1,536-row set gets enough steps.
+/// A quick config: small batches so that a 1,536-row set gets enough
+/// steps; SPEC 3's setup (the dataset's rows, early stopping), whose
+/// mechanics these tests check.
 fn quick(epochs: usize) -> TrainConfig {
     TrainConfig {
         epochs,
         batch: 64,
         threads: 2,
-        ..TrainConfig::default()
+        ..TrainConfig::spec3()
     }
 }
 
@@ -132,28 +134,69 @@ fn early_stopping_counts_only_min_delta_improvements() {
     assert_eq!(out.model.meta.metrics["stopped_early"], true);
 }
 
+/// The validation joint error of the untrained network: one epoch at a
+/// learning rate so small that no step moves a weight (same seed, so the
+/// same initial weights and split as `cfg`).
+fn untrained_val_mae(robot: &Robot, data: &Dataset, cfg: &TrainConfig) -> f64 {
+    let frozen = TrainConfig {
+        lr: Some(1e-30),
+        epochs: 1,
+        ..cfg.clone()
+    };
+    train(robot, data, &frozen, &mut |_| {}).unwrap().history[0].val_mae_rad
+}
+
+/// Most of the untrained validation error each optimizer (with each loss)
+/// may keep after [`LEARN_EPOCHS`] epochs. Measured (1,536 rows, batch 16,
+/// absolute outputs, untrained 0.83 rad): best 0.05-0.07 for every
+/// optimizer and loss, last epoch at most 0.09; an optimizer whose step
+/// does nothing keeps 1.0.
+const LEARN_FRACTION: f64 = 0.2;
+const LEARN_EPOCHS: usize = 6;
+
 #[test]
 fn every_optimizer_loss_and_activation_trains() {
-    let (robot, data) = sim_data(6, 2, 4);
+    let (robot, data) = sim_data(8, 3, 4);
     for optimizer in OptimizerKind::ALL {
         for loss in LossKind::ALL {
             let cfg = TrainConfig {
                 optimizer,
                 loss,
                 schedule: Schedule::Constant,
+                // Absolute outputs: the untrained network is far off
+                // (~1 rad), so every working optimizer cuts it quickly.
+                output_mode: OutputMode::Absolute,
+                // Plain SGD at Keras's 0.01 needs far more steps than
+                // a quick test has.
+                lr: (optimizer == OptimizerKind::Sgd).then_some(0.1),
                 patience: 100,
-                ..quick(4)
+                batch: 16,
+                ..quick(LEARN_EPOCHS)
             };
+            let untrained = untrained_val_mae(&robot, &data, &cfg);
             let out = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
-            let first = out.history[0].val_mae_rad;
             let best = out.history[out.best_epoch - 1].val_mae_rad;
+            let last = out.history.last().unwrap().val_mae_rad;
+            eprintln!(
+                "{optimizer}/{loss}: untrained {untrained:.4} rad, best {best:.4} ({:.2}), last {last:.4}",
+                best / untrained
+            );
             assert!(
-                best.is_finite() && best <= first,
-                "{optimizer}/{loss}: {first} -> {best}"
+                untrained.is_finite() && untrained > 0.0,
+                "{optimizer}/{loss}: {untrained}"
+            );
+            assert!(
+                best < LEARN_FRACTION * untrained,
+                "{optimizer}/{loss}: {LEARN_EPOCHS} epochs keep {best} of the untrained {untrained} rad"
+            );
+            // Learning, not luck at one epoch: the last epoch is good too.
+            assert!(
+                last < 0.3 * untrained,
+                "{optimizer}/{loss}: last epoch {last} vs untrained {untrained}"
             );
             assert_eq!(out.model.meta.training["optimizer"], optimizer.name());
             assert_eq!(out.model.meta.training["loss"], loss.name());
-            assert_eq!(out.model.meta.training["lr"], optimizer.default_lr());
+            assert_eq!(out.model.meta.training["lr"], cfg.resolved_lr());
         }
     }
     for activation in Activation::ALL {

@@ -1,22 +1,25 @@
-//! Writing output files so that a failure never leaves half a file.
+//! The outputs of one command: a nik-fs output set that knows the
+//! command's input files, so that a failure never leaves half the outputs
+//! and no output ever overwrites an input.
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use nik_fs::OutputSet;
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", path.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow::Error::new(e).context(format!("cannot write {}", path.display()))
-    })
+/// An empty output set with `inputs` registered (paths that do not exist,
+/// like preset names, are ignored).
+pub fn outputs<P: AsRef<Path>>(inputs: impl IntoIterator<Item = P>) -> Result<OutputSet> {
+    let mut set = OutputSet::new();
+    for p in inputs {
+        set.input(p.as_ref())?;
+    }
+    Ok(set)
+}
+
+/// The file behind a ROBOT argument, if it is one (a preset name is not).
+pub fn robot_file(arg: &str) -> Option<&Path> {
+    nik_kinematics::preset(arg)
+        .is_none()
+        .then_some(Path::new(arg))
 }

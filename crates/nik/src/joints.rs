@@ -1,7 +1,7 @@
 //! Parsing joint vectors and points from the command line.
 
 use anyhow::{Context, Result, bail};
-use nik_kinematics::{Robot, Vec3};
+use nik_kinematics::{MAX_ANGLE_RAD, Robot, Vec3};
 
 /// Parses `x,y,z` (metres) into a finite point.
 pub fn parse_point(text: &str, what: &str) -> Result<Vec3> {
@@ -22,7 +22,7 @@ pub fn parse_point(text: &str, what: &str) -> Result<Vec3> {
 }
 
 /// Converts user joint values (radians, or degrees with `deg`) to radians,
-/// checking the count and finiteness.
+/// checking the count, finiteness and plausibility (|q| ≤ 4π).
 pub fn joints_from_user(robot: &Robot, values: &[f64], deg: bool, what: &str) -> Result<Vec<f64>> {
     if values.len() != robot.dof() {
         bail!(
@@ -36,10 +36,18 @@ pub fn joints_from_user(robot: &Robot, values: &[f64], deg: bool, what: &str) ->
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         bail!("{what}: {v} is not a finite joint value");
     }
-    Ok(values
+    let q: Vec<f64> = values
         .iter()
         .map(|&v| if deg { v.to_radians() } else { v })
-        .collect())
+        .collect();
+    if let Some(i) = q.iter().position(|v| v.abs() > MAX_ANGLE_RAD) {
+        bail!(
+            "{what}: joint {} = {} is not a plausible joint value: |value| must be at most 4π rad (720°)",
+            i + 1,
+            values[i]
+        );
+    }
+    Ok(q)
 }
 
 /// Joint values for output: radians, or degrees with `deg`.

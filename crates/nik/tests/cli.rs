@@ -280,6 +280,14 @@ fn an_unfamiliar_arm_works_end_to_end() {
     let target = format!("{},{},{}", p[0], p[1], p[2]);
     let v = json_of(nik().args(["ik", &arm, "--target", &target, "--solver", "dls", "--json"]));
     assert!(v["residual_m"].as_f64().unwrap() < 1e-9);
+    // Not only the solver's word: FK of the answer hits the target.
+    let q: Vec<String> = vec_of(&v["joints"]).iter().map(|x| x.to_string()).collect();
+    let mut fk = nik();
+    fk.args(["fk", &arm, "--json", "--"]).args(&q);
+    let back = vec_of(&json_of(&mut fk)["position"]);
+    let miss =
+        ((back[0] - p[0]).powi(2) + (back[1] - p[1]).powi(2) + (back[2] - p[2]).powi(2)).sqrt();
+    assert!(miss < 1e-9, "dls answer {q:?} misses by {miss} m");
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("desk.parquet");
     nik()
@@ -312,6 +320,16 @@ fn an_unfamiliar_arm_works_end_to_end() {
     let target = format!("{},{},{}", p[0], p[1], p[2]);
     let v = json_of(nik().args(["ik", &four, "--target", &target, "--json"]));
     assert!(v["residual_m"].as_f64().unwrap() < 1e-9);
+    let q: Vec<String> = vec_of(&v["joints"]).iter().map(|x| x.to_string()).collect();
+    let mut fk = nik();
+    fk.args(["fk", &four, "--json", "--"]).args(&q);
+    let back = vec_of(&json_of(&mut fk)["position"]);
+    let miss =
+        ((back[0] - p[0]).powi(2) + (back[1] - p[1]).powi(2) + (back[2] - p[2]).powi(2)).sqrt();
+    assert!(
+        miss < 1e-9,
+        "dls answer {q:?} on the 4-joint arm misses by {miss} m"
+    );
     nik()
         .args(["ik", &four, "--target", &target, "--solver", "analytic"])
         .assert()

@@ -280,13 +280,8 @@ fn search_survives_sigkill_resumes_and_matches_an_uninterrupted_run() {
     let summary = std::fs::read_to_string(killed.join("report/summary.md")).unwrap();
     for path in ["circle", "ellipse", "star"] {
         assert!(summary.contains(path), "{summary}");
-        for opt in ["sgd", "adam"] {
-            assert!(
-                killed
-                    .join(format!("report/heatmap-{path}-{opt}.png"))
-                    .exists()
-            );
-        }
+        // One figure per path, a panel per optimizer.
+        assert!(killed.join(format!("report/heatmap-{path}.png")).exists());
     }
 
     let script = nik()
@@ -302,4 +297,151 @@ fn search_survives_sigkill_resumes_and_matches_an_uninterrupted_run() {
     let script = String::from_utf8(script).unwrap();
     assert!(script.contains("#SBATCH --array=0-3"), "{script}");
     assert!(script.contains("--shard"), "{script}");
+}
+
+#[test]
+fn seed_protocol_is_recorded_in_the_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.csv");
+    nik()
+        .args(["dataset", "sim", "--grid", "6", "--samples", "2", "--out"])
+        .arg(&data)
+        .assert()
+        .success();
+    for (protocol, schedule, output) in [("seed", "constant", "absolute"), ("nik", "", "")] {
+        let model = dir.path().join(format!("{protocol}.nikm"));
+        nik()
+            .args([
+                "train",
+                "sim",
+                "--epochs",
+                "2",
+                "--protocol",
+                protocol,
+                "--data",
+            ])
+            .arg(&data)
+            .arg("--out")
+            .arg(&model)
+            .assert()
+            .success();
+        let meta = &json_lines(nik().args(["model", "show", "--json"]).arg(&model))[0];
+        assert_eq!(meta["training"]["protocol"], protocol, "{meta}");
+        if protocol == "seed" {
+            // SPEC 3.1: constant Keras rate, raw radian outputs.
+            assert_eq!(meta["training"]["schedule"], schedule);
+            assert_eq!(meta["output_mode"], output);
+            assert_eq!(
+                meta["normalisation"]["output_std"],
+                serde_json::json!([1.0, 1.0, 1.0])
+            );
+            assert_eq!(
+                meta["normalisation"]["output_mean"],
+                serde_json::json!([0.0, 0.0, 0.0])
+            );
+        } else {
+            assert_ne!(
+                meta["normalisation"]["output_std"],
+                serde_json::json!([1.0, 1.0, 1.0])
+            );
+        }
+        nik()
+            .args(["model", "show"])
+            .arg(&model)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains(format!("protocol {protocol}")));
+    }
+}
+
+/// A one-configuration search small enough for a few seconds.
+const TINY_SEARCH: [&str; 14] = [
+    "search",
+    "sim",
+    "--optimizers",
+    "adam",
+    "--activations",
+    "tanh",
+    "--losses",
+    "mse",
+    "--repeats",
+    "1",
+    "--epochs",
+    "1",
+    "--grid",
+    "5",
+];
+
+#[test]
+fn a_search_is_never_resumed_under_other_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    nik()
+        .args(TINY_SEARCH)
+        .args(["--protocol", "seed", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let spec: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("search.json")).unwrap()).unwrap();
+    assert_eq!(spec["extra"]["protocol"], "seed");
+    assert_eq!(spec["extra"]["training"]["schedule"], "constant");
+    let results = std::fs::read(out.join("results.csv")).unwrap();
+    for (flag, value, field) in [
+        ("--protocol", "nik", "extra.protocol"),
+        ("--lr", "0.01", "extra.training.lr"),
+        ("--batch", "100", "extra.training.batch"),
+        ("--hidden", "32,32", "extra.training.hidden"),
+        ("--min-delta", "0", "extra.training.min_delta"),
+    ] {
+        let mut args = vec!["--protocol", "seed"];
+        if flag == "--protocol" {
+            args = vec![];
+        }
+        let started = Instant::now();
+        nik()
+            .args(TINY_SEARCH)
+            .args(&args)
+            .args([flag, value, "--out"])
+            .arg(&out)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(field))
+            .stderr(predicate::str::contains("search.json"));
+        // Refused before any dataset is made or run trained.
+        assert!(started.elapsed() < Duration::from_secs(2), "{flag}");
+        assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), results);
+    }
+    // The same settings resume (nothing left to do).
+    nik()
+        .args(TINY_SEARCH)
+        .args(["--protocol", "seed", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+}
+
+#[test]
+fn unknown_grid_names_fail_at_once_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    for (flag, value, hint) in [
+        ("--optimizers", "adam,adamw", "sgd, rmsprop, adam, nadam"),
+        ("--activations", "gelu", "relu"),
+        ("--losses", "logcosh", "log_cosh"),
+        ("--protocol", "keras", "seed"),
+    ] {
+        let out = dir.path().join(flag.trim_start_matches('-'));
+        let started = Instant::now();
+        nik()
+            .args(["search", "sim", flag, value, "--out"])
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(
+                value.split(',').next_back().unwrap(),
+            ))
+            .stderr(predicate::str::contains(hint));
+        assert!(started.elapsed() < Duration::from_millis(500), "{flag}");
+        assert!(!out.exists(), "{flag}: wrote {}", out.display());
+    }
 }

@@ -2,19 +2,27 @@
 //!
 //! The network rule: every DDS process here runs inside a network
 //! namespace that the test creates (`unshare --net`, only `lo`, brought
-//! up inside) and that vanishes with it, and nik runs with
+//! up with multicast inside) and that vanishes with it, and nik runs with
 //! `--loopback-only`. Nothing is ever started in the host's namespace.
 //!
-//! Two kinds of test:
+//! Three kinds of test:
 //! - nik against nik (mock arm + IK node + `nik ros2 target`/`draw`):
 //!   needs only `unshare`;
 //! - nik against an independent DDS implementation, Eclipse Cyclone DDS
-//!   through its Python binding (`crates/nik-ros2/tests/peer/`), which
-//!   checks every field of what nik sends.
+//!   through its Python binding (`crates/nik-ros2/tests/peer/ros2_peer.py`),
+//!   which checks every field of what nik sends;
+//! - nik against a real ROS 2 client, rclpy over Fast DDS
+//!   (`crates/nik-ros2/tests/peer/rclpy_peer.py`, the pip ROS wheels).
 //!
-//! Where the namespace or the Cyclone binding is missing the tests say so
-//! and skip, unless `NIK_REQUIRE_ROS2_TESTS=1` (CI sets it), which turns a
-//! missing prerequisite into a failure.
+//! Every test here needs a peer (namespace rights, Python packages), so
+//! each is `#[ignore]` with the reason: a plain `cargo test` shows them as
+//! ignored, never as passed. `scripts/test` installs the peers and runs
+//! them with `--include-ignored`; run that way, a missing prerequisite is
+//! a failure.
+//!
+//! They stay in the `nik` package although they test `nik-ros2`: they run
+//! the `nik` binary, which only this package's tests can name
+//! (`CARGO_BIN_EXE_nik`); `nik-ros2` cannot depend on `nik` (a cycle).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -24,22 +32,19 @@ fn nik_bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_nik"))
 }
 
-fn required() -> bool {
-    std::env::var("NIK_REQUIRE_ROS2_TESTS").is_ok_and(|v| v == "1")
-}
-
 /// DDS tests run one at a time: they time things and share two cores.
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: Mutex<()> = Mutex::new(());
     LOCK.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn skip_or_fail(why: &str) -> bool {
-    if required() {
-        panic!("NIK_REQUIRE_ROS2_TESTS=1 but {why}");
-    }
-    eprintln!("SKIPPED: {why} (set NIK_REQUIRE_ROS2_TESTS=1 to make this an error)");
-    true
+/// An ignored test that was asked to run fails when its peer is missing.
+fn need(ok: bool, why: &str) {
+    assert!(ok, "cannot run: {why} (scripts/test installs the peers)");
+}
+
+fn need_netns() {
+    need(netns_ok(), "`unshare --net` is not permitted here");
 }
 
 /// Whether this process may create a network namespace.
@@ -50,11 +55,21 @@ fn netns_ok() -> bool {
         .is_ok_and(|s| s.success())
 }
 
-fn cyclone_ok() -> bool {
+fn python_imports(modules: &str) -> bool {
     Command::new("python3")
-        .args(["-c", "import cyclonedds, numpy"])
+        .args(["-c", &format!("import {modules}")])
         .status()
         .is_ok_and(|s| s.success())
+}
+
+fn repo_file(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+        .canonicalize()
+        .unwrap()
+        .display()
+        .to_string()
 }
 
 /// A model for the sim arm, trained once per test run (a few seconds).
@@ -108,8 +123,13 @@ fn model() -> PathBuf {
 /// Runs `script` (sh) inside a fresh network namespace with `lo` up;
 /// `$NIK` and `$MODEL` are set. Returns (status ok, stdout+stderr).
 fn in_netns(script: &str, work: &Path) -> (bool, String) {
+    in_netns_with(script, work, &model())
+}
+
+/// [`in_netns`] with `$MODEL` set to `model`.
+fn in_netns_with(script: &str, work: &Path, model: &Path) -> (bool, String) {
     let full = format!(
-        "set -u\nip link set lo up || exit 90\ncd '{}'\n{script}",
+        "set -u\nip link set lo up || exit 90\nip link set lo multicast on || exit 90\ncd '{}'\n{script}",
         work.display()
     );
     let out = Command::new("timeout")
@@ -127,7 +147,7 @@ fn in_netns(script: &str, work: &Path) -> (bool, String) {
             &full,
         ])
         .env("NIK", nik_bin())
-        .env("MODEL", model())
+        .env("MODEL", model)
         .env("NIK_LOG", "info,rustdds=off,ros2_client=error")
         .output()
         .unwrap();
@@ -154,12 +174,24 @@ fn reached_points(log: &str) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// A file the script left in the work directory ("" if none).
+fn read(work: &Path, name: &str) -> String {
+    std::fs::read_to_string(work.join(name)).unwrap_or_default()
+}
+
+/// The IK node's per-target log lines (`target (x, y, z) -> joints ...`).
+fn solved_lines(ik_log: &str) -> Vec<&str> {
+    ik_log
+        .lines()
+        .filter(|l| l.contains("target (") && l.contains("-> joints"))
+        .collect()
+}
+
 #[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
 fn nik_drives_its_mock_arm_to_targets_and_draws_through_the_action() {
     let _guard = serial();
-    if !netns_ok() && skip_or_fail("`unshare --net` is not permitted here") {
-        return;
-    }
+    need_netns();
     let work = tempfile::tempdir().unwrap();
     // Targets: FK of joints inside the limits (an independent oracle is
     // the closed form, checked below through the mock arm's report).
@@ -176,30 +208,88 @@ fn nik_drives_its_mock_arm_to_targets_and_draws_through_the_action() {
         );
     }
     script += "$NIK ros2 draw sim --model \"$MODEL\" --path star --duration 2 --via action --loopback-only > draw.out 2>&1; echo \"draw rc=$?\" >> draw.out\n";
-    script +=
-        "kill -INT $I $M; wait $I $M\ncat mock.log; echo ===; cat ik.log; echo ===; cat draw.out\n";
+    script += "kill -INT $I $M; wait $I $M\n";
     let (ok, log) = in_netns(&script, work.path());
-    assert!(ok, "{log}");
-    let reached = reached_points(&log);
-    assert!(reached.len() > targets.len(), "{log}");
+    let (mock, ik, draw) = (
+        read(work.path(), "mock.log"),
+        read(work.path(), "ik.log"),
+        read(work.path(), "draw.out"),
+    );
+    let all = format!("{log}\n--- mock.log\n{mock}\n--- ik.log\n{ik}\n--- draw.out\n{draw}");
+    assert!(ok, "{all}");
+    let reached = reached_points(&mock);
+    assert!(reached.len() > targets.len(), "{all}");
     for (r, t) in reached.iter().zip(&targets) {
         let d = ((r[0] - t[0]).powi(2) + (r[1] - t[1]).powi(2) + (r[2] - t[2]).powi(2)).sqrt();
         // The log prints 4 decimals: 1e-4 m resolution.
-        assert!(d < 2e-4, "reached {r:?} for target {t:?}\n{log}");
+        assert!(d < 2e-4, "reached {r:?} for target {t:?}\n{all}");
     }
-    assert!(log.contains("result: SUCCESSFUL (0)"), "{log}");
-    assert!(log.contains("draw rc=0"), "{log}");
-    assert!(log.contains("3 trajectories sent"), "{log}");
-    assert!(log.contains("node /nik_ik on domain 7"), "{log}");
-    assert!(log.contains("mock arm `sim` on domain 7"), "{log}");
+    assert!(draw.contains("result: SUCCESSFUL (0)"), "{all}");
+    assert!(draw.contains("draw rc=0"), "{all}");
+    assert!(ik.contains("node /nik_ik on domain 7"), "{all}");
+    assert!(mock.contains("mock arm `sim` on domain 7"), "{all}");
+    // The trained network answered every target (directly, or in steps
+    // along the line for a far one), never the exact fallback, which
+    // would answer for a useless network too.
+    assert!(ik.contains("3 trajectories sent ("), "{all}");
+    assert!(ik.contains(", 0 by the exact fallback)"), "{all}");
+    let lines = solved_lines(&ik);
+    assert_eq!(lines.len(), 3, "{all}");
+    assert!(
+        lines.iter().all(|l| l.ends_with("solved by the network")
+            || l.ends_with("solved by the network in steps")),
+        "{all}"
+    );
 }
 
 #[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
+fn a_useless_network_is_answered_by_the_exact_fallback_and_says_so() {
+    let _guard = serial();
+    need_netns();
+    let work = tempfile::tempdir().unwrap();
+    // Random weights: the network's answer is nowhere near the target.
+    let robot = nik_kinematics::preset("sim").unwrap();
+    let useless = work.path().join("useless.nikm");
+    nik_infer::Model::random(
+        &robot,
+        &[16],
+        nik_infer::Activation::Tanh,
+        nik_infer::OutputMode::Absolute,
+        5,
+    )
+    .save(&useless)
+    .unwrap();
+    let script = "$NIK ros2 mock-arm sim --loopback-only > mock.log 2>&1 &\nM=$!\n\
+        $NIK ros2 ik sim --model \"$MODEL\" --refine 0 --max-joint-velocity 2 --loopback-only > ik.log 2>&1 &\nI=$!\n\
+        $NIK ros2 target 0.1 0.2 0.1 --loopback-only || exit 91\nsleep 3\n\
+        kill -INT $I $M; wait $I $M\n";
+    let (ok, log) = in_netns_with(script, work.path(), &useless);
+    let ik = read(work.path(), "ik.log");
+    let all = format!("{log}\n--- ik.log\n{ik}");
+    assert!(ok, "{all}");
+    let lines = solved_lines(&ik);
+    assert_eq!(lines.len(), 1, "{all}");
+    assert!(
+        lines[0].ends_with("solved by the exact fallback (dls)"),
+        "{all}"
+    );
+    assert!(
+        ik.contains("1 trajectories sent (0 by the network in steps, 1 by the exact fallback)"),
+        "{all}"
+    );
+    // The fallback's answer still reaches the target.
+    let reached = reached_points(&read(work.path(), "mock.log"));
+    let r = reached.last().unwrap_or_else(|| panic!("{all}"));
+    let d = ((r[0] - 0.1).powi(2) + (r[1] - 0.2).powi(2) + (r[2] - 0.1).powi(2)).sqrt();
+    assert!(d < 2e-4, "reached {r:?}\n{all}");
+}
+
+#[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
 fn nothing_is_published_before_a_joint_state_or_for_bad_targets() {
     let _guard = serial();
-    if !netns_ok() && skip_or_fail("`unshare --net` is not permitted here") {
-        return;
-    }
+    need_netns();
     let work = tempfile::tempdir().unwrap();
     // No mock arm, so no joint states: the node must refuse everything.
     let script = "$NIK ros2 ik sim --model \"$MODEL\" --loopback-only > ik.log 2>&1 &\nI=$!\n\
@@ -207,40 +297,37 @@ fn nothing_is_published_before_a_joint_state_or_for_bad_targets() {
         $NIK ros2 mock-arm sim --loopback-only > mock.log 2>&1 &\nM=$!\nsleep 1.5\n\
         $NIK ros2 target nan 0.2 0.1 --loopback-only || exit 92\n\
         $NIK ros2 target 10 0 0 --loopback-only || exit 93\nsleep 1\n\
-        kill -INT $I $M; wait $I $M\ncat ik.log; echo ===; cat mock.log\n\
-        ROS_DOMAIN_ID=abc $NIK ros2 ik sim --model \"$MODEL\" --loopback-only; echo \"bad domain rc=$?\"\n";
+        kill -INT $I $M; wait $I $M\n\
+        ROS_DOMAIN_ID=abc $NIK ros2 ik sim --model \"$MODEL\" --loopback-only > domain.log 2>&1; echo \"$?\" > domain.rc\n";
     let (ok, log) = in_netns(script, work.path());
-    assert!(ok, "{log}");
-    assert!(log.contains("no joint state received yet"), "{log}");
-    assert!(log.contains("is not finite"), "{log}");
-    assert!(log.contains("is unreachable"), "{log}");
-    assert!(log.contains("3 rejected, 0 trajectories sent"), "{log}");
-    assert!(log.contains("mock-arm: 0 trajectories"), "{log}");
-    assert!(
-        log.contains("ROS_DOMAIN_ID=`abc` is not a domain id"),
-        "{log}"
+    let (ik, mock, domain) = (
+        read(work.path(), "ik.log"),
+        read(work.path(), "mock.log"),
+        read(work.path(), "domain.log"),
     );
-    assert!(log.contains("bad domain rc=1"), "{log}");
+    let all = format!("{log}\n--- ik.log\n{ik}\n--- mock.log\n{mock}\n--- domain.log\n{domain}");
+    assert!(ok, "{all}");
+    assert!(ik.contains("no joint state received yet"), "{all}");
+    assert!(ik.contains("is not finite"), "{all}");
+    assert!(ik.contains("is unreachable"), "{all}");
+    assert!(ik.contains("3 rejected, 0 trajectories sent"), "{all}");
+    assert!(mock.contains("mock-arm: 0 trajectories"), "{all}");
+    assert!(
+        domain.contains("ROS_DOMAIN_ID=`abc` is not a domain id"),
+        "{all}"
+    );
+    assert_eq!(read(work.path(), "domain.rc").trim(), "1", "{all}");
 }
 
-/// One Cyclone DDS peer scenario (see crates/nik-ros2/tests/peer).
-fn cyclone(scenario: &str, extra: &[&str]) {
-    let _guard = serial();
-    if !netns_ok() && skip_or_fail("`unshare --net` is not permitted here") {
-        return;
-    }
-    if !cyclone_ok()
-        && skip_or_fail(
-            "python3 cannot import cyclonedds and numpy (pip install cyclonedds==11.0.1 numpy)",
-        )
-    {
-        return;
-    }
-    let peer = Path::new(env!("CARGO_MANIFEST_DIR")).join("../nik-ros2/tests/peer/run_in_netns.sh");
+/// One peer scenario (see crates/nik-ros2/tests/peer): `peer` is the
+/// script run by `run_in_netns.sh`.
+fn peer(peer: &str, scenario: &str, extra: &[&str]) {
+    let peer_script =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../nik-ros2/tests/peer/run_in_netns.sh");
     let work = tempfile::tempdir().unwrap();
     let out = Command::new("timeout")
         .args(["-s", "KILL", "400", "sh"])
-        .arg(&peer)
+        .arg(&peer_script)
         .arg(scenario)
         .arg("--nik")
         .arg(nik_bin())
@@ -249,6 +336,7 @@ fn cyclone(scenario: &str, extra: &[&str]) {
         .arg("--workdir")
         .arg(work.path())
         .args(extra)
+        .env("NIK_PEER", peer)
         .output()
         .unwrap();
     let text = format!(
@@ -259,56 +347,111 @@ fn cyclone(scenario: &str, extra: &[&str]) {
     // The figures (latencies, errors) go to the test log.
     println!("{text}");
     assert!(out.status.success(), "scenario {scenario} failed:\n{text}");
-    assert!(text.contains("PASS"), "{text}");
+    let last = text
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("");
+    assert!(last.starts_with("PASS"), "{text}");
+}
+
+/// One Cyclone DDS peer scenario.
+fn cyclone(scenario: &str, extra: &[&str]) {
+    let _guard = serial();
+    need_netns();
+    need(
+        python_imports("cyclonedds, numpy"),
+        "python3 cannot import cyclonedds and numpy (pip install cyclonedds==11.0.1 numpy)",
+    );
+    peer("ros2_peer.py", scenario, extra);
+}
+
+/// One rclpy (Fast DDS) peer scenario.
+fn rclpy(scenario: &str) {
+    let _guard = serial();
+    need_netns();
+    need(
+        python_imports("rclpy, geometry_msgs.msg, sensor_msgs.msg, trajectory_msgs.msg"),
+        "python3 cannot import rclpy and the message packages (pip install ros-rclpy \
+         ros-rmw-fastrtps-cpp ros-sensor-msgs ros-geometry-msgs ros-trajectory-msgs)",
+    );
+    peer("rclpy_peer.py", scenario, &[]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_checks_every_trajectory_field() {
     cyclone("fields", &[]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_safety_rules() {
     cyclone("safety", &[]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_qos_matching() {
     cyclone("qos", &[]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_mock_arm_loop_reaches_ten_targets() {
     // 2 rad/s keeps the ten moves short; the cap is checked in `safety`.
     cyclone("loop", &["--loop-vmax", "2.0"]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_action_succeeds() {
     cyclone("action", &[]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_action_in_cyclone_service_mapping() {
     cyclone("action-cyclone", &[]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
 fn cyclone_peer_flood_keeps_memory_flat_and_latency_bounded() {
     // 30 s: long enough to see the working set level off (a leak would not).
     cyclone("flood", &["--flood-seconds", "30"]);
 }
 
 #[test]
+#[ignore = "needs `unshare --net` and python3 with the pip ROS wheels (rclpy, Fast DDS): run scripts/test"]
+fn rclpy_peer_sends_targets_to_the_ik_node_and_checks_the_trajectories() {
+    rclpy("ik");
+}
+
+#[test]
+#[ignore = "needs `unshare --net` and python3 with the pip ROS wheels (rclpy, Fast DDS): run scripts/test"]
+fn rclpy_peer_drives_the_mock_arm_and_checks_its_joint_states() {
+    rclpy("mock-arm");
+}
+
+#[test]
+#[ignore = "needs `unshare --net` and python3 with the pip ROS wheels (rclpy, Fast DDS): run scripts/test"]
+fn rclpy_peer_closes_the_loop_through_ik_node_and_mock_arm() {
+    rclpy("loop");
+}
+
+#[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
 fn bad_settings_are_clear_errors_before_joining_dds() {
     let _guard = serial();
-    if !netns_ok() && skip_or_fail("`unshare --net` is not permitted here") {
-        return;
-    }
+    need_netns();
     let work = tempfile::tempdir().unwrap();
+    let four = repo_file("robots/four-link.toml");
+    let four_case = format!("$NIK ros2 ik '{four}' --model \"$MODEL\" --loopback-only");
     // Each must fail at once with a message naming the value; none may
-    // reach DDS (they would hang waiting for peers otherwise).
-    let cases = [
+    // reach DDS (they would hang waiting for peers otherwise). Each case's
+    // own output is checked, not the log of all of them.
+    let cases: Vec<(&str, &str)> = vec![
         (
             "$NIK ros2 ik sim --model missing.nikm --loopback-only",
             "missing.nikm",
@@ -329,10 +472,9 @@ fn bad_settings_are_clear_errors_before_joining_dds() {
             "$NIK ros2 ik sim --model \"$MODEL\" --service-mapping zenoh --loopback-only",
             "unknown service mapping `zenoh`",
         ),
-        (
-            "$NIK ros2 ik robots/four-link.toml --model \"$MODEL\" --loopback-only",
-            "4",
-        ),
+        // The sim model on the 4-joint arm: refused for the robot, not
+        // for a missing file.
+        (&four_case, "four-link"),
         (
             "$NIK ros2 draw sim --model \"$MODEL\" --path nowhere.csv --loopback-only",
             "nowhere.csv",
@@ -353,14 +495,81 @@ fn bad_settings_are_clear_errors_before_joining_dds() {
     ];
     let mut script = String::new();
     for (i, (cmd, _)) in cases.iter().enumerate() {
-        script += &format!(
-            "timeout 20 {cmd} > case{i}.txt 2>&1; echo \"case {i} rc=$?\"; cat case{i}.txt\n"
-        );
+        script += &format!("timeout 20 {cmd} > case{i}.txt 2>&1; echo \"$?\" > case{i}.rc\n");
     }
     let (_, log) = in_netns(&script, work.path());
     for (i, (cmd, needle)) in cases.iter().enumerate() {
-        assert!(log.contains(&format!("case {i} rc=1")), "{cmd}\n{log}");
-        assert!(log.contains(needle), "{cmd}: no `{needle}`\n{log}");
+        let out = read(work.path(), &format!("case{i}.txt"));
+        let rc = read(work.path(), &format!("case{i}.rc"));
+        let what = format!("case {i}: {cmd}\nrc {rc}\n{out}\n--- script log\n{log}");
+        assert_eq!(rc.trim(), "1", "{what}");
+        assert!(out.contains(needle), "no `{needle}` in {what}");
+        if cmd.contains("four-link") {
+            // The robot file was found: the refusal is about the robot.
+            assert!(!out.contains("No such file"), "{what}");
+        }
+        assert!(!out.contains("panicked"), "{what}");
     }
-    assert!(!log.contains("panicked"), "{log}");
+}
+
+#[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
+fn controller_names_the_topics_and_max_error_bounds_what_is_sent() {
+    let _guard = serial();
+    need_netns();
+    let work = tempfile::tempdir().unwrap();
+    // Just beyond the sim arm's reach (6.7 mm, see below): refused at the
+    // default --max-error (1 mm), sent (to the nearest point) with 10 mm.
+    let script = "$NIK ros2 mock-arm sim --controller arm_ctl --loopback-only > mock.log 2>&1 &\nM=$!\n\
+        $NIK ros2 ik sim --model \"$MODEL\" --controller arm_ctl --max-joint-velocity 2 --loopback-only > ik.log 2>&1 &\nI=$!\n\
+        $NIK ros2 target 0.1 0.2 0.1 --loopback-only || exit 91\nsleep 3\n\
+        $NIK ros2 target 0 0.455 0 --loopback-only || exit 92\nsleep 1.5\n\
+        kill -INT $I; wait $I\n\
+        $NIK ros2 ik sim --model \"$MODEL\" --controller arm_ctl --max-error 0.01 --max-joint-velocity 2 --loopback-only > ik2.log 2>&1 &\nI=$!\nsleep 2\n\
+        $NIK ros2 target 0 0.455 0 --loopback-only || exit 93\nsleep 3\n\
+        kill -INT $I; wait $I\n\
+        $NIK ros2 ik sim --model \"$MODEL\" --max-joint-velocity 2 --loopback-only > ik3.log 2>&1 &\nI=$!\nsleep 2\n\
+        $NIK ros2 target 0.1 0.25 0.05 --loopback-only || exit 94\nsleep 2\n\
+        kill -INT $I $M; wait $I $M\n";
+    // (The sleeps after starting a node: `nik ros2 target` publishes once
+    // the target has a reader, and the reader of the node stopped just
+    // before may still be announced.)
+    let (ok, log) = in_netns(script, work.path());
+    let [mock, ik, ik2, ik3] =
+        ["mock.log", "ik.log", "ik2.log", "ik3.log"].map(|f| read(work.path(), f));
+    let all = format!(
+        "{log}\n--- mock.log\n{mock}\n--- ik.log\n{ik}\n--- ik2.log\n{ik2}\n--- ik3.log\n{ik3}"
+    );
+    assert!(ok, "{all}");
+    assert!(
+        ik.contains("trajectories to arm_ctl via topic /arm_ctl/joint_trajectory"),
+        "{all}"
+    );
+    assert!(ik.contains("is unreachable"), "{all}");
+    assert!(ik.contains("1 rejected, 1 trajectories sent"), "{all}");
+    assert!(ik2.contains("0 rejected, 1 trajectories sent"), "{all}");
+    // The third node sends to the default controller, which nobody runs:
+    // the mock arm of `arm_ctl` gets the first two trajectories only.
+    assert!(
+        ik3.contains("via topic /joint_trajectory_controller/joint_trajectory"),
+        "{all}"
+    );
+    assert!(ik3.contains("1 trajectories sent"), "{all}");
+    assert!(mock.contains("mock-arm: 2 trajectories"), "{all}");
+    let reached = reached_points(&mock);
+    assert_eq!(reached.len(), 2, "{all}");
+    let d = |r: [f64; 3], t: [f64; 3]| {
+        ((r[0] - t[0]).powi(2) + (r[1] - t[1]).powi(2) + (r[2] - t[2]).powi(2)).sqrt()
+    };
+    assert!(d(reached[0], [0.1, 0.2, 0.1]) < 2e-4, "{all}");
+    // The elbow stops at q3 = 170 deg, so the arm reaches at most
+    // |0.25 + 0.20 e^(i 10 deg)| = 0.4483 m: the answer sent misses by at
+    // least 6.7 mm and, by --max-error, at most 10 mm.
+    let reach =
+        (0.25f64.powi(2) + 0.2f64.powi(2) + 2.0 * 0.25 * 0.2 * 10f64.to_radians().cos()).sqrt();
+    let miss = d(reached[1], [0.0, 0.455, 0.0]);
+    assert!(
+        miss > 0.455 - reach - 2e-4 && miss < 0.01 + 2e-4,
+        "missed by {miss}\n{all}"
+    );
 }

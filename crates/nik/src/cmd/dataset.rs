@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use nik_data::{DatasetConfig, Sampling};
 use tracing::info;
@@ -36,6 +36,18 @@ pub struct DatasetArgs {
 
 pub fn run(args: DatasetArgs, quiet: bool) -> Result<()> {
     let robot = load_robot(&args.robot)?;
+    if args.out.is_dir() {
+        bail!(
+            "--out {} is a directory; give a dataset file name ending in .parquet or .csv \
+             (e.g. {})",
+            args.out.display(),
+            args.out.join("dataset.parquet").display()
+        );
+    }
+    // Checked before generating: a bad output fails at once.
+    let mut out = crate::files::outputs(crate::files::robot_file(&args.robot))?;
+    out.check(&args.out)?;
+    nik_data::Format::from_path(&args.out)?;
     let sampling = match args.random {
         Some(targets) => Sampling::Random {
             targets,
@@ -53,11 +65,15 @@ pub fn run(args: DatasetArgs, quiet: bool) -> Result<()> {
     };
     let spinner = crate::progress::spinner(quiet, "generating dataset");
     let start = Instant::now();
-    let dataset = nik_data::generate(&robot, &cfg).context("cannot generate the dataset")?;
+    let dataset = nik_data::generate(&robot, &cfg).with_context(|| match args.random {
+        None => "cannot generate the dataset (for long chains use --random N)",
+        Some(_) => "cannot generate the dataset",
+    })?;
     let generated = start.elapsed();
     spinner.set_message(format!("writing {}", args.out.display()));
-    nik_data::write(&dataset, &args.out)
+    nik_data::write_into(&mut out, &dataset, &args.out)
         .with_context(|| format!("cannot write the dataset to {}", args.out.display()))?;
+    out.commit()?;
     spinner.finish_and_clear();
     info!(
         "wrote {} rows x {} columns to {} (generated in {:.3} s, total {:.3} s)",

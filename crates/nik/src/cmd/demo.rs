@@ -24,7 +24,7 @@ pub struct DemoArgs {
     /// Dataset seed.
     #[arg(long, default_value_t = 0)]
     data_seed: u64,
-    /// Training options (default: the seed's adam/swish/mse, nik's schedule).
+    /// Training options (default: adam/swish/mse under nik's protocol).
     #[command(flatten)]
     train: TrainOptions,
 }
@@ -36,7 +36,10 @@ pub struct DemoArgs {
 pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     let robot = load_robot(&args.robot)?;
     let out = &args.out;
-    std::fs::create_dir_all(out)
+    // Everything goes into one output set, committed at the end: a demo
+    // that fails at any step leaves no partial results (and no new folder).
+    let mut set = crate::files::outputs(crate::files::robot_file(&args.robot))?;
+    set.create_dir_all(out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
     let total = Instant::now();
     let mut report = String::new();
@@ -55,7 +58,7 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     };
     let data = nik_data::generate(&robot, &cfg)?;
     let data_path = out.join("dataset.parquet");
-    nik_data::write(&data, &data_path)?;
+    nik_data::write_into(&mut set, &data, &data_path)?;
     let data_secs = start.elapsed().as_secs_f64();
     spinner.set_message("1/4 drawing the workspace");
     let points: Vec<[f64; 3]> = data.positions().collect();
@@ -65,7 +68,7 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
         robot.name(),
         points.len()
     );
-    nik_plot::workspace(&points, &arm, &title, out, "workspace")?;
+    nik_plot::workspace_into(&mut set, &points, &arm, &title, out, "workspace")?;
     spinner.finish_and_clear();
     info!(
         "1/4 dataset: {} rows in {:.2} s -> {}",
@@ -91,19 +94,28 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     let train_cfg = args.train.config(threads);
     let outcome = super::train::train_with_progress(&robot, &data, &train_cfg, quiet)?;
     let model_path = out.join("model.nikm");
-    super::train::save_outcome(&outcome, &model_path)?;
+    super::train::save_outcome(&mut set, &outcome, &model_path)?;
     let best = outcome
         .history
         .iter()
         .find(|r| r.epoch == outcome.best_epoch);
     writeln!(
         report,
-        "## 2. Training\n\n{} / {} / {}, schedule {}, output {}, {} epochs run in {:.1} s ({:.2} s/epoch), best epoch {} (validation joint MAE {:.5} rad): `model.nikm`.\n\n![training](model-training.png)\n",
+        "## 2. Training\n\nProtocol `{}`: {} / {} / {}, schedule {}, output {}, training rows {} (perturbations {:?} rad), position loss weight {}, early stopping {}; {} epochs run in {:.1} s ({:.2} s/epoch), best epoch {} (validation joint MAE {:.5} rad): `model.nikm`.\n\n![training](model-training.png)\n",
+        train_cfg.protocol,
         train_cfg.optimizer,
         train_cfg.activation,
         train_cfg.loss,
         train_cfg.schedule,
         train_cfg.output_mode,
+        train_cfg.rows,
+        train_cfg.fresh_eps,
+        train_cfg.position_loss,
+        if train_cfg.early_stopping {
+            "on"
+        } else {
+            "off"
+        },
         outcome.history.len(),
         outcome.seconds,
         outcome.seconds / outcome.history.len().max(1) as f64,
@@ -126,9 +138,10 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
         &solvers,
         super::solvers::DEFAULT_REFINE,
         &paths,
-        Some(out),
+        nik_eval::FAILURE_TOLERANCE_M,
+        Some((&mut set, out)),
     )?;
-    nik_eval::write_metrics_json(&rows, &out.join("metrics.json"))?;
+    nik_eval::write_metrics_json_into(&mut set, &rows, &out.join("metrics.json"))?;
     spinner.finish_and_clear();
     let table = nik_eval::table(&rows);
     writeln!(report, "## 3. Tracking (SPEC 4, closed loop)\n\n{table}")?;
@@ -143,7 +156,8 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     // 4. Report.
     writeln!(report, "Total time {:.1} s.", total.elapsed().as_secs_f64())?;
     let report_path = out.join("report.md");
-    crate::files::write_atomic(&report_path, report.as_bytes())?;
+    set.stage(&report_path, report.as_bytes())?;
+    set.commit()?;
     print!("{table}");
     println!(
         "results in {}/ (report.md, pictures, model.nikm, dataset.parquet)",

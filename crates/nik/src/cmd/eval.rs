@@ -24,8 +24,11 @@ pub struct PathArgs {
 pub fn path(args: PathArgs) -> Result<()> {
     let robot = load_robot(&args.robot)?;
     let shape: Shape = args.name.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut out = crate::files::outputs(crate::files::robot_file(&args.robot))?;
+    out.check(&args.out)?;
     let path = nik_eval::path_for(&robot, shape)?;
-    nik_eval::write_csv(&path, &args.out)?;
+    nik_eval::write_csv_into(&mut out, &path, &args.out)?;
+    out.commit()?;
     info!(
         "wrote {} points of {} to {}",
         path.points.len(),
@@ -52,6 +55,14 @@ pub struct EvalArgs {
     /// Refinement steps of net+refine.
     #[arg(long, default_value_t = DEFAULT_REFINE)]
     refine: usize,
+    /// An answer missing its point by more than this counts as a failure,
+    /// for every solver, m.
+    #[arg(long, default_value_t = nik_eval::FAILURE_TOLERANCE_M, value_name = "M")]
+    tolerance: f64,
+    /// Use a model trained for an arm of other geometry (refused
+    /// otherwise); errors are always measured on ROBOT.
+    #[arg(long, requires = "model")]
+    allow_other_robot: bool,
     /// Print one JSON object per path and solver instead of the table.
     #[arg(long)]
     json: bool,
@@ -74,7 +85,7 @@ pub fn paths_for(robot: &Robot, spec: &str) -> Result<Vec<EvalPath>> {
     }
     let file = std::path::Path::new(spec);
     if file.exists() {
-        return Ok(vec![nik_eval::read_csv(file)?]);
+        return Ok(vec![nik_eval::load_csv(file)?]);
     }
     bail!("--path `{spec}` is not circle, ellipse, star, all or an existing CSV file")
 }
@@ -84,7 +95,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     let model = args
         .model
         .as_deref()
-        .map(|m| solvers::load_model(m, Some(&robot)))
+        .map(|m| solvers::load_model(m, Some(&robot), args.allow_other_robot))
         .transpose()?;
     let names: Vec<String> = if !args.solver.is_empty() {
         args.solver.clone()
@@ -96,8 +107,15 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         vec!["dls".into()]
     };
     let paths = paths_for(&robot, &args.path)?;
+    let inputs = [
+        crate::files::robot_file(&args.robot),
+        args.model.as_deref().map(std::path::Path::new),
+        Some(std::path::Path::new(&args.path)),
+    ];
+    let mut out = crate::files::outputs(inputs.into_iter().flatten())?;
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        out.create_dir_all(dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let rows = evaluate_all(
         &robot,
@@ -105,7 +123,8 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         &names,
         args.refine,
         &paths,
-        args.out.as_deref(),
+        args.tolerance,
+        args.out.as_deref().map(|d| (&mut out, d)),
     )?;
     if args.json {
         for m in &rows {
@@ -115,29 +134,34 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         print!("{}", nik_eval::table(&rows));
     }
     if let Some(dir) = &args.out {
-        nik_eval::write_metrics_json(&rows, &dir.join("metrics.json"))?;
+        nik_eval::write_metrics_json_into(&mut out, &rows, &dir.join("metrics.json"))?;
+        out.commit()?;
     }
     Ok(())
 }
 
-/// Tracks every path with every solver; with `pictures`, draws each
-/// tracked path and one error-along-path chart per path.
+/// Tracks every path with every solver (an answer missing its point by
+/// more than `failure_tolerance` m is a failure); with `pictures`, stages
+/// a drawing of each tracked path and one error-along-path chart per path
+/// into the output set, in the directory given.
 pub fn evaluate_all(
     robot: &Robot,
     model: Option<&nik_infer::Model>,
     solver_names: &[String],
     refine: usize,
     paths: &[EvalPath],
-    pictures: Option<&std::path::Path>,
+    failure_tolerance: f64,
+    mut pictures: Option<(&mut nik_fs::OutputSet, &std::path::Path)>,
 ) -> Result<Vec<nik_eval::Metrics>> {
     let mut rows = Vec::new();
     for path in paths {
         let mut errors = Vec::new();
         for name in solver_names {
             let mut solver = solvers::build(name, robot, model, refine)?;
-            let (tracking, metrics) = nik_eval::evaluate(robot, solver.as_mut(), path)
-                .with_context(|| format!("cannot track {} with {name}", path.name))?;
-            if let Some(dir) = pictures {
+            let (tracking, metrics) =
+                nik_eval::evaluate_with(robot, solver.as_mut(), path, failure_tolerance)
+                    .with_context(|| format!("cannot track {} with {name}", path.name))?;
+            if let Some((set, dir)) = pictures.as_mut() {
                 let title = format!(
                     "{} {}: {} (mean {} mm, max {} mm)",
                     robot.name(),
@@ -147,7 +171,7 @@ pub fn evaluate_all(
                     nik_eval::format_value(metrics.max_mm)
                 );
                 let stem = format!("track-{}-{}", path.name, name.replace('+', "-"));
-                nik_plot::tracking(&path.points, &tracking.achieved, &title, dir, &stem)?;
+                nik_plot::tracking_into(set, &path.points, &tracking.achieved, &title, dir, &stem)?;
                 let pts = tracking
                     .errors_m
                     .iter()
@@ -158,13 +182,14 @@ pub fn evaluate_all(
             }
             rows.push(metrics);
         }
-        if let Some(dir) = pictures {
+        if let Some((set, dir)) = pictures.as_mut() {
             let title = format!(
                 "{} {}: position error along the path",
                 robot.name(),
                 path.name
             );
-            nik_plot::lines(
+            nik_plot::lines_into(
+                set,
                 &errors,
                 &title,
                 "point k",

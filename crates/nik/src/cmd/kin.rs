@@ -1,4 +1,4 @@
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use nik_infer::NetSolver;
 use nik_kinematics::{ClosedForm, Dls, DlsConfig, Solution, Solver, distance};
@@ -81,7 +81,11 @@ pub struct IkArgs {
     /// steps (`--refine` alone means 2).
     #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "2", requires = "model")]
     refine: Option<usize>,
-    /// DLS: stop below this position error, m.
+    /// With --model: use a model trained for an arm of other geometry
+    /// (refused otherwise); the residual is computed on ROBOT.
+    #[arg(long, requires = "model")]
+    allow_other_robot: bool,
+    /// DLS: stop below this position error, m (finite, > 0, at most 1).
     #[arg(long, default_value_t = 1e-10)]
     tolerance: f64,
     /// DLS: most iterations.
@@ -93,12 +97,31 @@ pub fn ik(args: IkArgs) -> Result<()> {
     let robot = load_robot(&args.robot)?;
     let target = parse_point(&args.target, "--target")?;
     let current = match &args.current {
-        Some(values) => joints_from_user(&robot, values, args.deg, "--current")?,
+        Some(values) => {
+            let mut q = joints_from_user(&robot, values, args.deg, "--current")?;
+            // Outside the limits is refused, not clamped (README: "Current
+            // joints"); within LIMIT_SLACK_RAD it is rounding, clamped in.
+            robot.check_joints(&q).context("--current")?;
+            robot.clamp(&mut q);
+            q
+        }
         None => robot.home().to_vec(),
     };
+    let dls_config = DlsConfig {
+        tolerance: args.tolerance,
+        max_iterations: args.max_iterations,
+        ..DlsConfig::default()
+    };
+    dls_config
+        .validate()
+        .context("--tolerance / --max-iterations")?;
+    // Beyond the summed reach no joints put the tool at the target: that
+    // is an error whatever a solver answers.
+    let reach = robot.check_target(target);
     if let Some(model_path) = &args.model {
-        let model = super::solvers::load_model(model_path, Some(&robot))?;
-        let mut solver = NetSolver::new(&model, args.refine.unwrap_or(0));
+        reach?;
+        let model = super::solvers::load_model(model_path, Some(&robot), args.allow_other_robot)?;
+        let mut solver = NetSolver::for_robot(&model, &robot, args.refine.unwrap_or(0))?;
         let sol = solver.solve(target, &current)?;
         if sol.info.residual > 1e-3 {
             tracing::warn!(
@@ -123,6 +146,7 @@ pub fn ik(args: IkArgs) -> Result<()> {
             }
             (_, Err(e)) => return Err(e.into()),
         };
+        reach?;
         let all = cf.solve_all(target, &current);
         if all.is_empty() {
             let mut solver = cf;
@@ -147,25 +171,31 @@ pub fn ik(args: IkArgs) -> Result<()> {
     }
     let mut solver: Box<dyn Solver> = match choice {
         SolverChoice::Analytic => Box::new(closed?),
-        SolverChoice::Dls => Box::new(Dls::new(
-            &robot,
-            DlsConfig {
-                tolerance: args.tolerance,
-                max_iterations: args.max_iterations,
-                ..DlsConfig::default()
-            },
-        )),
+        SolverChoice::Dls => Box::new(Dls::new(&robot, dls_config)),
     };
-    let sol = solver.solve(target, &current)?;
-    if !sol.info.converged {
-        bail!(
+    let result = solver.solve(target, &current);
+    let not_converged = |sol: &Solution| {
+        format!(
             "{} did not converge: best position error {:.3e} m after {} iterations \
-             (tolerance {:.1e} m); the target is probably unreachable from this start \
-             (about {:.4} m from the nearest point found)",
+             (tolerance {:.1e} m)",
             solver.name(),
             sol.info.residual,
             sol.info.iterations,
             args.tolerance,
+        )
+    };
+    if let Err(far) = reach {
+        return Err(match result {
+            Ok(sol) if !sol.info.converged => anyhow!("{}: {far}", not_converged(&sol)),
+            _ => far.into(),
+        });
+    }
+    let sol = result?;
+    if !sol.info.converged {
+        bail!(
+            "{}; the target is probably unreachable from this start \
+             (about {:.4} m from the nearest point found)",
+            not_converged(&sol),
             sol.info.residual
         );
     }

@@ -1,4 +1,4 @@
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -34,7 +34,7 @@ pub struct ExportArgs {
 pub fn run(cmd: ModelCommand) -> Result<()> {
     match cmd {
         ModelCommand::Show(args) => {
-            let model = solvers::load_model(&args.model, None)?;
+            let model = solvers::load_model(&args.model, None, false)?;
             let meta = &model.meta;
             if args.json {
                 super::print_json(&serde_json::to_value(meta)?);
@@ -55,6 +55,9 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
                 meta.layer_sizes, meta.activation, meta.output_mode
             );
             println!("  seed {}", meta.seed);
+            // Models from before SPEC 3.1 were all trained with nik's protocol.
+            let protocol = meta.training.get("protocol").and_then(|v| v.as_str());
+            println!("  protocol {}", protocol.unwrap_or("nik"));
             println!(
                 "  training {}",
                 serde_json::to_string_pretty(&meta.training)?
@@ -63,10 +66,12 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
             Ok(())
         }
         ModelCommand::Export(args) => {
-            let model = solvers::load_model(&args.model, None)?;
-            nik_infer::export_onnx(&model, &args.onnx).with_context(|| {
+            let model = solvers::load_model(&args.model, None, false)?;
+            let mut out = crate::files::outputs([&args.model])?;
+            nik_infer::export_onnx_into(&mut out, &model, &args.onnx).with_context(|| {
                 format!("cannot export {} to {}", args.model, args.onnx.display())
             })?;
+            out.commit()?;
             info!("wrote {}", args.onnx.display());
             Ok(())
         }
@@ -88,9 +93,12 @@ pub struct PredictArgs {
 }
 
 pub fn predict(args: PredictArgs) -> Result<()> {
-    let model = solvers::load_model(&args.model, None)?;
+    let model = solvers::load_model(&args.model, None, false)?;
     let robot = model.robot().clone();
-    let data = nik_data::read(&args.data)
+    let mut out = crate::files::outputs([Path::new(&args.model), &args.data])?;
+    out.check(&args.out)?;
+    nik_data::Format::from_path(&args.out)?;
+    let data = nik_data::load(&args.data)
         .with_context(|| format!("cannot read {}", args.data.display()))?;
     anyhow::ensure!(
         data.dof() == robot.dof(),
@@ -129,14 +137,15 @@ pub fn predict(args: PredictArgs) -> Result<()> {
     let mut names = data.column_names();
     names.extend((1..=n).map(|j| format!("q{j}_pred")));
     names.push("err_m".into());
-    nik_data::write_table(&args.out, &names, &table)
+    nik_data::write_table_into(&mut out, &args.out, &names, &table)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
+    out.commit()?;
     info!(
         "{} rows in {:.1} ms ({:.2} M rows/s); mean position error {:.4} mm -> {}",
         data.rows(),
         secs * 1e3,
         data.rows() as f64 / secs / 1e6,
-        sum_err / data.rows().max(1) as f64 * 1e3,
+        sum_err / data.rows() as f64 * 1e3,
         args.out.display()
     );
     Ok(())

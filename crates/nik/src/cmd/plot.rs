@@ -1,6 +1,6 @@
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use nik_data::{DatasetConfig, Sampling};
 use nik_kinematics::Robot;
@@ -26,9 +26,61 @@ pub struct WorkspaceArgs {
     /// For a dataset: the robot to draw at its home pose.
     #[arg(long)]
     robot: Option<String>,
-    /// For a robot: grid values per joint.
-    #[arg(long, default_value_t = 30)]
-    grid: usize,
+    /// For a robot: grid values per joint (default 30).
+    #[arg(long, conflicts_with = "random")]
+    grid: Option<usize>,
+    /// For a robot: draw N random joint vectors inside the limits instead
+    /// of a grid (for arms of many joints, where a grid is too large).
+    #[arg(long, value_name = "N")]
+    random: Option<usize>,
+}
+
+/// Most workspace points generated for a picture (each costs the dataset
+/// row and its position: ~128 bytes for 5 joints); the picture itself
+/// draws at most 60,000.
+const MAX_WORKSPACE_POINTS: u128 = 2_000_000;
+
+/// The sampling for a robot's workspace, refusing sizes the picture cannot use.
+fn workspace_sampling(robot: &Robot, args: &WorkspaceArgs) -> Result<(Sampling, String)> {
+    let dof = robot.dof() as u32;
+    let (sampling, points, what) = match (args.random, args.grid) {
+        (Some(n), _) => (
+            Sampling::Random {
+                targets: n,
+                samples: 1,
+            },
+            n as u128,
+            format!("{n} random joint vectors"),
+        ),
+        (None, grid) => {
+            let m = grid.unwrap_or(30);
+            let points = (m as u128).checked_pow(dof).unwrap_or(u128::MAX);
+            (
+                Sampling::Grid {
+                    points_per_joint: m,
+                    samples: 1,
+                },
+                points,
+                format!("{m}^{dof} grid"),
+            )
+        }
+    };
+    if points > MAX_WORKSPACE_POINTS {
+        let bytes = points as f64 * ((3 + 2 * dof as u64) * 8 + 24) as f64;
+        bail!(
+            "the {what} of robot `{}` is {points} points and needs about {:.1} GiB, but the picture \
+             draws at most 60,000 points and nik generates at most {MAX_WORKSPACE_POINTS} for it: \
+             use --random 200000 (random joint vectors inside the limits){}",
+            robot.name(),
+            bytes / (1u64 << 30) as f64,
+            if args.random.is_none() {
+                " or a smaller --grid"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok((sampling, what))
 }
 
 pub fn run(cmd: PlotCommand) -> Result<()> {
@@ -47,7 +99,7 @@ fn is_dataset(source: &str) -> bool {
 fn workspace(args: WorkspaceArgs) -> Result<()> {
     let (points, robot, title): (Vec<[f64; 3]>, Option<Robot>, String) = if is_dataset(&args.source)
     {
-        let data = nik_data::read(Path::new(&args.source))
+        let data = nik_data::load(Path::new(&args.source))
             .with_context(|| format!("cannot read dataset {}", args.source))?;
         let robot = args.robot.as_deref().map(load_robot).transpose()?;
         if let Some(r) = &robot {
@@ -66,31 +118,30 @@ fn workspace(args: WorkspaceArgs) -> Result<()> {
         (data.positions().collect(), robot, title)
     } else {
         let robot = load_robot(&args.source)?;
+        let (sampling, what) = workspace_sampling(&robot, &args)?;
         let cfg = DatasetConfig {
-            sampling: Sampling::Grid {
-                points_per_joint: args.grid,
-                samples: 1,
-            },
+            sampling,
             eps: 0.0,
             seed: 0,
         };
         let data = nik_data::generate(&robot, &cfg)?;
-        let title = format!(
-            "workspace of {} ({}^{} grid)",
-            robot.name(),
-            args.grid,
-            robot.dof()
-        );
+        let title = format!("workspace of {} ({what})", robot.name());
         (data.positions().collect(), Some(robot), title)
     };
-    std::fs::create_dir_all(&args.out)
+    let inputs = [
+        Some(Path::new(&args.source)),
+        args.robot.as_deref().and_then(crate::files::robot_file),
+    ];
+    let mut out = crate::files::outputs(inputs.into_iter().flatten())?;
+    out.create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
     let arm = match &robot {
         Some(r) => r.joint_positions(r.home())?,
         None => Vec::new(),
     };
-    let written = nik_plot::workspace(&points, &arm, &title, &args.out, "workspace")
+    let written = nik_plot::workspace_into(&mut out, &points, &arm, &title, &args.out, "workspace")
         .context("cannot draw the workspace")?;
+    out.commit()?;
     info!(
         "wrote {} and {}",
         written.png.display(),

@@ -102,6 +102,10 @@ pub struct MotionArgs {
         allow_negative_numbers = true
     )]
     max_error: f64,
+    /// Use a model trained for an arm of other geometry (refused
+    /// otherwise); answers and residuals are for ROBOT.
+    #[arg(long)]
+    allow_other_robot: bool,
     /// Only accept targets whose header.frame_id is this frame.
     #[arg(long, value_name = "FRAME")]
     frame: Option<String>,
@@ -144,7 +148,7 @@ impl ControllerArgs {
 
 impl MotionArgs {
     fn planner(&self, robot: &Robot) -> Result<Planner> {
-        let model = load_model(&self.model, Some(robot))?;
+        let model = load_model(&self.model, Some(robot), self.allow_other_robot)?;
         let solver = NetSolver::from_network(Network::new(&model), robot, self.refine);
         let config = PlannerConfig {
             limits: MotionLimits {

@@ -4,14 +4,16 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use nik_data::{Dataset, DatasetConfig, Sampling};
 use nik_eval::Path as EvalPath;
+use nik_infer::Activation;
 use nik_infer::NetSolver;
 use nik_kinematics::Robot;
 use nik_search::{PathMetrics, RunOutcome, RunSpec, Runner, SearchSpec, SlurmOptions};
-use nik_train::TrainConfig;
+use nik_train::{LossKind, OptimizerKind, TrainConfig};
 use serde_json::json;
 use tracing::{info, warn};
 
 use super::load_robot;
+use super::train::TrainSettings;
 
 /// `nik search`: the seed's grid search, resumable, shardable.
 #[derive(Debug, Args)]
@@ -48,24 +50,25 @@ pub struct SearchArgs {
     /// Search folder: search.json, results tables, failures.
     #[arg(long, value_name = "DIR", required = true)]
     out: Option<PathBuf>,
-    /// Optimizers to search.
+    /// Optimizers to search (sgd, rmsprop, adam, nadam).
     #[arg(long, value_delimiter = ',', default_value = "sgd,rmsprop,adam,nadam")]
-    optimizers: Vec<String>,
-    /// Hidden activations to search.
+    optimizers: Vec<OptimizerKind>,
+    /// Hidden activations to search (relu, tanh, swish, sigmoid).
     #[arg(long, value_delimiter = ',', default_value = "relu,tanh,swish,sigmoid")]
-    activations: Vec<String>,
-    /// Losses to search.
+    activations: Vec<Activation>,
+    /// Losses to search (mse, mae, huber, log_cosh).
     #[arg(long, value_delimiter = ',', default_value = "mse,mae,huber,log_cosh")]
-    losses: Vec<String>,
+    losses: Vec<LossKind>,
     /// Trainings per configuration, with distinct seeds.
     #[arg(long, default_value_t = 10)]
     repeats: usize,
     /// Base seed of the runs' seeds.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Most epochs per training (default SPEC 3: 170).
-    #[arg(long)]
-    epochs: Option<usize>,
+    /// Training settings of every run; all of them are part of the
+    /// search's identity in search.json.
+    #[command(flatten)]
+    settings: TrainSettings,
     /// Dataset grid values per joint (SPEC 2).
     #[arg(long, default_value_t = 30)]
     grid: usize,
@@ -113,16 +116,44 @@ struct SlurmArgs {
 }
 
 impl SearchArgs {
+    /// The training config every run starts from (optimizer, activation,
+    /// loss and seed are set per run).
+    fn base_config(&self) -> TrainConfig {
+        self.settings.config(self.train_threads)
+    }
+
     fn spec(&self, robot: &Robot) -> SearchSpec {
+        let names = |v: &mut dyn Iterator<Item = String>| v.collect::<Vec<_>>();
+        let base = self.base_config();
+        // The run-independent training settings, as resolved for this
+        // protocol, so that a search is never resumed under other settings.
+        let mut training = serde_json::to_value(&base).unwrap_or_default();
+        if let Some(obj) = training.as_object_mut() {
+            // The protocol is recorded on its own, so that resuming under
+            // another one names it rather than one of its defaults.
+            for per_run in [
+                "protocol",
+                "optimizer",
+                "activation",
+                "loss",
+                "seed",
+                "threads",
+                "device",
+            ] {
+                obj.remove(per_run);
+            }
+        }
         SearchSpec {
             robot: robot.name().to_string(),
-            optimizers: self.optimizers.clone(),
-            activations: self.activations.clone(),
-            losses: self.losses.clone(),
+            optimizers: names(&mut self.optimizers.iter().map(|o| o.to_string())),
+            activations: names(&mut self.activations.iter().map(|a| a.to_string())),
+            losses: names(&mut self.losses.iter().map(|l| l.to_string())),
             repeats: self.repeats,
             base_seed: self.seed,
-            epochs: self.epochs,
+            epochs: Some(base.epochs),
             extra: json!({
+                "protocol": base.protocol,
+                "training": training,
                 "grid": self.grid,
                 "samples": self.samples,
                 "eps": self.eps,
@@ -139,16 +170,70 @@ impl SearchArgs {
             a.push(k.to_string());
             a.push(v);
         };
+        let join = |v: Vec<String>| v.join(",");
         if let Some(out) = &self.out {
             push("--out", out.display().to_string());
         }
-        push("--optimizers", self.optimizers.join(","));
-        push("--activations", self.activations.join(","));
-        push("--losses", self.losses.join(","));
+        push(
+            "--optimizers",
+            join(self.optimizers.iter().map(|o| o.to_string()).collect()),
+        );
+        push(
+            "--activations",
+            join(self.activations.iter().map(|o| o.to_string()).collect()),
+        );
+        push(
+            "--losses",
+            join(self.losses.iter().map(|o| o.to_string()).collect()),
+        );
         push("--repeats", self.repeats.to_string());
         push("--seed", self.seed.to_string());
-        if let Some(e) = self.epochs {
-            push("--epochs", e.to_string());
+        let t = &self.settings;
+        push("--protocol", t.protocol.to_string());
+        if let Some(v) = t.lr {
+            push("--lr", v.to_string());
+        }
+        if let Some(v) = t.schedule {
+            push("--schedule", v.to_string());
+        }
+        if let Some(v) = t.epochs {
+            push("--epochs", v.to_string());
+        }
+        if let Some(v) = t.batch {
+            push("--batch", v.to_string());
+        }
+        if let Some(v) = t.patience {
+            push("--patience", v.to_string());
+        }
+        if let Some(v) = t.min_delta {
+            push("--min-delta", v.to_string());
+        }
+        if let Some(v) = &t.hidden {
+            push("--hidden", join(v.iter().map(|w| w.to_string()).collect()));
+        }
+        if let Some(v) = t.output_mode {
+            push("--output-mode", v.to_string());
+        }
+        if let Some(v) = t.early_stopping {
+            push("--early-stopping", v.to_string());
+        }
+        if let Some(v) = t.rows {
+            push("--rows", v.to_string());
+        }
+        if let Some(v) = t.fresh_rows {
+            push("--fresh-rows", v.to_string());
+        }
+        if let Some(v) = &t.fresh_eps {
+            push(
+                "--fresh-eps",
+                join(v.iter().map(|w| w.to_string()).collect()),
+            );
+        }
+        if let Some(v) = t.ema {
+            push("--ema", v.to_string());
+        }
+        if let Some(v) = t.position_loss {
+            push("--position-loss", v.to_string());
         }
         push("--grid", self.grid.to_string());
         push("--samples", self.samples.to_string());
@@ -163,8 +248,7 @@ struct NikRunner {
     robot: Robot,
     data: Dataset,
     paths: Vec<EvalPath>,
-    epochs: Option<usize>,
-    threads: usize,
+    base: TrainConfig,
 }
 
 impl Runner for NikRunner {
@@ -173,15 +257,12 @@ impl Runner for NikRunner {
     }
 
     fn run(&self, run: &RunSpec) -> Result<RunOutcome, String> {
-        let d = TrainConfig::default();
         let cfg = TrainConfig {
             optimizer: run.optimizer.parse().map_err(|e| format!("{e}"))?,
             activation: run.activation.parse().map_err(|e| format!("{e}"))?,
             loss: run.loss.parse().map_err(|e| format!("{e}"))?,
             seed: run.seed,
-            epochs: self.epochs.unwrap_or(d.epochs),
-            threads: self.threads,
-            ..d
+            ..self.base.clone()
         };
         let outcome = nik_train::train(&self.robot, &self.data, &cfg, &mut |_| {})
             .map_err(|e| e.to_string())?;
@@ -261,6 +342,8 @@ fn search(args: SearchArgs, quiet: bool) -> Result<()> {
     let robot = load_robot(&args.robot)?;
     let dir = args.out.clone().context("--out DIR is required")?;
     let spec = args.spec(&robot);
+    args.base_config().validate()?;
+    nik_search::check_resumable(&dir, &spec)?;
     let shard = args
         .shard
         .as_deref()
@@ -289,8 +372,7 @@ fn search(args: SearchArgs, quiet: bool) -> Result<()> {
         robot,
         data,
         paths,
-        epochs: args.epochs,
-        threads: args.train_threads,
+        base: args.base_config(),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let bar = crate::progress::bar(quiet, 0, "search runs");

@@ -7,8 +7,13 @@ use nik_kinematics::{ClosedForm, Dls, DlsConfig, Robot, Solver};
 /// Default refinement steps of `net+refine`.
 pub const DEFAULT_REFINE: usize = 2;
 
-/// Loads a model file and checks it was trained for `robot`'s joint count.
-pub fn load_model(path: &str, robot: Option<&Robot>) -> Result<Model> {
+/// Loads a model file (validated: weights, metadata, its robot) and, with
+/// `robot`, binds it to that robot: a model trained for an arm with
+/// another joint count is refused, and one trained for an arm of other
+/// geometry (DH table, base rotation, tool) too, unless
+/// `allow_other_robot` — then it answers for `robot` with a warning, and
+/// every residual is computed on `robot`.
+pub fn load_model(path: &str, robot: Option<&Robot>, allow_other_robot: bool) -> Result<Model> {
     let model = Model::load(std::path::Path::new(path))
         .with_context(|| format!("cannot load model {path}"))?;
     if let Some(robot) = robot {
@@ -22,10 +27,14 @@ pub fn load_model(path: &str, robot: Option<&Robot>) -> Result<Model> {
                 robot.dof()
             );
         }
-        if trained != robot {
+        if let Err(e) = model.check_robot(robot) {
+            if !allow_other_robot {
+                bail!("model {path}: {e}; pass --allow-other-robot to use it anyway");
+            }
             tracing::warn!(
-                "model {path} was trained for robot `{}`, whose DH table differs from `{}`",
-                trained.name(),
+                "model {path}: {e}; using it for `{}` anyway (--allow-other-robot), \
+                 residuals on `{}`",
+                robot.name(),
                 robot.name()
             );
         }
@@ -44,7 +53,7 @@ pub fn build(
         "net" | "net+refine" => {
             let model = model.with_context(|| format!("solver `{name}` needs --model"))?;
             let steps = if name == "net" { 0 } else { refine.max(1) };
-            Box::new(NetSolver::new(model, steps))
+            Box::new(NetSolver::for_robot(model, robot, steps)?)
         }
         "dls" => Box::new(Dls::new(robot, DlsConfig::default())),
         "analytic" => Box::new(ClosedForm::new(robot)?),

@@ -4,12 +4,97 @@ use anyhow::{Context, Result};
 use clap::Args;
 use nik_infer::{Activation, OutputMode};
 use nik_plot::Series;
-use nik_train::{EpochRecord, LossKind, OptimizerKind, Schedule, TrainConfig, TrainOutcome};
+use nik_train::{
+    EpochRecord, LossKind, OptimizerKind, Protocol, Schedule, TrainConfig, TrainOutcome, TrainRows,
+};
 use tracing::info;
 
 use super::load_robot;
 
-/// Training options shared by `nik train`, `nik search` and `nik demo`.
+/// The training settings shared by `nik train`, `nik demo` and `nik
+/// search` (everything but the optimizer, activation, loss and seed, which
+/// a search varies). Unset values are the protocol's defaults (SPEC 3.1).
+#[derive(Debug, Clone, Args)]
+pub struct TrainSettings {
+    /// nik (nik's recipe, the default) or seed (the seed's Keras setup, SPEC 3.1).
+    #[arg(long, default_value = "nik")]
+    pub protocol: Protocol,
+    /// Learning rate (default: the optimizer's Keras default).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// constant, one-cycle, cosine or plateau (default: the protocol's).
+    #[arg(long)]
+    pub schedule: Option<Schedule>,
+    /// Most epochs (default: the protocol's, 170).
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Rows per batch (default: the protocol's, 450).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Early stopping patience in epochs (validation joint MAE, SPEC 3; default 10).
+    #[arg(long)]
+    pub patience: Option<usize>,
+    /// Early stopping min delta in rad (SPEC 3; default 0.0005).
+    #[arg(long)]
+    pub min_delta: Option<f64>,
+    /// Hidden layer widths, comma-separated (default 128,128,64).
+    #[arg(long, value_delimiter = ',')]
+    pub hidden: Option<Vec<usize>>,
+    /// residual (predict q - q_in) or absolute (default: the protocol's).
+    #[arg(long)]
+    pub output_mode: Option<OutputMode>,
+    /// true: SPEC 3 early stopping; false: train the whole epoch budget
+    /// (default: the protocol's).
+    #[arg(long, value_name = "BOOL")]
+    pub early_stopping: Option<bool>,
+    /// Training rows: dataset (the dataset's training split) or fresh
+    /// (drawn from the forward kinematics every epoch; default: the protocol's).
+    #[arg(long)]
+    pub rows: Option<TrainRows>,
+    /// Fresh rows per epoch (default: as many as the dataset's training split).
+    #[arg(long, value_name = "N")]
+    pub fresh_rows: Option<usize>,
+    /// Perturbation widths (rad) of the fresh rows, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "EPS")]
+    pub fresh_eps: Option<Vec<f64>>,
+    /// Decay of an exponential moving average of the weights (e.g. 0.999),
+    /// validated and exported instead of the raw weights.
+    #[arg(long, value_name = "DECAY")]
+    pub ema: Option<f64>,
+    /// Weight of a loss on the reached tool position, added to the joint loss.
+    #[arg(long, value_name = "WEIGHT")]
+    pub position_loss: Option<f64>,
+}
+
+impl TrainSettings {
+    /// The protocol's config with every given setting applied.
+    pub fn config(&self, threads: usize) -> TrainConfig {
+        let d = TrainConfig::for_protocol(self.protocol);
+        TrainConfig {
+            lr: self.lr.or(d.lr),
+            schedule: self.schedule.unwrap_or(d.schedule),
+            epochs: self.epochs.unwrap_or(d.epochs),
+            batch: self.batch.unwrap_or(d.batch),
+            patience: self.patience.unwrap_or(d.patience),
+            min_delta: self.min_delta.unwrap_or(d.min_delta),
+            hidden: self.hidden.clone().unwrap_or_else(|| d.hidden.clone()),
+            output_mode: self.output_mode.unwrap_or(d.output_mode),
+            early_stopping: self.early_stopping.unwrap_or(d.early_stopping),
+            rows: self.rows.unwrap_or(d.rows),
+            fresh_rows: self.fresh_rows.or(d.fresh_rows),
+            fresh_eps: self
+                .fresh_eps
+                .clone()
+                .unwrap_or_else(|| d.fresh_eps.clone()),
+            ema: self.ema.or(d.ema),
+            position_loss: self.position_loss.unwrap_or(d.position_loss),
+            threads,
+            ..d
+        }
+    }
+}
+
+/// Training options of one run (`nik train`, `nik demo`).
 #[derive(Debug, Clone, Args)]
 pub struct TrainOptions {
     /// sgd, rmsprop, adam or nadam.
@@ -21,49 +106,21 @@ pub struct TrainOptions {
     /// mse, mae, huber or log_cosh.
     #[arg(long, default_value = "mse")]
     pub loss: LossKind,
-    /// Learning rate (default: the optimizer's Keras default).
-    #[arg(long)]
-    pub lr: Option<f64>,
-    /// constant (the seed's), one-cycle, cosine or plateau.
-    #[arg(long)]
-    pub schedule: Option<Schedule>,
-    /// Most epochs.
-    #[arg(long, default_value_t = TrainConfig::default().epochs)]
-    pub epochs: usize,
-    /// Rows per batch.
-    #[arg(long, default_value_t = TrainConfig::default().batch)]
-    pub batch: usize,
-    /// Early stopping patience in epochs (validation joint MAE, SPEC 3).
-    #[arg(long, default_value_t = TrainConfig::default().patience)]
-    pub patience: usize,
     /// Seed of the initialisation, split and shuffles.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Hidden layer widths, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "128,128,64")]
-    pub hidden: Vec<usize>,
-    /// residual (predict q - q_in) or absolute.
-    #[arg(long)]
-    pub output_mode: Option<OutputMode>,
+    #[command(flatten)]
+    pub settings: TrainSettings,
 }
 
 impl TrainOptions {
     pub fn config(&self, threads: usize) -> TrainConfig {
-        let d = TrainConfig::default();
         TrainConfig {
             optimizer: self.optimizer,
             activation: self.activation,
             loss: self.loss,
-            lr: self.lr,
-            schedule: self.schedule.unwrap_or(d.schedule),
-            epochs: self.epochs,
-            batch: self.batch,
-            patience: self.patience,
             seed: self.seed,
-            hidden: self.hidden.clone(),
-            output_mode: self.output_mode.unwrap_or(d.output_mode),
-            threads,
-            ..d
+            ..self.settings.config(threads)
         }
     }
 }
@@ -85,11 +142,31 @@ pub struct TrainArgs {
 
 pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
     let robot = load_robot(&args.robot)?;
-    let data = nik_data::read(&args.data)
-        .with_context(|| format!("cannot read {}", args.data.display()))?;
     let cfg = args.options.config(threads);
+    cfg.validate()?;
+    // The outputs must not be the inputs, nor anything but files: checked
+    // now, before minutes of training, and again when they are written.
+    let inputs = [
+        Some(args.data.as_path()),
+        crate::files::robot_file(&args.robot),
+    ];
+    let mut out = crate::files::outputs(inputs.into_iter().flatten())?;
+    for p in outcome_paths(&args.out) {
+        out.check(&p)?;
+    }
+    let data = nik_data::load(&args.data)
+        .with_context(|| format!("cannot read {}", args.data.display()))?;
     let outcome = train_with_progress(&robot, &data, &cfg, quiet)?;
-    save_outcome(&outcome, &args.out)?;
+    let written = save_outcome(&mut out, &outcome, &args.out)?;
+    out.commit()?;
+    info!(
+        "wrote {}",
+        written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     Ok(())
 }
 
@@ -133,14 +210,34 @@ fn companion(model: &Path, suffix: &str) -> PathBuf {
     model.with_file_name(format!("{stem}{suffix}"))
 }
 
-/// Writes the model, its history CSV and its training-curve pictures.
-pub fn save_outcome(outcome: &TrainOutcome, model_path: &Path) -> Result<Vec<PathBuf>> {
+/// The files [`save_outcome`] writes for the model file `model`: the
+/// model, `<name>-history.csv`, `<name>-training.png` and `.svg`.
+pub fn outcome_paths(model: &Path) -> [PathBuf; 4] {
+    [
+        model.to_path_buf(),
+        companion(model, "-history.csv"),
+        companion(model, "-training.png"),
+        companion(model, "-training.svg"),
+    ]
+}
+
+/// Stages the model, its history CSV and its training-curve pictures
+/// ([`outcome_paths`]) into `set`: the caller's commit writes them all, and
+/// if any of them fails, none is written.
+pub fn save_outcome(
+    set: &mut nik_fs::OutputSet,
+    outcome: &TrainOutcome,
+    model_path: &Path,
+) -> Result<Vec<PathBuf>> {
     outcome
         .model
-        .save(model_path)
+        .save_into(set, model_path)
         .with_context(|| format!("cannot write model {}", model_path.display()))?;
     let history = companion(model_path, "-history.csv");
-    nik_train::write_history_csv(&outcome.history, &history)?;
+    set.stage(
+        &history,
+        nik_train::history_csv(&outcome.history).as_bytes(),
+    )?;
     let dir = model_path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -178,12 +275,6 @@ pub fn save_outcome(outcome: &TrainOutcome, model_path: &Path) -> Result<Vec<Pat
         model_path.file_name().unwrap_or_default().to_string_lossy(),
         outcome.best_epoch
     );
-    let pics = nik_plot::line_panels(&panels, &title, "epoch", dir, &stem)?;
-    info!(
-        "wrote {}, {}, {}",
-        model_path.display(),
-        history.display(),
-        pics.png.display()
-    );
+    let pics = nik_plot::line_panels_into(set, &panels, &title, "epoch", dir, &stem)?;
     Ok(vec![model_path.to_path_buf(), history, pics.png, pics.svg])
 }

@@ -1,0 +1,619 @@
+//! Issue 11's findings through the `nik` command: no user file lost or
+//! damaged, no absurd input accepted, no misleading message. Each test is
+//! named after its finding.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use serde_json::Value;
+
+fn nik() -> Command {
+    let mut cmd = Command::cargo_bin("nik").unwrap();
+    cmd.env("NIK_LOG", "warn");
+    cmd
+}
+
+fn repo_file(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+fn json_of(cmd: &mut Command) -> Value {
+    let out = cmd.assert().success().get_output().stdout.clone();
+    serde_json::from_slice(&out)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out)))
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn mkfifo(path: &Path) {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+/// A small sim model (grid 6, two epochs), trained once per test process.
+fn sim_model() -> &'static Path {
+    static MODEL: OnceLock<PathBuf> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("hardening-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let data = dir.join("small.parquet");
+        nik()
+            .args(["dataset", "sim", "--grid", "6", "--samples", "2", "--out"])
+            .arg(&data)
+            .assert()
+            .success();
+        let model = dir.join("small.nikm");
+        nik()
+            .args(["train", "sim", "--epochs", "2", "--data"])
+            .arg(&data)
+            .arg("--out")
+            .arg(&model)
+            .assert()
+            .success();
+        model
+    })
+}
+
+/// A small sim dataset in `dir`.
+fn small_data(dir: &Path, name: &str) -> PathBuf {
+    let data = dir.join(name);
+    nik()
+        .args(["dataset", "sim", "--grid", "5", "--samples", "1", "--out"])
+        .arg(&data)
+        .assert()
+        .success();
+    data
+}
+
+// ---------------------------------------------------------------------
+// Data loss and damage
+
+#[cfg(unix)]
+#[test]
+fn out_that_is_a_fifo_is_refused_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("out.onnx");
+    mkfifo(&fifo);
+    nik()
+        .args(["model", "export"])
+        .arg(sim_model())
+        .arg("--onnx")
+        .arg(&fifo)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("FIFO").and(predicate::str::contains("out.onnx")));
+    let csv = dir.path().join("d.csv");
+    mkfifo(&csv);
+    nik()
+        .args(["dataset", "sim", "--grid", "3", "--out"])
+        .arg(&csv)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("FIFO"));
+    nik()
+        .args(["path", "sim", "circle", "--out"])
+        .arg(&csv)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("FIFO"));
+    for p in [&fifo, &csv] {
+        assert!(fs::symlink_metadata(p).unwrap().file_type().is_fifo());
+    }
+    assert_eq!(names(dir.path()), ["d.csv", "out.onnx"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn out_that_is_a_symlink_replaces_its_target_and_stays_a_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("v1.csv");
+    fs::write(&real, "old").unwrap();
+    let link = dir.path().join("latest.csv");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    nik()
+        .args(["path", "sim", "star", "--out"])
+        .arg(&link)
+        .assert()
+        .success();
+    assert!(
+        fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(fs::read_to_string(&real).unwrap().starts_with("x,y,z\n"));
+    // A dangling link is refused: nik creates no file the user did not name.
+    let dangling = dir.path().join("dangling.csv");
+    std::os::unix::fs::symlink(dir.path().join("nowhere.csv"), &dangling).unwrap();
+    nik()
+        .args(["path", "sim", "star", "--out"])
+        .arg(&dangling)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("does not exist"));
+    assert!(!dir.path().join("nowhere.csv").exists());
+}
+
+#[test]
+fn train_out_equal_to_data_is_refused_and_the_data_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = small_data(dir.path(), "X.csv");
+    let before = fs::read(&data).unwrap();
+    nik()
+        .args(["train", "sim", "--epochs", "1", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&data)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("it is the input"));
+    // The data as a companion of the model (`m-history.csv`) is refused too.
+    let companion = small_data(dir.path(), "m-history.csv");
+    nik()
+        .args(["train", "sim", "--epochs", "1", "--data"])
+        .arg(&companion)
+        .arg("--out")
+        .arg(dir.path().join("m.nikm"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("it is the input"));
+    assert_eq!(fs::read(&data).unwrap(), before);
+    assert_eq!(names(dir.path()), ["X.csv", "m-history.csv"]);
+}
+
+#[test]
+fn train_leaves_no_model_when_a_later_output_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = small_data(dir.path(), "d.parquet");
+    // The training picture cannot be written: a directory has its name.
+    fs::create_dir(dir.path().join("m-training.png")).unwrap();
+    nik()
+        .args(["train", "sim", "--epochs", "1", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(dir.path().join("m.nikm"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("m-training.png"));
+    assert_eq!(names(dir.path()), ["d.parquet", "m-training.png"]);
+}
+
+#[test]
+fn eval_out_leaves_nothing_when_a_later_picture_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eval");
+    fs::create_dir(&out).unwrap();
+    // The last picture of the circle cannot be written.
+    fs::create_dir(out.join("error-circle.svg")).unwrap();
+    nik()
+        .args([
+            "eval", "sim", "--path", "circle", "--solver", "analytic", "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("error-circle.svg"));
+    assert_eq!(names(&out), ["error-circle.svg"]);
+    // A folder eval created is gone again after a failure.
+    let fresh = dir.path().join("fresh/deeper");
+    nik()
+        .args([
+            "eval", "sim", "--path", "circle", "--solver", "net", "--out",
+        ])
+        .arg(&fresh)
+        .assert()
+        .failure();
+    assert_eq!(names(dir.path()), ["eval"]);
+}
+
+#[test]
+fn eval_out_writes_every_picture_and_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eval");
+    nik()
+        .args([
+            "eval",
+            "sim",
+            "--path",
+            "star",
+            "--solver",
+            "analytic,dls",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(
+        names(&out),
+        [
+            "error-star.png",
+            "error-star.svg",
+            "metrics.json",
+            "track-star-analytic.png",
+            "track-star-analytic.svg",
+            "track-star-dls.png",
+            "track-star-dls.svg",
+        ]
+    );
+}
+
+#[test]
+fn demo_leaves_no_partial_results_when_a_step_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    fs::create_dir(&out).unwrap();
+    // The very last output, the report, cannot be written.
+    fs::create_dir(out.join("report.md")).unwrap();
+    nik()
+        .args(["demo", "--grid", "5", "--epochs", "1", "--out"])
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("report.md"));
+    assert_eq!(names(&out), ["report.md"]);
+}
+
+// ---------------------------------------------------------------------
+// Absurd input accepted with exit 0
+
+#[test]
+fn ik_model_target_1e308_is_refused() {
+    nik()
+        .args(["ik", "sim", "--json", "--target", "1e308,0,0", "--model"])
+        .arg(sim_model())
+        .assert()
+        .failure()
+        .stdout(predicate::str::is_empty())
+        .stderr(predicate::str::contains("unreachable"));
+}
+
+#[test]
+fn ik_model_target_17_m_away_is_an_error_not_a_warning() {
+    nik()
+        .args(["ik", "sim", "--json", "--target", "17,0,0", "--model"])
+        .arg(sim_model())
+        .assert()
+        .failure()
+        .stdout(predicate::str::is_empty())
+        .stderr(
+            predicate::str::contains("17.0000 m from the base")
+                .and(predicate::str::contains("reach 0.4500 m")),
+        );
+}
+
+#[test]
+fn ik_tolerance_inf_is_refused() {
+    for tol in ["inf", "0", "-1", "NaN"] {
+        nik()
+            .args(["ik", "sim", "--solver", "dls", "--target", "0.1,0.2,0.05"])
+            .arg(format!("--tolerance={tol}"))
+            .assert()
+            .failure()
+            .stdout(predicate::str::is_empty())
+            .stderr(predicate::str::contains("tolerance"));
+    }
+}
+
+#[test]
+fn ik_current_far_outside_the_limits_is_refused() {
+    for solver in ["analytic", "dls"] {
+        for current in ["100,100,100", "0,1,3"] {
+            nik()
+                .args(["ik", "sim", "--target", "0.1,0.2,0.05", "--solver", solver])
+                .args(["--current", current])
+                .assert()
+                .failure()
+                .stdout(predicate::str::is_empty())
+                .stderr(predicate::str::contains("--current"));
+        }
+    }
+}
+
+#[test]
+fn a_model_for_another_arm_is_refused_unless_allowed() {
+    let desk = repo_file("robots/desk-arm.toml");
+    // A point desk-arm reaches, from its home.
+    let target = json_of(nik().args(["fk", &desk, "--json", "--", "0.2", "0.9", "-1.1"]));
+    let t: Vec<String> = target["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    let t = t.join(",");
+    nik()
+        .args(["ik", &desk, "--target", &t, "--model"])
+        .arg(sim_model())
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("--allow-other-robot")
+                .and(predicate::str::contains("geometry")),
+        );
+    nik()
+        .args(["eval", &desk, "--path", "circle", "--model"])
+        .arg(sim_model())
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--allow-other-robot"));
+    // Allowed: the residual is measured on desk-arm, the requested robot.
+    let answer = json_of(
+        nik()
+            .args([
+                "ik",
+                &desk,
+                "--target",
+                &t,
+                "--refine",
+                "--json",
+                "--allow-other-robot",
+            ])
+            .arg("--model")
+            .arg(sim_model()),
+    );
+    let q: Vec<String> = answer["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    let mut fk = nik();
+    fk.args(["fk", &desk, "--json", "--"]).args(&q);
+    let p = json_of(&mut fk)["position"].clone();
+    let p: Vec<f64> = p
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let want: Vec<f64> = target["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let on_desk = (0..3).map(|i| (p[i] - want[i]).powi(2)).sum::<f64>().sqrt();
+    let reported = answer["residual_m"].as_f64().unwrap();
+    assert!(
+        (reported - on_desk).abs() < 1e-9,
+        "residual {reported} reported, {on_desk} on desk-arm"
+    );
+}
+
+#[test]
+fn eval_path_file_with_1e308_points_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("far.csv");
+    fs::write(&file, "x,y,z\n0,0.3,0\n1e308,0,0\n").unwrap();
+    nik()
+        .args(["eval", "sim", "--solver", "analytic", "--json", "--path"])
+        .arg(&file)
+        .assert()
+        .failure()
+        .stdout(predicate::str::is_empty())
+        .stderr(predicate::str::contains("far.csv").and(predicate::str::contains("line 3")));
+}
+
+#[test]
+fn eval_dls_counts_an_unreachable_point_as_a_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("circle.csv");
+    nik()
+        .args(["path", "sim", "circle", "--out"])
+        .arg(&file)
+        .assert()
+        .success();
+    let text = fs::read_to_string(&file).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[200] = "8,0,0"; // 8 m from a 0.45 m arm
+    fs::write(&file, lines.join("\n") + "\n").unwrap();
+    for solver in ["dls", "analytic"] {
+        let m = json_of(
+            nik()
+                .args(["eval", "sim", "--json", "--solver", solver, "--path"])
+                .arg(&file),
+        );
+        assert_eq!(m["failures"].as_u64(), Some(1), "{solver}: {m}");
+        assert!(m["max_mm"].as_f64().unwrap() > 7000.0, "{solver}: {m}");
+    }
+}
+
+#[test]
+fn predict_on_a_header_only_file_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.csv");
+    fs::write(&empty, "x,y,z,q1_in,q2_in,q3_in,q1,q2,q3\n").unwrap();
+    let out = dir.path().join("p.csv");
+    nik()
+        .arg("predict")
+        .arg(sim_model())
+        .arg("--data")
+        .arg(&empty)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("no rows").and(predicate::str::contains("0.0000 mm").not()),
+        );
+    assert!(!out.exists());
+}
+
+#[test]
+fn predict_rows_with_1e308_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let far = dir.path().join("far.csv");
+    fs::write(
+        &far,
+        "x,y,z,q1_in,q2_in,q3_in,q1,q2,q3\n1e308,0,0,0,1.5,1.5,0,1.5,1.5\n",
+    )
+    .unwrap();
+    let out = dir.path().join("p.csv");
+    nik()
+        .arg("predict")
+        .arg(sim_model())
+        .arg("--data")
+        .arg(&far)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("implausible").and(predicate::str::contains("`x`")));
+    assert!(!out.exists());
+}
+
+fn sim_file_with(dir: &Path, edit: &str, with: &str) -> PathBuf {
+    let text = String::from_utf8(
+        nik()
+            .args(["robot", "show", "sim", "--toml"])
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone(),
+    )
+    .unwrap();
+    assert!(text.contains(edit), "{text}");
+    let file = dir.join("odd.toml");
+    fs::write(&file, text.replacen(edit, with, 1)).unwrap();
+    file
+}
+
+#[test]
+fn robot_file_with_1e308_link_length_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sim_file_with(dir.path(), "a = 0.25", "a = 1e308");
+    nik()
+        .args(["fk"])
+        .arg(&file)
+        .args(["0", "1.5", "1.5"])
+        .assert()
+        .failure()
+        .stdout(predicate::str::is_empty())
+        .stderr(predicate::str::contains("joint[2].a").and(predicate::str::contains("odd.toml")));
+}
+
+#[test]
+fn robot_file_with_1e308_limits_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sim_file_with(dir.path(), "min = -1.5707963267948966", "min = -1e308");
+    nik()
+        .args(["robot", "show"])
+        .arg(&file)
+        .assert()
+        .failure()
+        .stdout(predicate::str::is_empty())
+        .stderr(predicate::str::contains("joint[1].min").and(predicate::str::contains("4π")));
+}
+
+#[test]
+fn dataset_eps_1e308_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d.csv");
+    nik()
+        .args(["dataset", "sim", "--grid", "3", "--eps", "1e308", "--out"])
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("eps").and(predicate::str::contains("2π")));
+    assert!(!out.exists());
+}
+
+// ---------------------------------------------------------------------
+// Messages that mislead
+
+fn five_joint_arm(dir: &Path) -> PathBuf {
+    let mut text = String::from("name = \"five\"\nhome = [0.0, 0.0, 0.0, 0.0, 0.0]\n");
+    for _ in 0..5 {
+        text.push_str(
+            "[[joint]]\na = 0.1\nalpha = 1.5707963267948966\nd = 0.0\noffset = 0.0\nmin = -1.0\nmax = 1.0\n",
+        );
+    }
+    let file = dir.join("five.toml");
+    fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn plot_workspace_of_a_5_joint_arm_refuses_with_the_figure_and_offers_random() {
+    let dir = tempfile::tempdir().unwrap();
+    let arm = five_joint_arm(dir.path());
+    let out = dir.path().join("pictures");
+    nik()
+        .args(["plot", "workspace"])
+        .arg(&arm)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("24300000 points")
+                .and(predicate::str::contains("GiB"))
+                .and(predicate::str::contains("--random")),
+        );
+    assert!(!out.exists());
+    // The offered sampling exists and works.
+    nik()
+        .args(["plot", "workspace"])
+        .arg(&arm)
+        .args(["--random", "5000", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(names(&out), ["workspace.png", "workspace.svg"]);
+}
+
+#[test]
+fn predict_names_no_1_joint_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let xyz = dir.path().join("xyz.csv");
+    fs::write(&xyz, "x,y,z\n0.1,0.2,0.0\n").unwrap();
+    nik()
+        .arg("predict")
+        .arg(sim_model())
+        .arg("--data")
+        .arg(&xyz)
+        .arg("--out")
+        .arg(dir.path().join("p.csv"))
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("1-joint")
+                .not()
+                .and(predicate::str::contains("3 + 2n")),
+        );
+}
+
+#[test]
+fn dataset_out_directory_says_directory_not_extension() {
+    let dir = tempfile::tempdir().unwrap();
+    nik()
+        .args(["dataset", "sim", "--grid", "3", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("is a directory")
+                .and(predicate::str::contains("extension").not()),
+        );
+    assert!(names(dir.path()).is_empty());
+}
