@@ -42,22 +42,29 @@ fn extra_entries(extra: &serde_json::Value) -> (Vec<(String, String)>, Vec<Strin
         Value::Null | Value::Bool(_) | Value::Number(_) => Some(v.to_string()),
         _ => None,
     };
+    let text = |v: &Value| match v {
+        Value::Array(a) if a.len() <= 8 => a
+            .iter()
+            .map(scalar)
+            .collect::<Option<Vec<_>>>()
+            .map(|s| format!("[{}]", s.join(", "))),
+        _ => scalar(v),
+    };
     let (mut shown, mut hidden) = (Vec::new(), Vec::new());
     match extra {
         Value::Null => {}
         Value::Object(m) => {
             for (k, v) in m {
-                let text = match v {
-                    Value::Array(a) if a.len() <= 8 => a
-                        .iter()
-                        .map(scalar)
-                        .collect::<Option<Vec<_>>>()
-                        .map(|s| format!("[{}]", s.join(", "))),
-                    _ => scalar(v),
-                };
-                match text {
-                    Some(t) => shown.push((k.clone(), t)),
-                    None => hidden.push(k.clone()),
+                match (text(v), v) {
+                    (Some(t), _) => shown.push((k.clone(), t)),
+                    // A group of plain settings (e.g. `training`) is shown
+                    // one level down; anything deeper is only named.
+                    (None, Value::Object(inner)) if inner.values().all(|x| text(x).is_some()) => {
+                        for (k2, v2) in inner {
+                            shown.extend(text(v2).map(|t| (format!("{k}.{k2}"), t)));
+                        }
+                    }
+                    (None, _) => hidden.push(k.clone()),
                 }
             }
         }
@@ -356,7 +363,8 @@ mod tests {
     #[test]
     fn extra_shows_scalars_and_names_nested_values() {
         let v = serde_json::json!({"protocol": "seed", "lr": 0.001, "schedule": null,
-            "sizes": [1, 2], "robot_definition": {"joints": [1, 2, 3]}});
+            "sizes": [1, 2], "robot_definition": {"joints": [{"a": 1}]},
+            "training": {"batch": 450, "hidden": [128, 64]}});
         let (shown, hidden) = extra_entries(&v);
         assert_eq!(
             shown,
@@ -364,7 +372,9 @@ mod tests {
                 ("lr".to_string(), "0.001".to_string()),
                 ("protocol".into(), "seed".into()),
                 ("schedule".into(), "null".into()),
-                ("sizes".into(), "[1, 2]".into())
+                ("sizes".into(), "[1, 2]".into()),
+                ("training.batch".into(), "450".into()),
+                ("training.hidden".into(), "[128, 64]".into())
             ]
         );
         assert_eq!(hidden, ["robot_definition"]);
