@@ -24,26 +24,11 @@ pub fn history_csv(history: &[EpochRecord]) -> String {
     s
 }
 
-/// Writes [`history_csv`] to `path` atomically: into `<name>.tmp-<pid>` in
-/// the same directory, then renamed over `path` (removed on failure).
+/// Writes [`history_csv`] to `path` through nik-fs (atomic, fsynced; a
+/// path that is not a regular file is refused).
 pub fn write_history_csv(history: &[EpochRecord], path: &Path) -> Result<(), TrainError> {
-    let io = |source| TrainError::Io {
+    nik_fs::write(path, history_csv(history).as_bytes()).map_err(|e| TrainError::Io {
         path: path.to_path_buf(),
-        source,
-    };
-    let name = path.file_name().ok_or_else(|| {
-        io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a file name",
-        ))
-    })?;
-    let mut tmp_name = name.to_os_string();
-    tmp_name.push(format!(".tmp-{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    let result =
-        std::fs::write(&tmp, history_csv(history)).and_then(|()| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
+        source: e.into(),
+    })
 }

@@ -532,12 +532,9 @@ fn train_in_pool(
         on_epoch(&record);
         history.push(record);
         if !(train_loss.is_finite() && eval.mae_rad.is_finite()) {
-            // Diverged: nothing after this can be better.
-            if best.is_none() {
-                return Err(TrainError::Diverged { epoch });
-            }
-            stopped_early = epoch < cfg.epochs;
-            break;
+            // A run that diverged is a failed run (a learning rate too high
+            // for the optimizer), never a model to hand back.
+            return Err(TrainError::Diverged { epoch });
         }
         if best.as_ref().is_none_or(|(_, v, _)| eval.mae_rad < *v) {
             best = Some((epoch, eval.mae_rad, current.clone()));

@@ -617,3 +617,36 @@ fn dataset_out_directory_says_directory_not_extension() {
         );
     assert!(names(dir.path()).is_empty());
 }
+
+/// Found by the long CLI fuzz run: SGD under the one-cycle peak diverged to
+/// NaN and the command still wrote the (348 rad) model and exited 0.
+#[test]
+fn a_training_that_diverges_fails_and_writes_no_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.parquet");
+    nik()
+        .args(["dataset", "sim", "--grid", "5", "--samples", "2", "--out"])
+        .arg(&data)
+        .assert()
+        .success();
+    let model = dir.path().join("out.nikm");
+    nik()
+        .args([
+            "train",
+            "sim",
+            "--epochs",
+            "2",
+            "--hidden=8",
+            "--batch",
+            "64",
+        ])
+        .args(["--optimizer", "sgd", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&model)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("diverged"));
+    assert!(!model.exists());
+    assert!(!dir.path().join("out-history.csv").exists());
+}
