@@ -65,7 +65,7 @@ const LN2_LO: f32 = -2.121_944_4e-4;
 /// `exp(x) = 2^n p(r)`. Inputs are clamped to [-87, 88] so the result stays
 /// a normal float; NaN stays NaN.
 #[inline(always)]
-fn exp_f32(x: f32) -> f32 {
+pub(crate) fn exp_f32(x: f32) -> f32 {
     let x = x.clamp(-87.0, 88.0);
     let t = x * LOG2E + ROUND_MAGIC;
     let n = t - ROUND_MAGIC;
@@ -82,7 +82,7 @@ fn exp_f32(x: f32) -> f32 {
 }
 
 #[inline(always)]
-fn sigmoid_f32(x: f32) -> f32 {
+pub(crate) fn sigmoid_f32(x: f32) -> f32 {
     1.0 / (1.0 + exp_f32(-x))
 }
 

@@ -1,4 +1,4 @@
-//! Training of nik's inverse-kinematics network (SPEC 3) with burn.
+//! Training of nik's inverse-kinematics network (SPEC 3).
 //!
 //! [`train`] fits the MLP `(x, y, z, q1_in…qn_in) -> 128 -> 128 -> 64 -> n`
 //! (hidden widths configurable, last layer linear) to a
@@ -50,28 +50,33 @@
 //!
 //! # Speed and reproducibility
 //!
-//! Each batch is split into `threads` contiguous parts whose gradients are
-//! computed in parallel (separate autodiff graphs on shared weights) and
-//! summed in a fixed order; flex's own matmul threading runs in the same
-//! private pool. The hidden activations use a fused, vectorised kernel with
-//! its own backward pass (module `fused`), several times faster than burn's
-//! composite `x * sigmoid(x)` on flex. The same seed and the same thread
-//! count give bit-identical weights on one machine (the vector kernels are
-//! chosen by CPU features). `benches/train.rs` measures seconds per epoch.
+//! On the CPU the batch steps run on [`cpu`], a burn-free engine: flat f32
+//! parameters, hand-written forward and backward passes with register-tiled
+//! AVX-512 matrix products (the `gemm` crate elsewhere), nothing allocated
+//! per batch. Each batch is split into `threads` contiguous parts whose
+//! gradients are computed in parallel and summed in a fixed order, so the
+//! same seed and the same thread count give bit-identical weights on one
+//! machine (the vector kernels are chosen by CPU features).
+//! `benches/train.rs` measures seconds per epoch; docs/BENCHMARKS.md has
+//! the figures.
 //!
 //! # GPU
 //!
 //! The `wgpu` and `cuda` Cargo features (off by default) make
-//! [`TrainDevice::Wgpu`] / [`TrainDevice::Cuda`] available; the default
-//! build needs no GPU or toolkit.
+//! [`TrainDevice::Wgpu`] / [`TrainDevice::Cuda`] available: there burn's
+//! autodiff computes the steps (same initial weights, batches and Keras
+//! formulas). The default build needs no GPU or toolkit.
 
 mod config;
+pub mod cpu;
+mod engine;
 mod error;
 mod fused;
 mod history;
 mod keras;
 mod loss;
 mod net;
+mod position;
 mod rows;
 mod schedule;
 mod train;

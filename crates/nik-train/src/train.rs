@@ -1,24 +1,23 @@
 //! The training loop (SPEC 3): split, normalisation, seeded shuffles,
-//! data-parallel gradients, schedules, early stopping and export.
+//! schedules, early stopping and export; the batch steps are the
+//! [`Engine`]'s.
 
 use std::time::Instant;
 
-use burn::module::Module;
-use burn::optim::GradientsParams;
-use burn::tensor::{Device, Tensor, TensorData};
 use nik_data::Dataset;
-use nik_infer::{Activation, FORMAT_VERSION, Model, ModelMeta, OutputMode};
+use nik_infer::{FORMAT_VERSION, Model, ModelMeta, OutputMode};
 use nik_kinematics::Robot;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use serde_json::json;
 
-use crate::config::{LossKind, Protocol, TrainConfig, TrainDevice, TrainRows};
+use crate::config::{Protocol, TrainConfig, TrainRows};
+use crate::cpu::{CpuMlp, MatKernel, Workspace, loss_gradient};
+use crate::engine::Engine;
 use crate::error::TrainError;
-use crate::keras::KerasConfig;
-use crate::loss::{elementwise, loss_sum};
-use crate::net::{Init, LayerTensors, Mlp, forward_layers, to_vec};
+use crate::net::Init;
+use crate::position::PositionLoss;
 use crate::rows::{Prepared, STREAM_INIT, STREAM_SHUFFLE, derive_seed, prepare, shuffle};
 use crate::schedule::LrSchedule;
 
@@ -119,50 +118,6 @@ impl EarlyStopping {
     }
 }
 
-/// Where the tensors live.
-struct Hardware {
-    /// Autodiff device for training.
-    train: Device,
-    /// Plain device for validation.
-    inner: Device,
-    /// Whether the activations use [`crate::fused`] (flex only).
-    fused: bool,
-    /// Parts each batch is split into (one per thread on the CPU).
-    parts: usize,
-}
-
-fn hardware(device: TrainDevice, threads: usize) -> Result<Hardware, TrainError> {
-    match device {
-        TrainDevice::Cpu => Ok(Hardware {
-            train: Device::flex().autodiff(),
-            inner: Device::flex(),
-            fused: true,
-            parts: threads,
-        }),
-        #[cfg(feature = "cuda")]
-        TrainDevice::Cuda => Ok(gpu(Device::cuda(0))),
-        #[cfg(feature = "wgpu")]
-        TrainDevice::Wgpu => Ok(gpu(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice))),
-        #[allow(unreachable_patterns)] // all GPU kinds compiled in
-        other => Err(TrainError::Config {
-            field: "device",
-            value: other.name().into(),
-            reason: format!("needs nik-train built with the `{}` feature", other.name()),
-        }),
-    }
-}
-
-/// A GPU: burn's own activations, one part per batch (the GPU parallelises).
-#[cfg(any(feature = "cuda", feature = "wgpu"))]
-fn gpu(device: Device) -> Hardware {
-    Hardware {
-        train: device.clone().autodiff(),
-        inner: device,
-        fused: false,
-        parts: 1,
-    }
-}
-
 /// The threads a config asks for (0 = all available cores).
 pub(crate) fn resolve_threads(threads: usize) -> usize {
     if threads == 0 {
@@ -170,135 +125,6 @@ pub(crate) fn resolve_threads(threads: usize) -> usize {
     } else {
         threads
     }
-}
-
-/// Copies `rows` rows of width `w` selected by `idx` out of `src`.
-fn gather(src: &[f32], w: usize, idx: &[usize], out: &mut Vec<f32>) {
-    out.clear();
-    for &i in idx {
-        out.extend_from_slice(&src[i * w..(i + 1) * w]);
-    }
-}
-
-fn tensor2(v: Vec<f32>, rows: usize, cols: usize, dev: &Device) -> Tensor<2> {
-    Tensor::from_data(TensorData::new(v, [rows, cols]), dev)
-}
-
-/// One part of a batch: loss sum and gradients w.r.t. every layer tensor.
-struct PartGrads {
-    loss_sum: f64,
-    grads: Vec<(Tensor<2>, Tensor<1>)>,
-}
-
-/// Forward and backward of one part of a batch on fresh leaves that share
-/// the parameters' storage, so parts on different threads build separate
-/// autodiff graphs. The loss is `sum / batch_elements` so that the part
-/// gradients add up to the gradient of the batch mean.
-/// A loss on the tool position the predicted joints reach:
-/// `weight * |FK(q) - p|² / scale²` per row, averaged like the joint loss.
-/// Its gradient with respect to the network output is computed on the host
-/// from the Jacobian (`2 weight J^T e / scale²`, chained through the output
-/// standardisation) and enters burn's graph as `sum(output * gradient)`.
-pub(crate) struct PositionLoss<'a> {
-    pub(crate) robot: &'a Robot,
-    pub(crate) norm: &'a nik_infer::Normalisation,
-    pub(crate) mode: OutputMode,
-    pub(crate) weight: f64,
-    /// Length that makes the position error comparable to a standardised
-    /// joint error: the arm's reach times the mean output std.
-    pub(crate) scale: f64,
-}
-
-impl PositionLoss<'_> {
-    /// Loss sum and `d loss_sum / d output` of `rows` rows with normalised
-    /// inputs `x` and network outputs `out` (both row-major, f32).
-    pub(crate) fn loss_and_gradient(&self, x: &[f32], out: &[f32], grad: &mut Vec<f32>) -> f64 {
-        let n = self.norm.output_mean.len();
-        let inputs = 3 + n;
-        let rows = out.len() / n;
-        let mut q = [0.0f64; nik_kinematics::MAX_JOINTS];
-        let mut jac = [0.0f64; 3 * nik_kinematics::MAX_JOINTS];
-        let input = |r: usize, c: usize| {
-            x[r * inputs + c] as f64 * self.norm.input_std[c] as f64
-                + self.norm.input_mean[c] as f64
-        };
-        grad.clear();
-        let k = self.weight / (self.scale * self.scale);
-        let mut total = 0.0;
-        for r in 0..rows {
-            for j in 0..n {
-                q[j] = out[r * n + j] as f64 * self.norm.output_std[j] as f64
-                    + self.norm.output_mean[j] as f64;
-                if self.mode == OutputMode::Residual {
-                    q[j] += input(r, 3 + j);
-                }
-            }
-            let Ok(p) = self.robot.fk_jacobian(&q[..n], &mut jac[..3 * n]) else {
-                grad.extend(std::iter::repeat_n(0.0, n));
-                continue;
-            };
-            let e = [p[0] - input(r, 0), p[1] - input(r, 1), p[2] - input(r, 2)];
-            total += k * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-            for j in 0..n {
-                let dq = 2.0 * k * (0..3).map(|i| jac[i * n + j] * e[i]).sum::<f64>();
-                grad.push((dq * self.norm.output_std[j] as f64) as f32);
-            }
-        }
-        total
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn part_gradients(
-    layers: &[LayerTensors],
-    act: Activation,
-    fused: bool,
-    loss: LossKind,
-    x: Tensor<2>,
-    y: Tensor<2>,
-    batch_elements: usize,
-    position: Option<(&PositionLoss, &[f32])>,
-) -> PartGrads {
-    let leaves: Vec<LayerTensors> = layers
-        .iter()
-        .map(|(w, b)| {
-            (
-                w.clone().detach().require_grad(),
-                b.clone().detach().require_grad(),
-            )
-        })
-        .collect();
-    let pred = forward_layers(&leaves, act, fused, x);
-    let joint = loss_sum(loss, pred.clone(), y).div_scalar(batch_elements as f64);
-    // The position term's value per batch element, so that the reported
-    // loss is the joint loss plus the position loss (both batch means).
-    let mut position_sum = 0.0;
-    let l = match position {
-        Some((pos, x_host)) => {
-            let out = to_vec(pred.clone().into_data());
-            let mut g = Vec::with_capacity(out.len());
-            let dof = pos.norm.output_mean.len();
-            let rows = batch_elements / dof;
-            position_sum = pos.loss_and_gradient(x_host, &out, &mut g) * dof as f64;
-            let [r, c] = pred.dims();
-            let g = Tensor::<2>::from_data(TensorData::new(g, [r, c]), &pred.device())
-                .div_scalar(rows as f64);
-            joint.clone() + (pred * g).sum()
-        }
-        None => joint.clone(),
-    };
-    let grads = l.backward();
-    let loss_sum = f64::from(to_vec(joint.into_data())[0]) * batch_elements as f64 + position_sum;
-    let grads = leaves
-        .iter()
-        .map(|(w, b)| {
-            (
-                w.grad(&grads).expect("every weight takes part in the loss"),
-                b.grad(&grads).expect("every bias takes part in the loss"),
-            )
-        })
-        .collect();
-    PartGrads { loss_sum, grads }
 }
 
 /// Validation: loss (standardised), joint MAE (rad) and, for the final
@@ -310,37 +136,32 @@ struct Evaluation {
 }
 
 fn evaluate(
-    model: &Mlp,
+    model: &CpuMlp,
+    ws: &mut Workspace,
     prep: &Prepared,
     data: &Dataset,
     cfg: &TrainConfig,
-    hw: &Hardware,
     keep_joints: bool,
 ) -> Evaluation {
-    let dev = &hw.inner;
     let (inputs, dof) = (prep.inputs, prep.dof);
     let n = prep.val_rows.len();
-    let valid = model.valid();
-    let layers = valid.tensors();
     let mut loss_total = 0.0;
     let mut abs_total = 0.0;
     let mut joints = keep_joints.then(|| Vec::with_capacity(n * dof));
+    let mut scratch = vec![0.0f32; ws.max_rows() * dof];
     let norm = &prep.norm;
     let mut start = 0;
     while start < n {
-        let end = (start + EVAL_CHUNK).min(n);
+        let end = (start + ws.max_rows()).min(n);
         let rows = end - start;
-        let x = tensor2(
-            prep.val_x[start * inputs..end * inputs].to_vec(),
+        let pred = model.forward(
+            ws,
+            cfg.activation,
+            &prep.val_x[start * inputs..end * inputs],
             rows,
-            inputs,
-            dev,
         );
-        let y = tensor2(prep.val_y[start * dof..end * dof].to_vec(), rows, dof, dev);
-        let pred = forward_layers(&layers, cfg.activation, hw.fused, x);
-        let l = elementwise(cfg.loss, pred.clone() - y).sum();
-        loss_total += f64::from(to_vec(l.into_data())[0]);
-        let pred = to_vec(pred.into_data());
+        let y = &prep.val_y[start * dof..end * dof];
+        loss_total += loss_gradient(cfg.loss, pred, y, 1.0, &mut scratch[..rows * dof]);
         for (k, &row) in prep.val_rows[start..end].iter().enumerate() {
             let r = data.row(row);
             for j in 0..dof {
@@ -378,18 +199,20 @@ pub fn train(
     robot: &Robot,
     data: &Dataset,
     cfg: &TrainConfig,
-    on_epoch: &mut dyn FnMut(&EpochRecord),
+    on_epoch: &mut (dyn FnMut(&EpochRecord) + Send),
 ) -> Result<TrainOutcome, TrainError> {
     check_config(robot, data, cfg)?;
     let threads = resolve_threads(cfg.threads);
-    // A private pool: the part gradients and flex's own matmul threading run
-    // on exactly `threads` threads (everything numeric runs inside
-    // `pool.install`), which is what makes runs reproducible.
+    // A private pool: the part gradients (and flex's matmul threading on
+    // the burn path) run on exactly `threads` threads, which is what makes
+    // runs reproducible. The loop itself runs on one of them: a batch's
+    // parts then start without waking a thread outside the pool (on a VM
+    // each wake-up costs tens of µs, and there are 270 batches an epoch).
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| TrainError::ThreadPool(e.to_string()))?;
-    train_in_pool(robot, data, cfg, threads, &pool, on_epoch)
+    pool.install(|| train_in_pool(robot, data, cfg, threads, &pool, on_epoch))
 }
 
 fn train_in_pool(
@@ -398,7 +221,7 @@ fn train_in_pool(
     cfg: &TrainConfig,
     threads: usize,
     pool: &rayon::ThreadPool,
-    on_epoch: &mut dyn FnMut(&EpochRecord),
+    on_epoch: &mut (dyn FnMut(&EpochRecord) + Send),
 ) -> Result<TrainOutcome, TrainError> {
     let started = Instant::now();
     let mut prep = prepare(data, cfg)?;
@@ -410,8 +233,6 @@ fn train_in_pool(
     if let Some(rows) = fresh_rows {
         pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, 0))?;
     }
-    let hw = hardware(cfg.device, threads)?;
-    let dev = hw.train.clone();
     let mut sizes = vec![inputs];
     sizes.extend(&cfg.hidden);
     sizes.push(dof);
@@ -419,14 +240,18 @@ fn train_in_pool(
         Protocol::Seed => Init::Glorot,
         Protocol::Nik => Init::PyTorch,
     };
-    let mut model = Mlp::init(&sizes, derive_seed(cfg.seed, STREAM_INIT), init, &dev);
-    let mut optim = KerasConfig::new(cfg.optimizer).module_optimizer();
+    let mut engine = Engine::new(
+        cfg,
+        threads,
+        &sizes,
+        derive_seed(cfg.seed, STREAM_INIT),
+        init,
+    )?;
     let lr = cfg.resolved_lr();
     let n_train = prep.train_x.len() / inputs;
     let steps_per_epoch = n_train.div_ceil(cfg.batch);
     let mut schedule = LrSchedule::new(cfg.schedule, lr, cfg.epochs, steps_per_epoch);
     let mut order: Vec<usize> = (0..n_train).collect();
-    let mut ema = cfg.ema.map(|_| model.clone());
     let norm = prep.norm.clone();
     let position = (cfg.position_loss > 0.0).then(|| PositionLoss {
         robot,
@@ -436,11 +261,15 @@ fn train_in_pool(
         scale: robot.summed_reach() * norm.output_std.iter().map(|&s| s as f64).sum::<f64>()
             / dof as f64,
     });
+    let mut eval_ws = Workspace::new(
+        &engine.current(),
+        EVAL_CHUNK.min(prep.val_rows.len()),
+        MatKernel::detect(),
+    );
     let mut shuffle_rng = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, STREAM_SHUFFLE));
-    let (mut bx, mut by) = (Vec::new(), Vec::new());
 
     let mut history = Vec::new();
-    let mut best: Option<(usize, f64, Mlp)> = None;
+    let mut best: Option<(usize, f64, CpuMlp)> = None;
     let mut stopper = EarlyStopping::new(cfg.patience, cfg.min_delta);
     let mut stopped_early = false;
     let mut step = 0usize;
@@ -456,71 +285,14 @@ fn train_in_pool(
         let mut loss_total = 0.0;
         let mut batch_lr = lr;
         for batch in order.chunks(cfg.batch) {
-            let rows = batch.len();
             batch_lr = schedule.lr(step);
             step += 1;
-            gather(&prep.train_x, inputs, batch, &mut bx);
-            gather(&prep.train_y, dof, batch, &mut by);
-            let layers = model.tensors();
-            let parts = hw.parts.min(rows);
-            let per = rows.div_ceil(parts);
-            let chunks: Vec<(Tensor<2>, Tensor<2>, &[f32])> = (0..rows)
-                .step_by(per)
-                .map(|s| {
-                    let e = (s + per).min(rows);
-                    (
-                        tensor2(bx[s * inputs..e * inputs].to_vec(), e - s, inputs, &dev),
-                        tensor2(by[s * dof..e * dof].to_vec(), e - s, dof, &dev),
-                        &bx[s * inputs..e * inputs],
-                    )
-                })
-                .collect();
-            let elements = rows * dof;
-            let results: Vec<PartGrads> = pool.install(|| {
-                use rayon::prelude::*;
-                chunks
-                    .into_par_iter()
-                    .map(|(x, y, xh)| {
-                        part_gradients(
-                            &layers,
-                            cfg.activation,
-                            hw.fused,
-                            cfg.loss,
-                            x,
-                            y,
-                            elements,
-                            position.as_ref().map(|p| (p, xh)),
-                        )
-                    })
-                    .collect()
-            });
-            // Sum the parts in a fixed order (rayon's collect keeps it).
-            let mut it = results.into_iter();
-            let first = it.next().expect("at least one part");
-            loss_total += first.loss_sum;
-            let mut sums = first.grads;
-            for part in it {
-                loss_total += part.loss_sum;
-                for ((sw, sb), (w, b)) in sums.iter_mut().zip(part.grads) {
-                    *sw = sw.clone() + w;
-                    *sb = sb.clone() + b;
-                }
-            }
-            let mut grads = GradientsParams::new();
-            for (layer, (gw, gb)) in model.layers.iter().zip(sums) {
-                grads.register(layer.weight.id, gw);
-                let bias = layer.bias.as_ref().expect("nik layers have a bias");
-                grads.register(bias.id, gb);
-            }
-            model = optim.step(batch_lr, model, grads);
-            if let (Some(avg), Some(decay)) = (ema.as_mut(), cfg.ema) {
-                *avg = avg.blend(&model, decay);
-            }
+            loss_total += engine.step(pool, &prep, cfg, batch, position.as_ref(), batch_lr);
         }
         let train_loss = loss_total / (n_train * dof) as f64;
         // The model validated and kept: the weight average where there is one.
-        let current = ema.as_ref().unwrap_or(&model);
-        let eval = pool.install(|| evaluate(current, &prep, data, cfg, &hw, false));
+        let current = engine.current();
+        let eval = evaluate(&current, &mut eval_ws, &prep, data, cfg, false);
         let record = EpochRecord {
             epoch,
             train_loss,
@@ -537,7 +309,7 @@ fn train_in_pool(
             return Err(TrainError::Diverged { epoch });
         }
         if best.as_ref().is_none_or(|(_, v, _)| eval.mae_rad < *v) {
-            best = Some((epoch, eval.mae_rad, current.clone()));
+            best = Some((epoch, eval.mae_rad, current));
         }
         let stop = stopper.update(eval.mae_rad);
         schedule.end_epoch(stopper.wait(), step);
@@ -548,7 +320,7 @@ fn train_in_pool(
     }
 
     let (best_epoch, best_mae, best_model) = best.expect("at least one finite epoch");
-    let eval = pool.install(|| evaluate(&best_model, &prep, data, cfg, &hw, true));
+    let eval = evaluate(&best_model, &mut eval_ws, &prep, data, cfg, true);
     let joints = eval.joints.expect("joints requested");
     let (mut pos_sum, mut pos_max) = (0.0f64, 0.0f64);
     for (k, &row) in prep.val_rows.iter().enumerate() {
@@ -599,7 +371,7 @@ fn train_in_pool(
             training,
             metrics,
         },
-        layers: best_model.export(),
+        layers: best_model.to_dense(),
     };
     model.validate()?;
     Ok(TrainOutcome {
@@ -614,7 +386,14 @@ fn train_in_pool(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::LossKind;
+    use crate::cpu::tests::loss_f64;
+    use crate::engine::{PartGrads, part_gradients, tensor2};
+    use crate::loss::elementwise;
+    use crate::net::{Mlp, to_vec};
+    use burn::tensor::{Device, Tensor, TensorData};
     use nik_data::{DatasetConfig, Sampling, generate};
+    use nik_infer::Activation;
     use rand::Rng;
 
     #[test]
@@ -730,53 +509,7 @@ mod tests {
     }
 
     #[test]
-    fn position_loss_gradient_matches_finite_differences() {
-        // d/d(output) of sum_rows weight |FK(q(output)) - p|² / scale², with
-        // q de-standardised (and q_in added for residual outputs).
-        let robot = nik_kinematics::preset("real").unwrap();
-        let norm = nik_infer::Normalisation {
-            input_mean: vec![0.05, -0.02, 0.2, -0.3, 0.1, 0.4],
-            input_std: vec![0.1, 0.12, 0.08, 0.9, 0.8, 0.7],
-            output_mean: vec![0.01, -0.2, 0.3],
-            output_std: vec![0.06, 0.5, 0.4],
-        };
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let mut u = || ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0;
-        let rows = 5;
-        let x: Vec<f32> = (0..rows * 6).map(|_| u()).collect();
-        let out: Vec<f32> = (0..rows * 3).map(|_| u()).collect();
-        for mode in [OutputMode::Residual, OutputMode::Absolute] {
-            let pos = PositionLoss {
-                robot: &robot,
-                norm: &norm,
-                mode,
-                weight: 2.0,
-                scale: 0.01,
-            };
-            let mut g = Vec::new();
-            let l0 = pos.loss_and_gradient(&x, &out, &mut g);
-            assert!(l0 > 0.0);
-            assert_eq!(g.len(), out.len());
-            let h = 1e-3f32;
-            let mut scratch = Vec::new();
-            for i in 0..out.len() {
-                let (mut plus, mut minus) = (out.clone(), out.clone());
-                plus[i] += h;
-                minus[i] -= h;
-                let fd = (pos.loss_and_gradient(&x, &plus, &mut scratch)
-                    - pos.loss_and_gradient(&x, &minus, &mut scratch))
-                    / (plus[i] - minus[i]) as f64;
-                assert!(
-                    (g[i] as f64 - fd).abs() <= 1e-3 * fd.abs().max(1.0),
-                    "{mode} output {i}: analytic {} vs finite difference {fd}",
-                    g[i]
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn exported_model_reproduces_burns_forward_pass() {
+    fn validation_forward_matches_the_model_file_and_inference_engine() {
         // burn -> Model -> f64 reference, through the training code's own
         // normalisation and de-normalisation, for both output modes.
         let robot = nik_kinematics::preset("real").unwrap();
@@ -802,9 +535,10 @@ mod tests {
                 ..TrainConfig::default()
             };
             let prep = prepare(&data, &cfg).unwrap();
-            let hw = hardware(TrainDevice::Cpu, 1).unwrap();
-            let mlp = Mlp::init(&[6, 128, 128, 64, 3], 5, Init::PyTorch, &hw.train);
-            let eval = evaluate(&mlp, &prep, &data, &cfg, &hw, true);
+            let mlp = Mlp::init(&[6, 128, 128, 64, 3], 5, Init::PyTorch, &Device::flex());
+            let cpu = CpuMlp::from_dense(&mlp.export());
+            let mut ws = Workspace::new(&cpu, 16, MatKernel::detect());
+            let eval = evaluate(&cpu, &mut ws, &prep, &data, &cfg, true);
             let joints = eval.joints.unwrap();
             let model = Model {
                 meta: ModelMeta {
@@ -856,44 +590,6 @@ mod tests {
                 "{mode}: burn and the inference engine differ by {engine_worst}"
             );
         }
-    }
-
-    /// f64 loss of a batch through `layers` (nik-infer layout), for finite differences.
-    fn loss_f64(
-        layers: &[nik_infer::Dense],
-        act: Activation,
-        loss: LossKind,
-        x: &[f32],
-        y: &[f32],
-    ) -> f64 {
-        let (inputs, outputs) = (layers[0].inputs, layers.last().unwrap().outputs);
-        let rows = x.len() / inputs;
-        let mut total = 0.0;
-        for r in 0..rows {
-            let mut h: Vec<f64> = x[r * inputs..(r + 1) * inputs]
-                .iter()
-                .map(|&v| v as f64)
-                .collect();
-            for (k, l) in layers.iter().enumerate() {
-                h = (0..l.outputs)
-                    .map(|o| {
-                        let s = (0..l.inputs)
-                            .map(|i| l.weight[o * l.inputs + i] as f64 * h[i])
-                            .sum::<f64>()
-                            + l.bias[o] as f64;
-                        if k + 1 < layers.len() {
-                            act.apply(s)
-                        } else {
-                            s
-                        }
-                    })
-                    .collect();
-            }
-            for j in 0..outputs {
-                total += crate::loss::loss_reference(loss, h[j] - y[r * outputs + j] as f64);
-            }
-        }
-        total / (rows * outputs) as f64
     }
 
     #[test]
