@@ -1484,9 +1484,16 @@ def sc_flood(ctx):
     rep.check("every trajectory matches a sent target (FK of final point within 1 mm, among those sent in the 2 s before)", miss == 0, f"{miss} unmatched of {len(got)}; {amb} matched farther than half the target spacing")
     if len(lat):
         med, p99, mx = np.median(lat) * 1e3, np.percentile(lat, 99) * 1e3, np.max(lat) * 1e3
-        # Bounded, not fast: the peer itself takes a core to send 1 kHz in Python, on a
-        # 2-core machine. The figures are what docs/BENCHMARKS.md reports.
-        rep.check("p99 latency < 100 ms", p99 < 100.0, f"median {med:.2f} ms, p99 {p99:.2f} ms, max {mx:.2f} ms")
+        # Bounded, not fast (speed is a benchmark, docs/BENCHMARKS.md): a node that
+        # queued targets instead of solving only the latest would fall seconds
+        # behind a 30 s flood at 1 kHz, so lateness over a second is a backlog
+        # whatever the machine's load, and lateness under it is not judged here.
+        early = lat[: max(1, len(lat) // 5)]
+        late = lat[-max(1, len(lat) // 5):]
+        rep.check("no backlog: p99 latency < 1 s", p99 < 1000.0, f"median {med:.2f} ms, p99 {p99:.2f} ms, max {mx:.2f} ms")
+        rep.check("no backlog: the last fifth of the flood is not later than the first fifth + 0.5 s",
+                  np.median(late) <= np.median(early) + 0.5,
+                  f"median first fifth {np.median(early) * 1e3:.2f} ms, last fifth {np.median(late) * 1e3:.2f} ms")
     else:
         rep.check("latency measured", False, "no matched trajectories")
         med = p99 = mx = float("nan")
