@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use nik_kinematics::{Dls, DlsConfig, Robot, Solver, Vec3};
+use nik_kinematics::{Dls, DlsConfig, IkError, Robot, Solver, Vec3};
 
 use crate::error::{JointStateError, Rejection, Ros2Error};
 use crate::msg::{JointState, JointTrajectory};
@@ -205,6 +205,22 @@ impl Planner {
         let [x, y, z] = target;
         if !target.iter().all(|v| v.is_finite()) {
             return Err(Rejection::NonFinite { x, y, z });
+        }
+        // Beyond the summed link lengths no solver can help: refused before
+        // the restarts of the last resort spend their time on it.
+        if let Err(IkError::OutOfReach {
+            distance_m,
+            reach_m,
+            ..
+        }) = self.robot.check_target(target)
+        {
+            return Err(Rejection::OutOfReach {
+                x,
+                y,
+                z,
+                distance_m,
+                reach_m,
+            });
         }
         self.start.copy_from_slice(current);
         self.robot.clamp(&mut self.start);
@@ -525,6 +541,12 @@ mod tests {
         }
         assert!(matches!(
             planner.plan([10.0, 0.0, 0.0], robot.home()),
+            Err(Rejection::OutOfReach { reach_m, .. }) if (reach_m - robot.summed_reach()).abs() < 1e-12
+        ));
+        // Within reach, outside the workspace (sim's base joint turns ±90°
+        // only): every solver tried, then unreachable.
+        assert!(matches!(
+            planner.plan([0.0, -0.3, 0.0], robot.home()),
             Err(Rejection::Unreachable { .. })
         ));
     }
