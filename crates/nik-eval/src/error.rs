@@ -21,6 +21,8 @@ pub enum EvalError {
     },
     #[error("unknown path shape `{name}`: expected one of circle, ellipse, star")]
     UnknownShape { name: String },
+    #[error("path `{name}` is not circle, ellipse, star, all or an existing CSV file")]
+    UnknownPath { name: String },
     #[error("path `{name}` has no points")]
     EmptyPath { name: String },
     #[error(

@@ -56,3 +56,54 @@ pub fn evaluate_with(
     let m = metrics(robot.name(), &path.name, solver.name(), &tracking);
     Ok((tracking, m))
 }
+
+/// The paths a user names: `all` (circle, ellipse and star, SPEC 4 or
+/// derived for this arm), one shape's name, or a CSV file of points.
+pub fn paths_named(robot: &Robot, spec: &str) -> Result<Vec<Path>, EvalError> {
+    if spec == "all" {
+        return Shape::ALL.iter().map(|&s| path_for(robot, s)).collect();
+    }
+    if let Ok(shape) = spec.parse::<Shape>() {
+        return Ok(vec![path_for(robot, shape)?]);
+    }
+    let file = std::path::Path::new(spec);
+    if file.exists() {
+        return Ok(vec![load_csv(file)?]);
+    }
+    Err(EvalError::UnknownPath {
+        name: spec.to_string(),
+    })
+}
+
+/// One path tracked by one solver.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Index into the paths given to [`evaluate_all`].
+    pub path: usize,
+    pub tracking: Tracking,
+    pub metrics: Metrics,
+}
+
+/// Every path tracked by every solver (path-major: all solvers on the
+/// first path, then the next); an answer missing its point by more than
+/// `failure_tolerance_m` is a failure.
+pub fn evaluate_all(
+    robot: &Robot,
+    solvers: &mut [Box<dyn Solver + Send>],
+    paths: &[Path],
+    failure_tolerance_m: f64,
+) -> Result<Vec<Evaluation>, EvalError> {
+    let mut out = Vec::with_capacity(paths.len() * solvers.len());
+    for (k, path) in paths.iter().enumerate() {
+        for solver in solvers.iter_mut() {
+            let (tracking, metrics) =
+                evaluate_with(robot, solver.as_mut(), path, failure_tolerance_m)?;
+            out.push(Evaluation {
+                path: k,
+                tracking,
+                metrics,
+            });
+        }
+    }
+    Ok(out)
+}

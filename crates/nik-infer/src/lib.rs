@@ -20,6 +20,7 @@ mod network;
 mod onnx;
 mod rng;
 mod solver;
+mod solvers;
 
 pub use model::{
     Activation, Dense, FORMAT_VERSION, METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta,
@@ -31,3 +32,4 @@ pub use onnx::{
 };
 pub use rng::SplitMix64;
 pub use solver::{NetSolver, REFINE_DAMPING, REFINE_MAX_STEP, REFINE_TOLERANCE};
+pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, UnknownSolver, build};

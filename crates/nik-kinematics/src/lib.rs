@@ -9,13 +9,15 @@
 //! here by the exact [`ClosedForm`] solver (any 3-joint arm whose first axis is
 //! perpendicular to two parallel ones, which includes both presets) and the
 //! [`Dls`] damped-least-squares solver (any chain); the learned solver
-//! implements the same trait elsewhere.
+//! implements the same trait elsewhere, and [`Cascade`] chains any primary
+//! solver with stepping and a DLS last resort (what the arm runs).
 //!
 //! This crate must not depend on machine learning, plotting, file formats
 //! other than TOML, or ROS: it is pure f64 geometry, allocation-free on the
 //! per-query paths.
 
 mod analytic;
+mod cascade;
 mod chain;
 mod dls;
 mod error;
@@ -25,6 +27,9 @@ mod sanity;
 mod solver;
 
 pub use analytic::ClosedForm;
+pub use cascade::{
+    CASCADE_MAX_ERROR_M, Cascade, FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION, Stage,
+};
 pub use chain::MAX_JOINTS;
 pub use dls::{Dls, DlsConfig};
 pub use error::{IkError, RobotError};

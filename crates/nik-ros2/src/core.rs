@@ -4,22 +4,15 @@
 
 use std::time::Instant;
 
-use nik_kinematics::{Dls, DlsConfig, IkError, Robot, Solver, Vec3};
+use nik_kinematics::{Cascade, IkError, Robot, Solver, Vec3};
 
 use crate::error::{JointStateError, Rejection, Ros2Error};
 use crate::msg::{JointState, JointTrajectory};
 use crate::trajectory::{self, MotionLimits};
 
-/// Restarts of the exact fallback solver before a target counts as
-/// unreachable.
-pub const FALLBACK_RESTARTS: usize = 64;
-/// Longest step of the primary solver along a line to a far target, as a
-/// fraction of the arm's reach (`Σ|a|+|d|` plus the tool offset): about
-/// 0.05 rad of joint motion per step, well inside the ±0.1 rad moves the
-/// network is trained on (SPEC 2).
-pub const STEP_FRACTION: f64 = 0.02;
-/// More steps than this (a target many reaches away) is not worth trying.
-pub const MAX_STEPS: usize = 500;
+/// Which stage of the cascade produced an answer.
+pub use nik_kinematics::Stage as SolvedBy;
+pub use nik_kinematics::{FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION};
 
 /// Where the arm's current joints come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,31 +121,15 @@ impl Default for PlannerConfig {
     }
 }
 
-/// Solves targets with a primary solver (the network, usually refined)
-/// and, where its answer misses by more than `max_error` (the network is
-/// trained for moves of about 0.1 rad; a target far from the arm's pose
-/// can be outside that), with damped least squares and restarts from the
-/// current joints. A target neither reaches is unreachable.
+/// Solves targets with the robot's [`Cascade`]: the primary solver (the
+/// network, usually refined), the primary stepped along the line to a far
+/// target, damped least squares with restarts; an answer missing by more
+/// than `max_error` is unreachable. Then plans the move.
 pub struct Planner {
     robot: Robot,
-    primary: Box<dyn Solver + Send>,
-    fallback: Dls,
+    cascade: Cascade,
     config: PlannerConfig,
     answer: Vec<f64>,
-    start: Vec<f64>,
-    stepping: Vec<f64>,
-    reach: f64,
-}
-
-/// Which stage produced an answer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolvedBy {
-    /// The primary solver from the current joints.
-    Primary,
-    /// The primary solver stepping along a line to the target.
-    Stepped,
-    /// Damped least squares with restarts.
-    Fallback,
 }
 
 impl Planner {
@@ -169,15 +146,12 @@ impl Planner {
             }
             .into());
         }
+        let cascade = Cascade::new(robot, primary, config.max_error)?;
         Ok(Planner {
             robot: robot.clone(),
-            primary,
-            fallback: Dls::new(robot, DlsConfig::default()),
+            cascade,
             config,
             answer: vec![0.0; robot.dof()],
-            start: vec![0.0; robot.dof()],
-            stepping: vec![0.0; robot.dof()],
-            reach: robot.summed_reach(),
         })
     }
 
@@ -189,124 +163,42 @@ impl Planner {
         &self.config
     }
 
-    /// Joints that reach `target` from `current`, inside the limits.
-    ///
-    /// In order: the primary solver straight from `current`; the primary
-    /// stepping along the straight line from the tool's present position
-    /// to the target, each step from the previous answer (how the network
-    /// is trained and how it tracks paths: small moves from known joints);
-    /// damped least squares with restarts. The first answer within
-    /// `max_error` wins; none means unreachable.
+    /// Joints that reach `target` from `current`, inside the limits (the
+    /// cascade's), and the stage that found them.
     pub fn solve(
         &mut self,
         target: Vec3,
         current: &[f64],
     ) -> Result<(&[f64], SolvedBy), Rejection> {
         let [x, y, z] = target;
-        if !target.iter().all(|v| v.is_finite()) {
-            return Err(Rejection::NonFinite { x, y, z });
-        }
-        // Beyond the summed link lengths no solver can help: refused before
-        // the restarts of the last resort spend their time on it.
-        if let Err(IkError::OutOfReach {
-            distance_m,
-            reach_m,
-            ..
-        }) = self.robot.check_target(target)
-        {
-            return Err(Rejection::OutOfReach {
-                x,
-                y,
-                z,
+        let info = match self.cascade.solve_into(target, current, &mut self.answer) {
+            Ok(info) => info,
+            Err(IkError::NonFiniteTarget { .. }) => return Err(Rejection::NonFinite { x, y, z }),
+            Err(IkError::OutOfReach {
                 distance_m,
                 reach_m,
-            });
-        }
-        self.start.copy_from_slice(current);
-        self.robot.clamp(&mut self.start);
-        let allowed = self.config.max_error;
-        if self.primary_from_start(target) <= allowed {
-            return Ok((&self.answer, SolvedBy::Primary));
-        }
-        if self.primary_stepping(target) <= allowed {
-            return Ok((&self.answer, SolvedBy::Stepped));
-        }
-        self.fallback
-            .solve_with_restarts(target, &self.start, FALLBACK_RESTARTS, &mut self.answer)
-            .map_err(|e| Rejection::Solver(e.to_string()))?;
-        self.robot.clamp(&mut self.answer);
-        let residual = self.miss(target);
-        if residual <= allowed {
-            Ok((&self.answer, SolvedBy::Fallback))
-        } else {
-            Err(Rejection::Unreachable {
+                ..
+            }) => {
+                return Err(Rejection::OutOfReach {
+                    x,
+                    y,
+                    z,
+                    distance_m,
+                    reach_m,
+                });
+            }
+            Err(e) => return Err(Rejection::Solver(e.to_string())),
+        };
+        match self.cascade.last_stage() {
+            Some(by) if info.converged => Ok((&self.answer, by)),
+            _ => Err(Rejection::Unreachable {
                 x,
                 y,
                 z,
-                residual,
-                allowed,
-            })
+                residual: info.residual,
+                allowed: self.config.max_error,
+            }),
         }
-    }
-
-    /// How far FK of the current answer is from `target` (infinite for a
-    /// non-finite answer or one outside the limits): measured here, not
-    /// taken from the solver's report.
-    fn miss(&self, target: Vec3) -> f64 {
-        if !self.robot.within_limits(&self.answer, 0.0) {
-            return f64::INFINITY;
-        }
-        match self.robot.fk(&self.answer) {
-            Ok(p) if p.iter().all(|v| v.is_finite()) => nik_kinematics::distance(p, target),
-            _ => f64::INFINITY,
-        }
-    }
-
-    /// The primary solver once, from the (clamped) current joints. A
-    /// primary that fails (a closed form with no branch inside the
-    /// limits, say) leaves the decision to the next stage.
-    fn primary_from_start(&mut self, target: Vec3) -> f64 {
-        match self
-            .primary
-            .solve_into(target, &self.start, &mut self.answer)
-        {
-            Ok(_) => self.miss(target),
-            Err(_) => f64::INFINITY,
-        }
-    }
-
-    /// The primary along the line from FK(start) to `target` in steps of
-    /// at most [`STEP_FRACTION`] of the arm's reach; the miss at the end.
-    fn primary_stepping(&mut self, target: Vec3) -> f64 {
-        let Ok(from) = self.robot.fk(&self.start) else {
-            return f64::INFINITY;
-        };
-        let length = nik_kinematics::distance(from, target);
-        let steps = (length / (STEP_FRACTION * self.reach)).ceil().max(1.0);
-        if steps > MAX_STEPS as f64 {
-            return f64::INFINITY;
-        }
-        let steps = steps as usize;
-        self.stepping.copy_from_slice(&self.start);
-        for k in 1..=steps {
-            let t = k as f64 / steps as f64;
-            let p = [
-                from[0] + (target[0] - from[0]) * t,
-                from[1] + (target[1] - from[1]) * t,
-                from[2] + (target[2] - from[2]) * t,
-            ];
-            if self
-                .primary
-                .solve_into(p, &self.stepping, &mut self.answer)
-                .is_err()
-                || self.answer.iter().any(|v| !v.is_finite())
-            {
-                return f64::INFINITY;
-            }
-            self.robot.clamp(&mut self.answer);
-            self.stepping.copy_from_slice(&self.answer);
-        }
-        self.miss(target)
     }
 
     /// Checks the target's frame against the configured one.

@@ -100,6 +100,8 @@ pub enum Ros2Error {
     Rejected(#[from] Rejection),
     #[error("{0}")]
     Path(String),
+    #[error("cannot set up the solver: {0}")]
+    Solver(#[from] nik_kinematics::IkError),
     #[error("{0}")]
     Timeout(String),
     #[error("action goal was rejected by the controller")]

@@ -11,7 +11,9 @@
 mod cmd;
 mod files;
 mod joints;
+mod pictures;
 mod progress;
+mod solvers;
 
 use std::process::ExitCode;
 

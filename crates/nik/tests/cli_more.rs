@@ -521,3 +521,61 @@ fn a_sharded_search_merges_to_the_single_run() {
             .stderr(predicate::str::contains("shard"));
     }
 }
+
+#[test]
+fn cascade_is_a_solver_of_ik_and_eval_and_answers_where_a_weak_network_misses() {
+    // The 5-epoch model misses the paths by millimetres; the cascade (what
+    // the ROS 2 node runs) falls back where it must and never fails.
+    let (_, _, model) = trained();
+    let stdout = stdout_of(nik().args(["eval", "sim", "--model"]).arg(model).args([
+        "--solver",
+        "net,cascade",
+        "--path",
+        "star",
+        "--json",
+    ]));
+    let lines = json_lines(&stdout);
+    assert_eq!(lines.len(), 2, "{stdout}");
+    let (net, cascade) = (&lines[0], &lines[1]);
+    assert_eq!(cascade["solver"], "cascade");
+    check_metrics_row(cascade);
+    assert!(net["max_mm"].as_f64().unwrap() > 1.0, "{net}");
+    assert_eq!(cascade["failures"], 0, "{cascade}");
+    assert!(cascade["max_mm"].as_f64().unwrap() <= 1.0, "{cascade}");
+    // One target far from home: answered within the cascade's 1 mm,
+    // the residual recomputed here by FK.
+    let q_far = [0.9, 0.8, 2.0];
+    let fk = stdout_of(nik().args(["fk", "sim", "0.9", "0.8", "2.0", "--json"]));
+    let p: Value = serde_json::from_str(&fk).unwrap();
+    let target: Vec<f64> = (0..3).map(|i| p["position"][i].as_f64().unwrap()).collect();
+    let arg = format!("{},{},{}", target[0], target[1], target[2]);
+    let answer: Value = serde_json::from_str(&stdout_of(
+        nik()
+            .args([
+                "ik", "sim", "--solver", "cascade", "--json", "--target", &arg, "--model",
+            ])
+            .arg(model),
+    ))
+    .unwrap();
+    let q: Vec<String> = (0..3)
+        .map(|i| answer["joints"][i].as_f64().unwrap().to_string())
+        .collect();
+    let reached: Value =
+        serde_json::from_str(&stdout_of(nik().args(["fk", "sim", "--json"]).args(&q))).unwrap();
+    let miss: f64 = (0..3)
+        .map(|i| (reached["position"][i].as_f64().unwrap() - target[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(miss <= 1e-3, "cascade misses {q_far:?}'s point by {miss} m");
+    assert!((answer["residual_m"].as_f64().unwrap() - miss).abs() < 1e-9);
+    // Listed in both commands' help; refused without a model.
+    for cmd in ["ik", "eval"] {
+        let help = stdout_of(nik().args([cmd, "--help"]));
+        assert!(help.contains("cascade"), "{cmd} --help: {help}");
+    }
+    nik()
+        .args(["ik", "sim", "--solver", "cascade", "--target", &arg])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("--solver cascade needs --model"));
+}

@@ -125,22 +125,22 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
 
     // 3. Tracking.
     let spinner = crate::progress::spinner(quiet, "3/4 tracking the paths");
-    let paths = super::eval::paths_for(&robot, "all")?;
-    let mut solvers = vec!["net".to_string(), "net+refine".to_string()];
-    if nik_kinematics::ClosedForm::new(&robot).is_ok() {
-        solvers.push("analytic".into());
-    } else {
-        solvers.push("dls".into());
-    }
-    let rows = super::eval::evaluate_all(
+    let paths = nik_eval::paths_named(&robot, "all")?;
+    let kinds = [
+        nik_infer::SolverKind::Net,
+        nik_infer::SolverKind::NetRefine,
+        nik_infer::SolverKind::exact_for(&robot),
+    ];
+    let mut solvers = crate::solvers::build_all(
+        &kinds,
         &robot,
         Some(&outcome.model),
-        &solvers,
-        super::solvers::DEFAULT_REFINE,
-        &paths,
-        nik_eval::FAILURE_TOLERANCE_M,
-        Some((&mut set, out)),
+        &nik_infer::SolverSettings::default(),
     )?;
+    let evaluations =
+        nik_eval::evaluate_all(&robot, &mut solvers, &paths, nik_eval::FAILURE_TOLERANCE_M)?;
+    crate::pictures::draw_evaluations(&mut set, robot.name(), &paths, &evaluations, out)?;
+    let rows: Vec<nik_eval::Metrics> = evaluations.iter().map(|e| e.metrics.clone()).collect();
     nik_eval::write_metrics_json_into(&mut set, &rows, &out.join("metrics.json"))?;
     spinner.finish_and_clear();
     let table = nik_eval::table(&rows);

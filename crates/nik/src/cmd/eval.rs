@@ -1,14 +1,13 @@
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
-use nik_eval::{Path as EvalPath, Shape};
-use nik_kinematics::{ClosedForm, Robot};
-use nik_plot::Series;
+use nik_eval::Shape;
+use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use tracing::info;
 
 use super::load_robot;
-use super::solvers::{self, DEFAULT_REFINE};
+use crate::solvers;
 
 #[derive(Debug, Args)]
 pub struct PathArgs {
@@ -48,11 +47,13 @@ pub struct EvalArgs {
     /// circle, ellipse, star, all, or a CSV file with header x,y,z.
     #[arg(long, default_value = "all")]
     path: String,
-    /// Solvers to compare, comma-separated: net, net+refine, dls, analytic.
-    /// Default: net,net+refine with --model, else the exact solver.
+    /// Solvers to compare, comma-separated: net, net+refine, cascade, dls,
+    /// analytic. Default: net,net+refine with --model, else the exact
+    /// solver. `cascade` is what the ROS 2 node runs (net+refine, stepped
+    /// to far targets, DLS last).
     #[arg(long, value_delimiter = ',')]
-    solver: Vec<String>,
-    /// Refinement steps of net+refine.
+    solver: Vec<SolverKind>,
+    /// Refinement steps of net+refine (and of the cascade's network).
     #[arg(long, default_value_t = DEFAULT_REFINE)]
     refine: usize,
     /// An answer missing its point by more than this counts as a failure,
@@ -72,24 +73,6 @@ pub struct EvalArgs {
     out: Option<PathBuf>,
 }
 
-/// The paths named by `--path`.
-pub fn paths_for(robot: &Robot, spec: &str) -> Result<Vec<EvalPath>> {
-    if spec == "all" {
-        return Shape::ALL
-            .iter()
-            .map(|&s| nik_eval::path_for(robot, s).map_err(Into::into))
-            .collect();
-    }
-    if let Ok(shape) = spec.parse::<Shape>() {
-        return Ok(vec![nik_eval::path_for(robot, shape)?]);
-    }
-    let file = std::path::Path::new(spec);
-    if file.exists() {
-        return Ok(vec![nik_eval::load_csv(file)?]);
-    }
-    bail!("--path `{spec}` is not circle, ellipse, star, all or an existing CSV file")
-}
-
 pub fn eval(args: EvalArgs) -> Result<()> {
     let robot = load_robot(&args.robot)?;
     let model = args
@@ -97,16 +80,19 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         .as_deref()
         .map(|m| solvers::load_model(m, Some(&robot), args.allow_other_robot))
         .transpose()?;
-    let names: Vec<String> = if !args.solver.is_empty() {
+    let kinds: Vec<SolverKind> = if !args.solver.is_empty() {
         args.solver.clone()
     } else if model.is_some() {
-        vec!["net".into(), "net+refine".into()]
-    } else if ClosedForm::new(&robot).is_ok() {
-        vec!["analytic".into()]
+        vec![SolverKind::Net, SolverKind::NetRefine]
     } else {
-        vec!["dls".into()]
+        vec![SolverKind::exact_for(&robot)]
     };
-    let paths = paths_for(&robot, &args.path)?;
+    let settings = SolverSettings {
+        refine: args.refine,
+        ..SolverSettings::default()
+    };
+    let mut solvers = solvers::build_all(&kinds, &robot, model.as_ref(), &settings)?;
+    let paths = nik_eval::paths_named(&robot, &args.path).context("--path")?;
     let inputs = [
         crate::files::robot_file(&args.robot),
         args.model.as_deref().map(std::path::Path::new),
@@ -117,15 +103,8 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         out.create_dir_all(dir)
             .with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let rows = evaluate_all(
-        &robot,
-        model.as_ref(),
-        &names,
-        args.refine,
-        &paths,
-        args.tolerance,
-        args.out.as_deref().map(|d| (&mut out, d)),
-    )?;
+    let evaluations = nik_eval::evaluate_all(&robot, &mut solvers, &paths, args.tolerance)?;
+    let rows: Vec<nik_eval::Metrics> = evaluations.iter().map(|e| e.metrics.clone()).collect();
     if args.json {
         for m in &rows {
             super::print_json(&serde_json::to_value(m)?);
@@ -134,71 +113,9 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         print!("{}", nik_eval::table(&rows));
     }
     if let Some(dir) = &args.out {
+        crate::pictures::draw_evaluations(&mut out, robot.name(), &paths, &evaluations, dir)?;
         nik_eval::write_metrics_json_into(&mut out, &rows, &dir.join("metrics.json"))?;
         out.commit()?;
     }
     Ok(())
-}
-
-/// Tracks every path with every solver (an answer missing its point by
-/// more than `failure_tolerance` m is a failure); with `pictures`, stages
-/// a drawing of each tracked path and one error-along-path chart per path
-/// into the output set, in the directory given.
-pub fn evaluate_all(
-    robot: &Robot,
-    model: Option<&nik_infer::Model>,
-    solver_names: &[String],
-    refine: usize,
-    paths: &[EvalPath],
-    failure_tolerance: f64,
-    mut pictures: Option<(&mut nik_fs::OutputSet, &std::path::Path)>,
-) -> Result<Vec<nik_eval::Metrics>> {
-    let mut rows = Vec::new();
-    for path in paths {
-        let mut errors = Vec::new();
-        for name in solver_names {
-            let mut solver = solvers::build(name, robot, model, refine)?;
-            let (tracking, metrics) =
-                nik_eval::evaluate_with(robot, solver.as_mut(), path, failure_tolerance)
-                    .with_context(|| format!("cannot track {} with {name}", path.name))?;
-            if let Some((set, dir)) = pictures.as_mut() {
-                let title = format!(
-                    "{} {}: {} (mean {} mm, max {} mm)",
-                    robot.name(),
-                    path.name,
-                    name,
-                    nik_eval::format_value(metrics.mean_mm),
-                    nik_eval::format_value(metrics.max_mm)
-                );
-                let stem = format!("track-{}-{}", path.name, name.replace('+', "-"));
-                nik_plot::tracking_into(set, &path.points, &tracking.achieved, &title, dir, &stem)?;
-                let pts = tracking
-                    .errors_m
-                    .iter()
-                    .enumerate()
-                    .map(|(k, e)| (k as f64, e * 1e3))
-                    .collect();
-                errors.push(Series::new(name.clone(), pts));
-            }
-            rows.push(metrics);
-        }
-        if let Some((set, dir)) = pictures.as_mut() {
-            let title = format!(
-                "{} {}: position error along the path",
-                robot.name(),
-                path.name
-            );
-            nik_plot::lines_into(
-                set,
-                &errors,
-                &title,
-                "point k",
-                "error [mm] (log)",
-                true,
-                dir,
-                &format!("error-{}", path.name),
-            )?;
-        }
-    }
-    Ok(rows)
 }

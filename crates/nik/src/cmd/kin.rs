@@ -1,11 +1,12 @@
 use anyhow::{Context, Result, anyhow, bail};
-use clap::{Args, ValueEnum};
-use nik_infer::NetSolver;
-use nik_kinematics::{ClosedForm, Dls, DlsConfig, Solution, Solver, distance};
+use clap::Args;
+use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
+use nik_kinematics::{ClosedForm, DlsConfig, Solution, Solver, distance};
 use serde_json::json;
 
 use super::{load_robot, print_json};
 use crate::joints::{format_joints, joints_from_user, joints_to_user, parse_point};
+use crate::solvers::load_model;
 
 #[derive(Debug, Args)]
 pub struct FkArgs {
@@ -42,14 +43,6 @@ pub fn fk(args: FkArgs) -> Result<()> {
     Ok(())
 }
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum SolverChoice {
-    /// Closed form (3-joint arms with a perpendicular first axis).
-    Analytic,
-    /// Damped least squares, any chain.
-    Dls,
-}
-
 #[derive(Debug, Args)]
 pub struct IkArgs {
     /// Preset name or TOML robot file.
@@ -61,9 +54,12 @@ pub struct IkArgs {
     /// Space- or comma-separated.
     #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true, value_name = "Q")]
     current: Option<Vec<f64>>,
-    /// Solver; default analytic where it applies, else dls.
-    #[arg(long, value_enum)]
-    solver: Option<SolverChoice>,
+    /// Solver: analytic, dls, net, net+refine or cascade (what the ROS 2
+    /// node runs: net+refine, stepped to far targets, DLS last). Default:
+    /// net with --model (net+refine with --refine), else analytic where it
+    /// applies, else dls.
+    #[arg(long)]
+    solver: Option<SolverKind>,
     /// Print every closed-form branch inside the limits.
     #[arg(long)]
     all: bool,
@@ -74,11 +70,12 @@ pub struct IkArgs {
     /// `{"solutions": [[...], ...]}` with --all.
     #[arg(long)]
     json: bool,
-    /// Answer with a trained network (model file) instead of an exact solver.
-    #[arg(long, value_name = "MODEL", conflicts_with_all = ["solver", "all"])]
+    /// Answer with a trained network (model file): the solvers net,
+    /// net+refine and cascade need one.
+    #[arg(long, value_name = "MODEL", conflicts_with = "all")]
     model: Option<String>,
     /// With --model: refine the network's answer by K damped Gauss-Newton
-    /// steps (`--refine` alone means 2).
+    /// steps (`--refine` alone means 2; also the cascade's network).
     #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "2", requires = "model")]
     refine: Option<usize>,
     /// With --model: use a model trained for an arm of other geometry
@@ -118,34 +115,17 @@ pub fn ik(args: IkArgs) -> Result<()> {
     // Beyond the summed reach no joints put the tool at the target: that
     // is an error whatever a solver answers.
     let reach = robot.check_target(target);
-    if let Some(model_path) = &args.model {
-        reach?;
-        let model = super::solvers::load_model(model_path, Some(&robot), args.allow_other_robot)?;
-        let mut solver = NetSolver::for_robot(&model, &robot, args.refine.unwrap_or(0))?;
-        let sol = solver.solve(target, &current)?;
-        if sol.info.residual > 1e-3 {
-            tracing::warn!(
-                "the answer misses the target by {:.2} mm: the network is trained for current joints \
-                 near the answer (SPEC 2 perturbs by ±eps/2); start nearer or add --refine steps",
-                sol.info.residual * 1e3
-            );
-        }
-        return report(&args, solver.name(), &sol);
-    }
-    let closed = ClosedForm::new(&robot);
-    let choice = match (args.solver, &closed) {
-        (Some(c), _) => c,
-        (None, Ok(_)) => SolverChoice::Analytic,
-        (None, Err(_)) => SolverChoice::Dls,
+    let kind = match (args.solver, &args.model) {
+        (Some(kind), _) => kind,
+        (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
+        (None, Some(_)) => SolverKind::Net,
+        (None, None) => SolverKind::exact_for(&robot),
     };
     if args.all {
-        let cf = match (choice, closed) {
-            (SolverChoice::Analytic, Ok(cf)) => cf,
-            (SolverChoice::Dls, _) => {
-                bail!("--all lists closed-form branches; it needs --solver analytic")
-            }
-            (_, Err(e)) => return Err(e.into()),
-        };
+        if kind != SolverKind::Analytic {
+            bail!("--all lists closed-form branches; it needs --solver analytic");
+        }
+        let cf = ClosedForm::new(&robot)?;
         reach?;
         let all = cf.solve_all(target, &current);
         if all.is_empty() {
@@ -169,11 +149,37 @@ pub fn ik(args: IkArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let mut solver: Box<dyn Solver> = match choice {
-        SolverChoice::Analytic => Box::new(closed?),
-        SolverChoice::Dls => Box::new(Dls::new(&robot, dls_config)),
+    let model = match (&args.model, kind.needs_model()) {
+        (Some(path), true) => Some(load_model(path, Some(&robot), args.allow_other_robot)?),
+        (Some(_), false) => bail!("--model is used by net, net+refine and cascade, not by {kind}"),
+        (None, true) => bail!("--solver {kind} needs --model"),
+        (None, false) => None,
     };
+    let settings = SolverSettings {
+        refine: args.refine.unwrap_or(DEFAULT_REFINE),
+        dls: dls_config,
+        ..SolverSettings::default()
+    };
+    let mut solver = nik_infer::build(kind, &robot, model.as_ref(), &settings)?;
+    if matches!(kind, SolverKind::Net | SolverKind::NetRefine) {
+        reach?;
+        let sol = solver.solve(target, &current)?;
+        if sol.info.residual > 1e-3 {
+            tracing::warn!(
+                "the answer misses the target by {:.2} mm: the network is trained for current joints \
+                 near the answer (SPEC 2 perturbs by ±eps/2); start nearer, add --refine steps or \
+                 use --solver cascade",
+                sol.info.residual * 1e3
+            );
+        }
+        return report(&args, solver.name(), &sol);
+    }
     let result = solver.solve(target, &current);
+    let tolerance = if kind == SolverKind::Cascade {
+        settings.cascade_max_error
+    } else {
+        args.tolerance
+    };
     let not_converged = |sol: &Solution| {
         format!(
             "{} did not converge: best position error {:.3e} m after {} iterations \
@@ -181,7 +187,7 @@ pub fn ik(args: IkArgs) -> Result<()> {
             solver.name(),
             sol.info.residual,
             sol.info.iterations,
-            args.tolerance,
+            tolerance,
         )
     };
     if let Err(far) = reach {

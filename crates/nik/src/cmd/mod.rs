@@ -7,7 +7,6 @@ pub mod plot;
 pub mod robot;
 pub mod ros2;
 pub mod search;
-pub mod solvers;
 pub mod train;
 
 use anyhow::{Context, Result};

@@ -5,7 +5,7 @@ use clap::{Args, Subcommand};
 use nik_infer::Network;
 use tracing::info;
 
-use super::solvers;
+use crate::solvers;
 
 #[derive(Debug, Subcommand)]
 pub enum ModelCommand {

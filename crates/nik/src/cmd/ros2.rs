@@ -9,10 +9,9 @@ use nik_ros2::{
     Via,
 };
 
-use super::eval::paths_for;
 use super::load_robot;
-use super::solvers::load_model;
 use crate::joints::joints_from_user;
+use crate::solvers::load_model;
 
 #[derive(Debug, Subcommand)]
 pub enum Ros2Command {
@@ -325,7 +324,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
                     a.duration
                 );
             }
-            let mut paths = paths_for(&robot, &a.path)?;
+            let mut paths = nik_eval::paths_named(&robot, &a.path)?;
             if paths.len() != 1 {
                 bail!("--path must name one path (circle, ellipse, star or a CSV file)");
             }

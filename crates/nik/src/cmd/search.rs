@@ -367,7 +367,7 @@ fn search(args: SearchArgs, quiet: bool) -> Result<()> {
             seed: args.seed,
         },
     )?;
-    let paths = super::eval::paths_for(&robot, "all")?;
+    let paths = nik_eval::paths_named(&robot, "all")?;
     let runner = NikRunner {
         robot,
         data,

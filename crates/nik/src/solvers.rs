@@ -1,11 +1,9 @@
-//! Building any of nik's solvers by name, behind the common trait.
+//! Model files bound to the robot asked for, and solvers built from the
+//! library's registry ([`nik_infer::SolverKind`]) with the CLI's hints.
 
 use anyhow::{Context, Result, bail};
-use nik_infer::{Model, NetSolver};
-use nik_kinematics::{ClosedForm, Dls, DlsConfig, Robot, Solver};
-
-/// Default refinement steps of `net+refine`.
-pub const DEFAULT_REFINE: usize = 2;
+use nik_infer::{Model, SolverKind, SolverSettings};
+use nik_kinematics::{Robot, Solver};
 
 /// Loads a model file (validated: weights, metadata, its robot) and, with
 /// `robot`, binds it to that robot: a model trained for an arm with
@@ -42,21 +40,24 @@ pub fn load_model(path: &str, robot: Option<&Robot>, allow_other_robot: bool) ->
     Ok(model)
 }
 
-/// A solver by name: `net`, `net+refine`, `dls`, `analytic`.
-pub fn build(
-    name: &str,
+/// The solvers `kinds` for `robot` (the network of `model` where a kind
+/// needs one), built by the library's registry.
+pub fn build_all(
+    kinds: &[SolverKind],
     robot: &Robot,
     model: Option<&Model>,
-    refine: usize,
-) -> Result<Box<dyn Solver>> {
-    Ok(match name {
-        "net" | "net+refine" => {
-            let model = model.with_context(|| format!("solver `{name}` needs --model"))?;
-            let steps = if name == "net" { 0 } else { refine.max(1) };
-            Box::new(NetSolver::for_robot(model, robot, steps)?)
-        }
-        "dls" => Box::new(Dls::new(robot, DlsConfig::default())),
-        "analytic" => Box::new(ClosedForm::new(robot)?),
-        other => bail!("unknown solver `{other}`: use net, net+refine, dls or analytic"),
-    })
+    settings: &SolverSettings,
+) -> Result<Vec<Box<dyn Solver + Send>>> {
+    kinds
+        .iter()
+        .map(|&kind| {
+            nik_infer::build(kind, robot, model, settings).with_context(|| {
+                if kind.needs_model() && model.is_none() {
+                    format!("--solver {kind} needs --model")
+                } else {
+                    format!("cannot build solver {kind}")
+                }
+            })
+        })
+        .collect()
 }

@@ -1,0 +1,181 @@
+//! Every IK solver nik has, by name: the one registry the CLI (`nik ik`,
+//! `nik eval`) and the ROS 2 node build their solvers from.
+
+use std::fmt;
+use std::str::FromStr;
+
+use nik_kinematics::{CASCADE_MAX_ERROR_M, Cascade, ClosedForm, Dls, DlsConfig, Robot, Solver};
+
+use crate::model::{Model, ModelError};
+use crate::solver::NetSolver;
+
+/// Refinement steps of `net+refine` (and of the cascade's primary) unless
+/// the user says otherwise.
+pub const DEFAULT_REFINE: usize = 2;
+
+/// An IK solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SolverKind {
+    /// The closed form (3-joint arms with a perpendicular first axis).
+    Analytic,
+    /// Damped least squares, any chain.
+    Dls,
+    /// The network alone.
+    Net,
+    /// The network, then damped Gauss–Newton steps.
+    NetRefine,
+    /// The robot's cascade: net+refine, stepped along the line to a far
+    /// target, DLS with restarts last ([`Cascade`]).
+    Cascade,
+}
+
+impl SolverKind {
+    pub const ALL: [SolverKind; 5] = [
+        SolverKind::Analytic,
+        SolverKind::Dls,
+        SolverKind::Net,
+        SolverKind::NetRefine,
+        SolverKind::Cascade,
+    ];
+
+    /// The name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Analytic => "analytic",
+            SolverKind::Dls => "dls",
+            SolverKind::Net => "net",
+            SolverKind::NetRefine => "net+refine",
+            SolverKind::Cascade => "cascade",
+        }
+    }
+
+    /// Whether it needs a trained model.
+    pub fn needs_model(self) -> bool {
+        matches!(
+            self,
+            SolverKind::Net | SolverKind::NetRefine | SolverKind::Cascade
+        )
+    }
+
+    /// The exact solver for `robot`: the closed form where it applies,
+    /// else damped least squares. (The one place that question is asked.)
+    pub fn exact_for(robot: &Robot) -> SolverKind {
+        if ClosedForm::new(robot).is_ok() {
+            SolverKind::Analytic
+        } else {
+            SolverKind::Dls
+        }
+    }
+}
+
+impl fmt::Display for SolverKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is no solver.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown solver `{0}`: use analytic, dls, net, net+refine or cascade")]
+pub struct UnknownSolver(pub String);
+
+impl FromStr for SolverKind {
+    type Err = UnknownSolver;
+
+    fn from_str(s: &str) -> Result<SolverKind, UnknownSolver> {
+        SolverKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| UnknownSolver(s.to_string()))
+    }
+}
+
+/// Why a solver could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error("solver `{0}` needs a trained model")]
+    NeedsModel(SolverKind),
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error(transparent)]
+    Kinematics(#[from] nik_kinematics::IkError),
+}
+
+/// How to build a solver beyond its kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSettings {
+    /// Refinement steps of `net+refine` and of the cascade's primary.
+    pub refine: usize,
+    /// Damped least squares (`dls`).
+    pub dls: DlsConfig,
+    /// The cascade accepts an answer this close to the target, m.
+    pub cascade_max_error: f64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            refine: DEFAULT_REFINE,
+            dls: DlsConfig::default(),
+            cascade_max_error: CASCADE_MAX_ERROR_M,
+        }
+    }
+}
+
+/// The solver `kind` answering for `robot` (the network of `model`, which
+/// must have `robot`'s joint count; whether its geometry must match is the
+/// caller's decision, [`Model::check_robot`]).
+pub fn build(
+    kind: SolverKind,
+    robot: &Robot,
+    model: Option<&Model>,
+    settings: &SolverSettings,
+) -> Result<Box<dyn Solver + Send>, BuildError> {
+    let net = |refine: usize| -> Result<NetSolver, BuildError> {
+        let model = model.ok_or(BuildError::NeedsModel(kind))?;
+        Ok(NetSolver::for_robot(model, robot, refine)?)
+    };
+    Ok(match kind {
+        SolverKind::Analytic => Box::new(ClosedForm::new(robot)?),
+        SolverKind::Dls => {
+            settings.dls.validate()?;
+            Box::new(Dls::new(robot, settings.dls))
+        }
+        SolverKind::Net => Box::new(net(0)?),
+        SolverKind::NetRefine => Box::new(net(settings.refine.max(1))?),
+        SolverKind::Cascade => Box::new(Cascade::new(
+            robot,
+            Box::new(net(settings.refine)?),
+            settings.cascade_max_error,
+        )?),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_refused() {
+        for k in SolverKind::ALL {
+            assert_eq!(k.name().parse::<SolverKind>().unwrap(), k);
+        }
+        let e = "adamw".parse::<SolverKind>().unwrap_err();
+        assert!(e.to_string().contains("cascade"), "{e}");
+    }
+
+    #[test]
+    fn exact_solver_is_the_closed_form_where_it_applies() {
+        let sim = nik_kinematics::preset("sim").unwrap();
+        assert_eq!(SolverKind::exact_for(&sim), SolverKind::Analytic);
+        // A four-joint arm has no closed form here.
+        let four = Robot::from_toml_str(
+            include_str!("../../../robots/four-link.toml"),
+            "robots/four-link.toml",
+        )
+        .unwrap();
+        assert_eq!(SolverKind::exact_for(&four), SolverKind::Dls);
+        let net = build(SolverKind::Net, &sim, None, &SolverSettings::default());
+        assert!(matches!(net, Err(BuildError::NeedsModel(SolverKind::Net))));
+    }
+}
