@@ -44,11 +44,18 @@ pub enum Sampling {
     Random { targets: usize, samples: usize },
 }
 
+/// SPEC 2's grid values per joint.
+pub const SPEC_GRID: usize = 30;
+/// SPEC 2's perturbed rows per grid point.
+pub const SPEC_SAMPLES: usize = 5;
+/// SPEC 2's perturbation width, rad.
+pub const SPEC_EPS: f64 = 0.2;
+
 impl Default for Sampling {
     fn default() -> Self {
         Sampling::Grid {
-            points_per_joint: 30,
-            samples: 5,
+            points_per_joint: SPEC_GRID,
+            samples: SPEC_SAMPLES,
         }
     }
 }
@@ -72,7 +79,7 @@ impl Default for DatasetConfig {
     fn default() -> Self {
         DatasetConfig {
             sampling: Sampling::default(),
-            eps: 0.2,
+            eps: SPEC_EPS,
             seed: 0,
         }
     }

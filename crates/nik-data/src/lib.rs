@@ -29,7 +29,9 @@ use nik_fs::OutputSet;
 
 pub use dataset::{Dataset, column_names};
 pub use error::DataError;
-pub use generate::{DatasetConfig, MAX_EPS, MAX_ROWS, Sampling, generate};
+pub use generate::{
+    DatasetConfig, MAX_EPS, MAX_ROWS, SPEC_EPS, SPEC_GRID, SPEC_SAMPLES, Sampling, generate,
+};
 
 /// Largest |value| of a joint column nik uses from a file, rad: the
 /// largest joint limit a robot may have plus half the widest perturbation

@@ -45,7 +45,7 @@ impl ClosedForm {
         };
         if robot.dof() != 3 {
             return Err(not(
-                "closed-form IK needs exactly 3 joints; use --solver dls",
+                "closed-form IK needs exactly 3 joints; damped least squares handles any chain",
             ));
         }
         let j = robot.joints();
@@ -54,7 +54,7 @@ impl ClosedForm {
         if c1.abs() > STRUCTURE_TOL || s2.abs() > STRUCTURE_TOL {
             return Err(not(
                 "closed-form IK needs joint 1 perpendicular to parallel joints 2 and 3 \
-                 (alpha1 = ±pi/2, alpha2 = 0 or pi); use --solver dls",
+                 (alpha1 = ±pi/2, alpha2 = 0 or pi); damped least squares handles any chain",
             ));
         }
         let kappa = c2.signum();
@@ -69,7 +69,7 @@ impl ClosedForm {
         let l3 = (w[0] * w[0] + w[1] * w[1]).sqrt();
         if j[1].a.abs() < 1e-9 || l3 < 1e-9 {
             return Err(not(
-                "closed-form IK needs two links of non-zero length; use --solver dls",
+                "closed-form IK needs two links of non-zero length; damped least squares handles any chain",
             ));
         }
         let b = robot.base_rotation();

@@ -9,11 +9,11 @@ use nik_kinematics::Vec3;
 use ros2_client::ServiceMapping;
 
 use crate::action;
-use crate::core::{JointStateTracker, PathPlan, Planner};
 use crate::error::Ros2Error;
 use crate::ik_node::{Via, report_result};
 use crate::msg::{FollowJointTrajectoryGoal, JointState, JointTrajectory};
 use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
+use crate::planner::{JointStateTracker, PathPlan, Planner};
 
 #[derive(Debug, Clone)]
 pub struct DrawConfig {
@@ -66,7 +66,7 @@ pub fn run_draw(
         }
         if Instant::now() > deadline || stop.load(Ordering::SeqCst) {
             return Err(Ros2Error::Timeout(format!(
-                "no joint state on {} within {:.1} s (use --assume-home to start from home)",
+                "no joint state on {} within {:.1} s (the draw can start from home instead)",
                 crate::ik_node::topic_label(&js_name),
                 limit.as_secs_f64()
             )));

@@ -8,12 +8,12 @@ use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::{RmwRequestId, ServiceMapping};
 
 use crate::action::{self, FjtClient};
-use crate::core::{JointStateTracker, Planner};
 use crate::error::Ros2Error;
 use crate::msg::{
     FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, error_code,
 };
 use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
+use crate::planner::{JointStateTracker, Planner};
 
 /// How trajectories reach the controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -250,12 +250,12 @@ pub fn run_ik(
                 Ok((message, by)) => {
                     // Which solver answered goes into the log line below.
                     let solved_by = match by {
-                        crate::core::SolvedBy::Primary => "the network",
-                        crate::core::SolvedBy::Stepped => {
+                        crate::planner::SolvedBy::Primary => "the network",
+                        crate::planner::SolvedBy::Stepped => {
                             stats.stepped += 1;
                             "the network in steps"
                         }
-                        crate::core::SolvedBy::Fallback => {
+                        crate::planner::SolvedBy::Fallback => {
                             stats.fallbacks += 1;
                             "the exact fallback (dls)"
                         }

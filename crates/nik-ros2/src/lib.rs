@@ -15,17 +15,17 @@
 //! must not depend on the learning stack (burn) or on any ROS install.
 
 pub mod action;
-pub mod core;
 pub mod draw;
 pub mod error;
 pub mod ik_node;
 pub mod mock_arm;
 pub mod msg;
 pub mod node;
+pub mod planner;
 pub mod send;
 pub mod trajectory;
 
-pub use crate::core::{JointStateTracker, PathPlan, Planner, PlannerConfig, SolvedBy};
+pub use crate::planner::{JointStateTracker, PathPlan, Planner, PlannerConfig, SolvedBy};
 pub use draw::{DrawConfig, DrawOutcome, run_draw};
 pub use error::{JointStateError, Rejection, Ros2Error, TrajectoryError};
 pub use ik_node::{IkNodeConfig, IkStats, Via, run_ik};

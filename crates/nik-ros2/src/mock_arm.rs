@@ -66,33 +66,42 @@ pub struct MockStats {
     pub joint_states: u64,
 }
 
+impl MockArmConfig {
+    /// The rate is a plausible frequency and the initial joints (where
+    /// given) fit the robot and its limits.
+    pub fn validate(&self, robot: &Robot) -> Result<(), Ros2Error> {
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 10_000.0) {
+            return Err(Ros2Error::Path(format!(
+                "the joint-state rate must be between 0 and 10000 Hz, got {}",
+                self.rate_hz
+            )));
+        }
+        if let Some(q0) = &self.initial {
+            robot
+                .check_dof(q0)
+                .map_err(|e| Ros2Error::Path(format!("initial joints: {e}")))?;
+            if let Some((j, v)) = robot.limit_violation(q0, 0.0) {
+                return Err(Ros2Error::Path(format!(
+                    "initial joints: joint `{}` = {v} is outside its limits",
+                    robot.joint_names()[j]
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 pub fn run_mock_arm(
     robot: &Robot,
     config: &MockArmConfig,
     stop: &AtomicBool,
 ) -> Result<MockStats, Ros2Error> {
-    if !(config.rate_hz.is_finite() && config.rate_hz > 0.0 && config.rate_hz <= 10_000.0) {
-        return Err(Ros2Error::Path(format!(
-            "--rate must be between 0 and 10000 Hz, got {}",
-            config.rate_hz
-        )));
-    }
+    config.validate(robot)?;
     let n = robot.dof();
-    let mut q = match &config.initial {
-        Some(q0) => {
-            robot
-                .check_dof(q0)
-                .map_err(|e| Ros2Error::Path(format!("--initial: {e}")))?;
-            if let Some((j, v)) = robot.limit_violation(q0, 0.0) {
-                return Err(Ros2Error::Path(format!(
-                    "--initial: joint `{}` = {v} is outside its limits",
-                    robot.joint_names()[j]
-                )));
-            }
-            q0.clone()
-        }
-        None => robot.home().to_vec(),
-    };
+    let mut q = config
+        .initial
+        .clone()
+        .unwrap_or_else(|| robot.home().to_vec());
     let mut v = vec![0.0; n];
 
     let mut ros = RosNode::open(&config.node_name, &config.network)?;

@@ -59,8 +59,6 @@ pub(crate) fn run_key(optimizer: &str, activation: &str, loss: &str, repeat: usi
     format!("{optimizer}/{activation}/{loss}/r{repeat}")
 }
 
-const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
-
 /// The seed of repeat `repeat`: output number `repeat + 1` of a SplitMix64
 /// generator seeded with `base_seed` (Steele, Lea & Flood 2014, the
 /// generator Java's `SplittableRandom` and the xoshiro authors use to seed
@@ -70,10 +68,7 @@ const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
 /// compared on equal footing; repeats get well-mixed distinct seeds even for
 /// consecutive or small base seeds.
 pub fn run_seed(base_seed: u64, repeat: usize) -> u64 {
-    let mut z = base_seed.wrapping_add(GOLDEN.wrapping_mul(repeat as u64 + 1));
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    nik_rng::nth_output(base_seed, repeat as u64 + 1)
 }
 
 /// Characters a grid value may contain: it becomes part of run keys (which

@@ -19,13 +19,7 @@ pub(crate) const STREAM_SHUFFLE: u64 = 3;
 /// Fresh training rows; the epoch is mixed into the tag.
 const STREAM_FRESH: u64 = 4;
 
-/// SplitMix64 finaliser: a well-mixed seed for stream `tag` of `seed`.
-pub(crate) fn derive_seed(seed: u64, tag: u64) -> u64 {
-    let mut z = seed ^ tag.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub(crate) use nik_rng::derive_seed;
 
 /// Fisher–Yates shuffle with an explicit, portable index draw.
 pub(crate) fn shuffle(v: &mut [usize], rng: &mut ChaCha8Rng) {

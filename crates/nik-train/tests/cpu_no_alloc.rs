@@ -80,20 +80,31 @@ fn batches_allocate_nothing() {
         opt.step(1e-3, mlp.params_mut(), &grads);
         l
     };
-    // Warm up: rayon's threads start, lazily initialised statics settle.
-    for _ in 0..3 {
-        batch(&mut mlp, &mut dp);
-    }
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let mut first = 0.0;
-    let mut last = 0.0;
-    for i in 0..20 {
-        let l = batch(&mut mlp, &mut dp);
-        if i == 0 {
-            first = l;
+    // As `train` does: the loop runs on one of the pool's threads, so a
+    // batch's parts go to the pool's own deques (a call from outside would
+    // go through rayon's global injector, which allocates a block every 63
+    // jobs). Warm up first: the threads start, lazily initialised statics
+    // and the deques' buffers settle.
+    // Every worker has started (its thread-local set-up allocates) before
+    // anything is counted: under load a worker may start late.
+    pool.broadcast(|_| ());
+    let (before, first, last) = pool.install(|| {
+        for _ in 0..3 {
+            batch(&mut mlp, &mut dp);
         }
-        last = l;
-    }
+        pool.broadcast(|_| ());
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let mut first = 0.0;
+        let mut last = 0.0;
+        for i in 0..20 {
+            let l = batch(&mut mlp, &mut dp);
+            if i == 0 {
+                first = l;
+            }
+            last = l;
+        }
+        (before, first, last)
+    });
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert_eq!(after - before, 0, "allocations during 20 batches");
     assert!(last < first, "training lowers the loss: {first} -> {last}");

@@ -16,18 +16,18 @@ pub struct DatasetArgs {
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
     /// Grid values per joint, both limits included (SPEC 2).
-    #[arg(long, default_value_t = 30, conflicts_with = "random")]
+    #[arg(long, default_value_t = nik_data::SPEC_GRID, conflicts_with = "random")]
     grid: usize,
     /// Draw N target joint vectors uniformly inside the limits instead of a
     /// grid (for chains where grid^joints is too large).
     #[arg(long, value_name = "N")]
     random: Option<usize>,
     /// Perturbed rows per target (each gives a different current-joint input).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = nik_data::SPEC_SAMPLES)]
     samples: usize,
     /// Perturbation width: q_in = q + eps * (U(0,1) - 0.5) per joint, rad.
     /// Larger values train the network for larger jumps.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = nik_data::SPEC_EPS)]
     eps: f64,
     /// Random seed; the same seed gives the same file bit for bit.
     #[arg(long, default_value_t = 0)]

@@ -19,7 +19,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "nik-demo")]
     out: PathBuf,
     /// Dataset grid values per joint (SPEC 2: 30).
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = nik_data::SPEC_GRID)]
     grid: usize,
     /// Dataset seed.
     #[arg(long, default_value_t = 0)]
@@ -51,7 +51,7 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     let cfg = DatasetConfig {
         sampling: Sampling::Grid {
             points_per_joint: args.grid,
-            samples: 5,
+            samples: nik_data::SPEC_SAMPLES,
         },
         seed: args.data_seed,
         ..DatasetConfig::default()

@@ -346,6 +346,12 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 discovery_timeout: a.wait,
             };
             let outcome = nik_ros2::run_draw(planner, &points, a.duration, &config, &stop)
+                .map_err(|e| match e {
+                    nik_ros2::Ros2Error::Timeout(m) => {
+                        anyhow::anyhow!("{m}; pass --assume-home to start from home")
+                    }
+                    e => e.into(),
+                })
                 .with_context(|| format!("drawing `{}`", path.name))?;
             if let Some(code) = outcome.result_code {
                 println!("result: {} ({code})", nik_ros2::msg::error_code::name(code));
@@ -383,6 +389,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 network: a.net.options()?,
                 service_mapping: a.controller.mapping()?,
             };
+            config.validate(&robot).context("--rate / --initial")?;
             let stats = nik_ros2::run_mock_arm(&robot, &config, &stop)?;
             eprintln!(
                 "nik ros2 mock-arm: {} trajectories, {} goals, {} refused, {} joint states published",

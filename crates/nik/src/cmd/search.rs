@@ -70,13 +70,13 @@ pub struct SearchArgs {
     #[command(flatten)]
     settings: TrainSettings,
     /// Dataset grid values per joint (SPEC 2).
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = nik_data::SPEC_GRID)]
     grid: usize,
     /// Dataset rows per grid point.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = nik_data::SPEC_SAMPLES)]
     samples: usize,
     /// Dataset perturbation width, rad.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = nik_data::SPEC_EPS)]
     eps: f64,
     /// Trainings at a time (default: one per core).
     #[arg(long)]

@@ -251,7 +251,7 @@ impl Planner {
         }
         if !(duration.is_finite() && duration > 0.0) {
             return Err(Ros2Error::Path(format!(
-                "--duration must be a positive number of seconds, got {duration}"
+                "the path duration must be a positive number of seconds, got {duration}"
             )));
         }
         let limits = self.config.limits;
