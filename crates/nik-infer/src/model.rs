@@ -1,5 +1,5 @@
 //! The nik model file: the contract between the trainer (writer) and this
-//! crate (owner, reader and writer). See `MODEL_FORMAT.md`.
+//! crate (owner, reader and writer). See `docs/MODEL_FORMAT.md`.
 //!
 //! On disk a model is one safetensors file (conventional extension
 //! `.nikm`): F32 little-endian tensors `layers.{k}.weight` `[outputs, inputs]`
