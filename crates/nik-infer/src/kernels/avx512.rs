@@ -65,10 +65,6 @@ unsafe fn run_layer<const R: usize>(l: &Packed, x: *const f32, xs: usize, y: *mu
             p0 += 1;
         }
     }
-    for r in 0..R {
-        // SAFETY: row r of y holds panels * LANES floats.
-        unsafe { activate(l.act, y.add(r * ys), l.panels) };
-    }
 }
 
 /// `B` panels (`16 B` outputs) of `R` rows, all accumulators in registers.
@@ -108,34 +104,20 @@ unsafe fn group<const R: usize, const B: usize>(
             }
         }
     }
+    // The activation on the accumulators, before they leave the registers
+    // (no second pass over the layer's outputs).
     for (r, row) in acc.iter().enumerate() {
         for (b, &v) in row.iter().enumerate() {
+            let v = match l.act {
+                Act::Identity => v,
+                Act::Relu => _mm512_max_ps(v, _mm512_setzero_ps()),
+                Act::Sigmoid => sigmoid(v),
+                Act::Swish => swish(v),
+                Act::Tanh => tanh(v),
+            };
             // SAFETY: output row r holds panels * LANES aligned floats.
             unsafe { _mm512_store_ps(y.add(r * ys + (p0 + b) * LANES), v) };
         }
-    }
-}
-
-/// Applies `act` in place to `n` vectors at `y` (aligned).
-#[target_feature(enable = "avx512f")]
-unsafe fn activate(act: Act, y: *mut f32, n: usize) {
-    macro_rules! each {
-        ($f:expr) => {
-            for k in 0..n {
-                // SAFETY: the caller guarantees n aligned vectors at y.
-                unsafe {
-                    let p = y.add(k * LANES);
-                    _mm512_store_ps(p, $f(_mm512_load_ps(p)));
-                }
-            }
-        };
-    }
-    match act {
-        Act::Identity => {}
-        Act::Relu => each!(|v| _mm512_max_ps(v, _mm512_setzero_ps())),
-        Act::Sigmoid => each!(sigmoid),
-        Act::Swish => each!(swish),
-        Act::Tanh => each!(tanh),
     }
 }
 
