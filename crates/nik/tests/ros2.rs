@@ -9,10 +9,10 @@
 //! - nik against nik (mock arm + IK node + `nik ros2 target`/`draw`):
 //!   needs only `unshare`;
 //! - nik against an independent DDS implementation, Eclipse Cyclone DDS
-//!   through its Python binding (`crates/nik-ros2/tests/peer/ros2_peer.py`),
+//!   through its Python binding (`crates/nik/tests/ros2_peer/ros2_peer.py`),
 //!   which checks every field of what nik sends;
 //! - nik against a real ROS 2 client, rclpy over Fast DDS
-//!   (`crates/nik-ros2/tests/peer/rclpy_peer.py`, the pip ROS wheels).
+//!   (`crates/nik/tests/ros2_peer/rclpy_peer.py`, the pip ROS wheels).
 //!
 //! Every test here needs a peer (namespace rights, Python packages), so
 //! each is `#[ignore]` with the reason: a plain `cargo test` shows them as
@@ -319,11 +319,11 @@ fn nothing_is_published_before_a_joint_state_or_for_bad_targets() {
     assert_eq!(read(work.path(), "domain.rc").trim(), "1", "{all}");
 }
 
-/// One peer scenario (see crates/nik-ros2/tests/peer): `peer` is the
+/// One peer scenario (see crates/nik/tests/ros2_peer): `peer` is the
 /// script run by `run_in_netns.sh`.
 fn peer(peer: &str, scenario: &str, extra: &[&str]) {
     let peer_script =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../nik-ros2/tests/peer/run_in_netns.sh");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ros2_peer/run_in_netns.sh");
     let work = tempfile::tempdir().unwrap();
     let out = Command::new("timeout")
         .args(["-s", "KILL", "400", "sh"])
