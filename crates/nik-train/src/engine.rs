@@ -24,20 +24,24 @@ pub(crate) enum Engine {
 }
 
 impl Engine {
-    /// Seeded initial weights `init` for layer widths `sizes`, on `cfg.device`.
+    /// Seeded initial weights `init` for layer widths `sizes`, on
+    /// `cfg.device`, for batches of at most `max_batch` rows (the batch
+    /// size, or the training rows where there are fewer: the buffers are
+    /// sized by it).
     pub(crate) fn new(
         cfg: &TrainConfig,
         threads: usize,
         sizes: &[usize],
         seed: u64,
         init: Init,
+        max_batch: usize,
     ) -> Result<Engine, TrainError> {
         let keras = KerasConfig::new(cfg.optimizer);
         if cfg.device == TrainDevice::Cpu {
             let start = Mlp::init(sizes, seed, init, &Device::flex()).export();
             let mlp = CpuMlp::from_dense(&start);
             return Ok(Engine::Cpu(Box::new(CpuEngine {
-                dp: DataParallel::new(&mlp, threads, cfg.batch),
+                dp: DataParallel::new(&mlp, threads, max_batch),
                 opt: CpuOptimizer::new(keras, mlp.len()),
                 grads: vec![0.0; mlp.len()],
                 ema: cfg.ema.map(|_| mlp.params().to_vec()),

@@ -240,15 +240,18 @@ fn train_in_pool(
         Protocol::Seed => Init::Glorot,
         Protocol::Nik => Init::PyTorch,
     };
+    let n_train = prep.train_x.len() / inputs;
+    // Buffers for the largest batch there is: a batch size beyond the
+    // training rows means one batch of all of them.
     let mut engine = Engine::new(
         cfg,
         threads,
         &sizes,
         derive_seed(cfg.seed, STREAM_INIT),
         init,
+        cfg.batch.min(n_train),
     )?;
     let lr = cfg.resolved_lr();
-    let n_train = prep.train_x.len() / inputs;
     let steps_per_epoch = n_train.div_ceil(cfg.batch);
     let mut schedule = LrSchedule::new(cfg.schedule, lr, cfg.epochs, steps_per_epoch);
     let mut order: Vec<usize> = (0..n_train).collect();

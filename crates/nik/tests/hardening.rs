@@ -650,3 +650,35 @@ fn a_training_that_diverges_fails_and_writes_no_model() {
     assert!(!model.exists());
     assert!(!dir.path().join("out-history.csv").exists());
 }
+
+/// Found by the long CLI fuzz run of 2026-12-15: the CPU engine sized its
+/// buffers by `--batch`, so `--batch 1000000000` aborted on a 12 GB
+/// allocation. A batch beyond the training rows is one batch of all of
+/// them.
+#[test]
+fn a_batch_larger_than_the_data_is_one_batch_not_an_abort() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.parquet");
+    nik()
+        .args(["dataset", "sim", "--grid", "5", "--samples", "2", "--out"])
+        .arg(&data)
+        .assert()
+        .success();
+    let model = dir.path().join("out.nikm");
+    nik()
+        .args(["train", "sim", "--epochs", "2", "--hidden=8"])
+        .args(["--batch", "1000000000", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&model)
+        .assert()
+        .success();
+    let show = nik()
+        .args(["model", "show", "--json"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    let meta: Value = serde_json::from_slice(&show.stdout).unwrap();
+    assert_eq!(meta["metrics"]["epochs_run"], 2, "{meta}");
+    assert_eq!(meta["training"]["batch"], 1_000_000_000u64, "{meta}");
+}

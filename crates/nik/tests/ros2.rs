@@ -322,8 +322,7 @@ fn nothing_is_published_before_a_joint_state_or_for_bad_targets() {
 /// One peer scenario (see crates/nik/tests/ros2_peer): `peer` is the
 /// script run by `run_in_netns.sh`.
 fn peer(peer: &str, scenario: &str, extra: &[&str]) {
-    let peer_script =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ros2_peer/run_in_netns.sh");
+    let peer_script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ros2_peer/run_in_netns.sh");
     let work = tempfile::tempdir().unwrap();
     let out = Command::new("timeout")
         .args(["-s", "KILL", "400", "sh"])
