@@ -591,34 +591,8 @@ proptest::proptest! {
 
 // ---------------------------------------------------------------- other arms
 
-const YPP: &str = r#"
-name = "desk-arm"
-home = [0.0, 0.8, -1.2]
-
-[[joint]]
-a = 0.0
-alpha = 1.5707963267948966
-d = 0.12
-offset = 0.0
-min = -2.5
-max = 2.5
-
-[[joint]]
-a = 0.22
-alpha = 0.0
-d = 0.0
-offset = 0.0
-min = -0.2
-max = 2.8
-
-[[joint]]
-a = 0.18
-alpha = 0.0
-d = 0.0
-offset = 0.0
-min = -2.6
-max = 0.0
-"#;
+/// The desk arm of `robots/` (yaw, pitch, pitch; a closed form applies).
+const YPP: &str = include_str!("../../../robots/desk-arm.toml");
 
 const FOUR: &str = r#"
 name = "four"

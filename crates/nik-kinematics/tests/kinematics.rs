@@ -200,45 +200,20 @@ fn solvers_reject_bad_queries() {
     ));
 }
 
-const YAW_PITCH_PITCH: &str = r#"
-name = "desk-arm"
-joint_names = ["base_yaw", "shoulder", "elbow"]
-home = [0.0, 0.8, -1.2]
-
-[[joint]]
-a = 0.0
-alpha = 1.5707963267948966
-d = 0.12
-offset = 0.0
-min = -2.5
-max = 2.5
-
-[[joint]]
-a = 0.22
-alpha = 0.0
-d = 0.0
-offset = 0.0
-min = -0.2
-max = 2.8
-
-[[joint]]
-a = 0.18
-alpha = 0.0
-d = 0.0
-offset = 0.0
-min = -2.6
-max = 0.0
-"#;
+/// The desk arm of `robots/`: base yaw, shoulder and elbow pitch, a 3 cm
+/// tool past the elbow link.
+const YAW_PITCH_PITCH: &str = include_str!("../../../robots/desk-arm.toml");
 
 #[test]
 fn an_unfamiliar_arm_loads_and_both_solvers_work() {
     let robot = Robot::from_toml_str(YAW_PITCH_PITCH, "desk-arm.toml").unwrap();
-    assert_eq!(robot.joint_names()[1], "shoulder");
+    assert_eq!(robot.joint_names()[1], "shoulder_pitch");
     let q = [0.7, 1.0, -1.4];
     let p = robot.fk(&q).unwrap();
-    // Independent oracle: planar two-link arm turned by the base yaw.
-    let reach = 0.22 * 1.0f64.cos() + 0.18 * (1.0f64 - 1.4).cos();
-    let height = 0.12 + 0.22 * 1.0f64.sin() + 0.18 * (1.0f64 - 1.4).sin();
+    // Independent oracle: planar two-link arm turned by the base yaw, the
+    // tool extending the forearm by 3 cm.
+    let reach = 0.22 * 1.0f64.cos() + (0.18 + 0.03) * (1.0f64 - 1.4).cos();
+    let height = 0.12 + 0.22 * 1.0f64.sin() + (0.18 + 0.03) * (1.0f64 - 1.4).sin();
     assert_close(
         p,
         [reach * 0.7f64.cos(), reach * 0.7f64.sin(), height],
