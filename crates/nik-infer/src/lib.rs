@@ -24,7 +24,7 @@ mod solvers;
 
 pub use model::{
     Activation, Dense, FORMAT_VERSION, METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta,
-    Normalisation, OutputMode, ParseNameError, bias_name, weight_name,
+    Normalisation, OutputMode, ParseNameError, bias_name, glorot_limit, weight_name,
 };
 pub use network::{Kernel, Network, Scratch};
 pub use onnx::{

@@ -187,6 +187,12 @@ pub struct ModelMeta {
     pub metrics: Value,
 }
 
+/// Glorot-uniform's bound (Keras's `Dense` default): weights are drawn from
+/// `U(-l, l)` with `l = sqrt(6 / (fan_in + fan_out))`.
+pub fn glorot_limit(fan_in: usize, fan_out: usize) -> f64 {
+    (6.0 / (fan_in + fan_out) as f64).sqrt()
+}
+
 /// A trained (or randomly initialised) network with its metadata.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -541,7 +547,7 @@ impl Model {
             .windows(2)
             .map(|w| {
                 let (inputs, outputs) = (w[0], w[1]);
-                let limit = (6.0 / (inputs + outputs) as f64).sqrt();
+                let limit = glorot_limit(inputs, outputs);
                 Dense {
                     inputs,
                     outputs,

@@ -69,7 +69,7 @@ impl Mlp {
                         let b = 1.0 / (i as f64).sqrt();
                         (b, Some(b))
                     }
-                    Init::Glorot => ((6.0 / (i + o) as f64).sqrt(), None),
+                    Init::Glorot => (nik_infer::glorot_limit(i, o), None),
                 };
                 let weight: Vec<f32> = (0..i * o).map(|_| uniform(weight_bound)).collect();
                 let bias: Vec<f32> = match bias_bound {
