@@ -36,8 +36,8 @@ pub enum Stage {
 /// Primary → primary stepped → DLS with restarts; the first answer within
 /// `max_error` (measured here by forward kinematics, not taken from a
 /// stage's report) wins. None within it: the best answer with
-/// `converged: false`. Targets beyond the arm's reach are
-/// [`IkError::OutOfReach`] before any stage runs. Current joints slightly
+/// `converged: false`. Targets farther than the arm's reach plus
+/// `max_error` are [`IkError::OutOfReach`] before any stage runs. Current joints slightly
 /// outside the limits (a joint state's rounding) are clamped in.
 pub struct Cascade {
     robot: Robot,
@@ -167,7 +167,16 @@ impl Solver for Cascade {
     ) -> Result<SolveInfo, IkError> {
         self.last = None;
         check_query(self.robot.dof(), target, current, out.len())?;
-        self.robot.check_target(target)?;
+        // Farther from the base than the summed reach plus the error allowed:
+        // no answer can be accepted.
+        let (distance_m, reach_m) = (crate::sanity::norm(target), self.robot.summed_reach());
+        if distance_m > reach_m + self.max_error {
+            return Err(IkError::OutOfReach {
+                target,
+                distance_m,
+                reach_m,
+            });
+        }
         self.start.copy_from_slice(current);
         self.robot.clamp(&mut self.start);
         let accepted = |residual| SolveInfo {

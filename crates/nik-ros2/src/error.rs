@@ -45,7 +45,7 @@ pub enum Rejection {
     #[error("target ({x}, {y}, {z}) is not finite")]
     NonFinite { x: f64, y: f64, z: f64 },
     #[error(
-        "target ({x:.4}, {y:.4}, {z:.4}) is {distance_m:.3} m from the base, beyond the arm's reach of {reach_m:.3} m"
+        "target ({x:.4}, {y:.4}, {z:.4}) is unreachable: {distance_m:.3} m from the base, beyond the arm's reach of {reach_m:.3} m"
     )]
     OutOfReach {
         x: f64,
