@@ -623,6 +623,7 @@ fn dataset_out_directory_says_directory_not_extension() {
 #[test]
 fn a_training_that_diverges_fails_and_writes_no_model() {
     let dir = tempfile::tempdir().unwrap();
+    // Two rows per grid point: the data this divergence was found on.
     let data = dir.path().join("d.parquet");
     nik()
         .args(["dataset", "sim", "--grid", "5", "--samples", "2", "--out"])
@@ -658,12 +659,7 @@ fn a_training_that_diverges_fails_and_writes_no_model() {
 #[test]
 fn a_batch_larger_than_the_data_is_one_batch_not_an_abort() {
     let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("d.parquet");
-    nik()
-        .args(["dataset", "sim", "--grid", "5", "--samples", "2", "--out"])
-        .arg(&data)
-        .assert()
-        .success();
+    let data = small_data(dir.path(), "d.parquet");
     let model = dir.path().join("out.nikm");
     nik()
         .args(["train", "sim", "--epochs", "2", "--hidden=8"])
