@@ -8,9 +8,10 @@
 //!   joint_trajectory_controller and joint_state_broadcaster;
 //! - FollowJointTrajectory (control_msgs) on both sides.
 //!
-//! The decisions (joint-state matching by name, target checks, velocity
-//! caps, the safety gate) live in [`core`] and [`trajectory`], free of
-//! DDS; the rest is wiring. This crate depends on nik-kinematics only
+//! The decisions (joint-state matching by name, target checks, the IK
+//! [`nik_kinematics::Cascade`] every target goes through, velocity caps,
+//! the safety gate) live in [`planner`] and [`trajectory`], free of DDS;
+//! the rest is wiring. This crate depends on nik-kinematics only
 //! (any [`nik_kinematics::Solver`], the network included, plugs in): it
 //! must not depend on the learning stack (burn) or on any ROS install.
 

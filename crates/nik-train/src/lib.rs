@@ -9,7 +9,8 @@
 //!
 //! This crate must not depend on ROS, plotting or the CLI; it knows
 //! kinematics (`nik-kinematics`), data (`nik-data`), the model file
-//! (`nik-infer`) and burn.
+//! (`nik-infer`), seeds (`nik-rng`) and, for GPUs and as a test oracle,
+//! burn.
 //!
 //! # Two protocols (SPEC 3.1)
 //!
