@@ -10,11 +10,8 @@ use assert_cmd::Command;
 use predicates::prelude::*;
 use serde_json::Value;
 
-fn nik() -> Command {
-    let mut cmd = Command::cargo_bin("nik").unwrap();
-    cmd.env("NIK_LOG", "warn");
-    cmd
-}
+mod common;
+use common::nik;
 
 fn stdout_of(cmd: &mut Command) -> String {
     let out = cmd.assert().success().get_output().stdout.clone();

@@ -9,11 +9,8 @@ use assert_cmd::Command;
 use predicates::prelude::*;
 use serde_json::Value;
 
-fn nik() -> Command {
-    let mut cmd = Command::cargo_bin("nik").unwrap();
-    cmd.env("NIK_LOG", "warn");
-    cmd
-}
+mod common;
+use common::nik;
 
 fn json_lines(cmd: &mut Command) -> Vec<Value> {
     let out = cmd.assert().success().get_output().stdout.clone();
