@@ -19,8 +19,10 @@ pub enum EvalError {
         line: Option<u64>,
         message: String,
     },
-    #[error("unknown path shape `{name}`: expected one of circle, ellipse, star")]
-    UnknownShape { name: String },
+    /// A name that is no [`Shape`](crate::Shape) (from `str::parse`, so
+    /// that `?` works where an `EvalError` is returned).
+    #[error(transparent)]
+    UnknownShape(#[from] nik_names::ParseNameError),
     #[error("path `{name}` is not circle, ellipse, star, all or an existing CSV file")]
     UnknownPath { name: String },
     #[error("path `{name}` has no points")]

@@ -1,8 +1,6 @@
 //! Evaluation paths: the SPEC 4 shapes, their construction, and user CSV paths.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
-use std::fmt;
-use std::str::FromStr;
 
 use nik_kinematics::{MAX_POSITION_M, Vec3, distance};
 use serde::{Deserialize, Serialize};
@@ -41,36 +39,11 @@ pub enum Shape {
     Star,
 }
 
-impl Shape {
-    pub const ALL: [Shape; 3] = [Shape::Circle, Shape::Ellipse, Shape::Star];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Shape::Circle => "circle",
-            Shape::Ellipse => "ellipse",
-            Shape::Star => "star",
-        }
-    }
-}
-
-impl fmt::Display for Shape {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Shape {
-    type Err = EvalError;
-    fn from_str(s: &str) -> Result<Shape, EvalError> {
-        let t = s.trim();
-        Shape::ALL
-            .into_iter()
-            .find(|shape| shape.name().eq_ignore_ascii_case(t))
-            .ok_or_else(|| EvalError::UnknownShape {
-                name: s.to_string(),
-            })
-    }
-}
+nik_names::named!(Shape, "path shape" {
+    Circle => "circle",
+    Ellipse => "ellipse",
+    Star => "star",
+});
 
 /// `c + x u + y v`.
 pub(crate) fn in_plane(c: Vec3, u: Vec3, v: Vec3, x: f64, y: f64) -> Vec3 {
@@ -326,6 +299,7 @@ mod tests {
     fn shape_names_round_trip() {
         for s in Shape::ALL {
             assert_eq!(s.to_string().parse::<Shape>().unwrap(), s);
+            assert_eq!(serde_json::to_value(s).unwrap(), s.name(), "serde agrees");
         }
         assert_eq!(" Star ".parse::<Shape>().unwrap(), Shape::Star);
         let err = "square".parse::<Shape>().unwrap_err().to_string();

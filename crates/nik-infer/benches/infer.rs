@@ -13,7 +13,7 @@ const BATCH: usize = 10_000;
 
 fn model() -> Model {
     let robot = preset("sim").unwrap();
-    Model::random(
+    nik_infer::testing::random_model(
         &robot,
         &[128, 128, 64],
         Activation::Swish,

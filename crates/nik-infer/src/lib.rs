@@ -1,7 +1,11 @@
 //! Inference for nik's learned IK solver.
 //!
-//! * [`Model`]: the model file (safetensors + JSON metadata), owned here and
-//!   written by the trainer; loading validates everything.
+//! * [`Model`]: the model file (safetensors + JSON metadata, see
+//!   `docs/MODEL_FORMAT.md`), owned here and written by the trainer; loading
+//!   validates everything. Its metadata is typed ([`ModelMeta`],
+//!   [`TrainingRecord`], [`TrainingMetrics`]), so the training vocabulary
+//!   ([`OptimizerKind`], [`LossKind`], [`Schedule`], [`Protocol`], …) is
+//!   defined here and re-exported by nik-train.
 //! * [`Network`]: the prepared f32 inference engine — normalisation folded
 //!   into the first and last layers, weights re-laid out in SIMD panels,
 //!   kernels chosen at run time (AVX-512, AVX2+FMA, portable fallback);
@@ -13,23 +17,33 @@
 //! This crate must not depend on an ML framework (burn, onnxruntime, ...)
 //! or on ROS: it is plain Rust over `nik-kinematics`.
 
+mod batch;
 mod files;
 mod kernels;
 mod model;
 mod network;
 mod onnx;
 mod rng;
+// The vector math (lanes, Cephes exp, activations), public only for
+// nik-train's CPU engine, which must compute the same bits; not an API.
+#[doc(hidden)]
+pub mod simd;
 mod solver;
 mod solvers;
+#[doc(hidden)]
+pub mod testing;
 
+pub use batch::{PredictError, Predictions, predict_rows};
 pub use model::{
-    Activation, Dense, FORMAT_VERSION, METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta,
-    Normalisation, OutputMode, ParseNameError, bias_name, glorot_limit, weight_name,
+    Activation, Dense, FORMAT_VERSION, LossKind, METADATA_KEY, MODEL_EXTENSION, Model, ModelError,
+    ModelMeta, Normalisation, OptimizerKind, OutputMode, Protocol, Schedule, TrainDevice,
+    TrainRows, TrainingMetrics, TrainingRecord, bias_name, glorot_limit, weight_name,
 };
 pub use network::{Kernel, Network, Scratch};
+pub use nik_names::{Named, ParseNameError};
 pub use onnx::{
     ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, export_onnx, export_onnx_into, onnx_bytes,
 };
 pub use rng::SplitMix64;
 pub use solver::{NetSolver, REFINE_DAMPING, REFINE_MAX_STEP, REFINE_TOLERANCE};
-pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, UnknownSolver, build};
+pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, build};

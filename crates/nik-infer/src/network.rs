@@ -20,10 +20,14 @@ pub enum Kernel {
     Scalar,
 }
 
-impl Kernel {
-    /// Best first.
-    pub const ALL: [Kernel; 3] = [Kernel::Avx512, Kernel::Avx2, Kernel::Scalar];
+// Declared best first: `ALL` is the order `detect` tries them in.
+nik_names::named!(Kernel, "kernel" {
+    Avx512 => "avx512",
+    Avx2 => "avx2",
+    Scalar => "scalar",
+});
 
+impl Kernel {
     /// The best kernel this CPU runs (detected at run time, never assumed
     /// at compile time).
     pub fn detect() -> Kernel {
@@ -49,14 +53,6 @@ impl Kernel {
         }
     }
 
-    pub fn name(self) -> &'static str {
-        match self {
-            Kernel::Avx512 => "avx512",
-            Kernel::Avx2 => "avx2",
-            Kernel::Scalar => "scalar",
-        }
-    }
-
     /// Floats per vector in this kernel's weight layout.
     pub fn lanes(self) -> usize {
         match self {
@@ -66,12 +62,6 @@ impl Kernel {
             Kernel::Avx2 => avx2::LANES,
             _ => scalar::LANES,
         }
-    }
-}
-
-impl fmt::Display for Kernel {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
     }
 }
 

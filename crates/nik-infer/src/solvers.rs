@@ -1,9 +1,6 @@
 //! Every IK solver nik has, by name: the one registry the CLI (`nik ik`,
 //! `nik eval`) and the ROS 2 node build their solvers from.
 
-use std::fmt;
-use std::str::FromStr;
-
 use nik_kinematics::{CASCADE_MAX_ERROR_M, Cascade, ClosedForm, Dls, DlsConfig, Robot, Solver};
 
 use crate::model::{Model, ModelError};
@@ -29,26 +26,15 @@ pub enum SolverKind {
     Cascade,
 }
 
+nik_names::named!(SolverKind, "solver" {
+    Analytic => "analytic",
+    Dls => "dls",
+    Net => "net",
+    NetRefine => "net+refine",
+    Cascade => "cascade",
+});
+
 impl SolverKind {
-    pub const ALL: [SolverKind; 5] = [
-        SolverKind::Analytic,
-        SolverKind::Dls,
-        SolverKind::Net,
-        SolverKind::NetRefine,
-        SolverKind::Cascade,
-    ];
-
-    /// The name on the command line and in tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            SolverKind::Analytic => "analytic",
-            SolverKind::Dls => "dls",
-            SolverKind::Net => "net",
-            SolverKind::NetRefine => "net+refine",
-            SolverKind::Cascade => "cascade",
-        }
-    }
-
     /// Whether it needs a trained model.
     pub fn needs_model(self) -> bool {
         matches!(
@@ -65,28 +51,6 @@ impl SolverKind {
         } else {
             SolverKind::Dls
         }
-    }
-}
-
-impl fmt::Display for SolverKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A name that is no solver.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown solver `{0}`: use analytic, dls, net, net+refine or cascade")]
-pub struct UnknownSolver(pub String);
-
-impl FromStr for SolverKind {
-    type Err = UnknownSolver;
-
-    fn from_str(s: &str) -> Result<SolverKind, UnknownSolver> {
-        SolverKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| UnknownSolver(s.to_string()))
     }
 }
 

@@ -1,7 +1,7 @@
 //! A model is bound to its robot (issue 11): another arm's model is
 //! refused by default, and residuals are computed on the requested robot.
 
-use nik_infer::{Activation, Model, ModelError, NetSolver, OutputMode, export_onnx};
+use nik_infer::{Activation, ModelError, NetSolver, OutputMode, export_onnx};
 use nik_kinematics::{Robot, Solver, distance, preset};
 
 fn longer_sim() -> Robot {
@@ -14,7 +14,8 @@ fn longer_sim() -> Robot {
 #[test]
 fn a_model_for_another_arm_with_the_same_joint_count_is_refused() {
     let sim = preset("sim").unwrap();
-    let model = Model::random(&sim, &[8], Activation::Tanh, OutputMode::Residual, 1);
+    let model =
+        nik_infer::testing::random_model(&sim, &[8], Activation::Tanh, OutputMode::Residual, 1);
     model.check_robot(&sim).unwrap();
     let err = model.check_robot(&longer_sim()).unwrap_err();
     assert!(matches!(err, ModelError::OtherRobot { .. }), "{err}");
@@ -42,7 +43,8 @@ fn a_model_for_another_arm_with_the_same_joint_count_is_refused() {
 fn refine_reports_the_residual_on_the_requested_robot() {
     let sim = preset("sim").unwrap();
     let other = longer_sim();
-    let model = Model::random(&sim, &[8], Activation::Tanh, OutputMode::Residual, 2);
+    let model =
+        nik_infer::testing::random_model(&sim, &[8], Activation::Tanh, OutputMode::Residual, 2);
     let target = other.fk(&[0.2, 1.2, 1.5]).unwrap();
     let current = [0.2, 1.1, 1.4];
     for steps in [0, 2] {
@@ -71,7 +73,7 @@ fn model_export_to_a_fifo_is_refused_not_replaced() {
             .unwrap()
             .success()
     );
-    let model = Model::random(
+    let model = nik_infer::testing::random_model(
         &preset("sim").unwrap(),
         &[4],
         Activation::Relu,

@@ -31,16 +31,15 @@ fn seeds() -> &'static Vec<Vec<u8>> {
             .iter()
             .enumerate()
             .map(|(i, r)| {
-                let mut m = Model::random(
+                let mut m = nik_infer::testing::random_model(
                     r,
                     &[8, 5],
                     Activation::ALL[i % 4],
                     OutputMode::ALL[i % 2],
                     7 + i as u64,
                 );
-                m.meta.training =
-                    serde_json::json!({"optimizer": "adam", "lr": 0.001, "epochs": 3});
-                m.meta.metrics = serde_json::json!({"val_mae_rad": 0.0123, "best_epoch": 2});
+                let (training, metrics) = nik_infer::testing::sample_training(&m);
+                (m.meta.training, m.meta.metrics) = (Some(training), Some(metrics));
                 m.to_bytes().unwrap()
             })
             .collect()

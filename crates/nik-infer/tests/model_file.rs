@@ -18,15 +18,15 @@ const SRC: &str = "damaged.nikm";
 
 fn sample() -> Model {
     let robot = preset("sim").unwrap();
-    let mut m = Model::random(
+    let mut m = nik_infer::testing::random_model(
         &robot,
         &[16, 8],
         Activation::Swish,
         OutputMode::Residual,
         11,
     );
-    m.meta.training = json!({"optimizer": "adam", "lr": 0.001, "epochs": 3});
-    m.meta.metrics = json!({"val_mae_rad": 0.0123, "best_epoch": 2});
+    let (training, metrics) = nik_infer::testing::sample_training(&m);
+    (m.meta.training, m.meta.metrics) = (Some(training), Some(metrics));
     m
 }
 
@@ -117,7 +117,7 @@ fn save_load_round_trips_exactly() {
         for act in Activation::ALL {
             for mode in OutputMode::ALL {
                 seed += 1;
-                let model = Model::random(&robot, &[7, 33], act, mode, seed);
+                let model = nik_infer::testing::random_model(&robot, &[7, 33], act, mode, seed);
                 let path = dir.path().join(format!("m{seed}.nikm"));
                 model.save(&path).unwrap();
                 let back = Model::load(&path).unwrap();
@@ -181,7 +181,13 @@ fn save_is_atomic_and_refuses_invalid_models() {
     let path = dir.path().join("model.nikm");
     let m = sample();
     m.save(&path).unwrap();
-    let mut m2 = Model::random(m.robot(), &[4], Activation::Relu, OutputMode::Absolute, 2);
+    let mut m2 = nik_infer::testing::random_model(
+        m.robot(),
+        &[4],
+        Activation::Relu,
+        OutputMode::Absolute,
+        2,
+    );
     m2.save(&path).unwrap(); // replaces
     assert_eq!(Model::load(&path).unwrap(), m2);
     // An invalid model is refused and the old file stays.
@@ -425,7 +431,7 @@ fn a_robot_with_another_dof_is_rejected() {
     let e = err_of(&build_with_meta(&tensors_of(&m), &meta));
     assert_err(&e, &["layer_sizes[0]", "five", "5 joints"]);
     // Right input count, wrong output count.
-    let mut bad = Model::random(
+    let mut bad = nik_infer::testing::random_model(
         &common::five_joint(),
         &[4],
         Activation::Relu,
@@ -569,7 +575,8 @@ fn names_parse_and_print() {
 fn forward_reference_matches_a_hand_computation() {
     // 1 hidden relu layer of 2 units on the sim robot, residual mode.
     let robot = preset("sim").unwrap();
-    let mut m = Model::random(&robot, &[2], Activation::Relu, OutputMode::Residual, 1);
+    let mut m =
+        nik_infer::testing::random_model(&robot, &[2], Activation::Relu, OutputMode::Residual, 1);
     m.layers[0].weight = vec![
         1.0, 0.0, 0.0, 0.0, 0.0, 0.0, //
         0.0, -1.0, 0.0, 0.0, 0.0, 2.0,

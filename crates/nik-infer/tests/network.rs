@@ -4,7 +4,7 @@
 mod common;
 
 use common::{random_input, robots, to_f32};
-use nik_infer::{Activation, Kernel, Model, Network, OutputMode, Scratch, SplitMix64};
+use nik_infer::{Activation, Kernel, Network, OutputMode, Scratch, SplitMix64};
 
 const TOL: f64 = 1e-5;
 
@@ -38,7 +38,8 @@ fn detect_picks_an_available_kernel_and_scalar_always_exists() {
     assert!(Kernel::detect().is_available());
     assert!(Kernel::Scalar.is_available());
     let robot = nik_kinematics::preset("sim").unwrap();
-    let model = Model::random(&robot, &[8], Activation::Relu, OutputMode::Absolute, 1);
+    let model =
+        nik_infer::testing::random_model(&robot, &[8], Activation::Relu, OutputMode::Absolute, 1);
     for k in Kernel::ALL {
         assert_eq!(Network::with_kernel(&model, k).is_some(), k.is_available());
     }
@@ -53,7 +54,7 @@ fn every_kernel_matches_the_reference() {
             for act in Activation::ALL {
                 for mode in OutputMode::ALL {
                     seed += 1;
-                    let model = Model::random(&robot, hidden, act, mode, seed);
+                    let model = nik_infer::testing::random_model(&robot, hidden, act, mode, seed);
                     let mut rng = SplitMix64::new(1000 + seed);
                     // Mostly in-range queries, some far out so the
                     // activations saturate.
@@ -96,7 +97,7 @@ fn batch_equals_single_bit_for_bit() {
             (Activation::Swish, OutputMode::Residual),
             (Activation::Tanh, OutputMode::Absolute),
         ] {
-            let model = Model::random(&robot, hidden, act, mode, 77 + i as u64);
+            let model = nik_infer::testing::random_model(&robot, hidden, act, mode, 77 + i as u64);
             for kernel in kernels() {
                 let net = Network::with_kernel(&model, kernel).unwrap();
                 let mut scratch = Scratch::new(&net);
@@ -140,7 +141,8 @@ fn batch_equals_single_bit_for_bit() {
 #[test]
 fn empty_batch_is_fine() {
     let robot = nik_kinematics::preset("sim").unwrap();
-    let model = Model::random(&robot, &[16], Activation::Swish, OutputMode::Absolute, 3);
+    let model =
+        nik_infer::testing::random_model(&robot, &[16], Activation::Swish, OutputMode::Absolute, 3);
     let net = Network::new(&model);
     let mut out: Vec<f32> = vec![];
     net.forward_batch(&[], &mut out);
@@ -168,7 +170,8 @@ fn empty_batch_is_fine() {
 #[should_panic(expected = "input length")]
 fn wrong_input_length_panics_with_a_message() {
     let robot = nik_kinematics::preset("sim").unwrap();
-    let model = Model::random(&robot, &[16], Activation::Relu, OutputMode::Absolute, 3);
+    let model =
+        nik_infer::testing::random_model(&robot, &[16], Activation::Relu, OutputMode::Absolute, 3);
     let net = Network::new(&model);
     let mut scratch = Scratch::new(&net);
     let mut out = [0.0f32; 3];
@@ -179,7 +182,8 @@ fn wrong_input_length_panics_with_a_message() {
 #[should_panic(expected = "whole number")]
 fn ragged_batch_panics_with_a_message() {
     let robot = nik_kinematics::preset("sim").unwrap();
-    let model = Model::random(&robot, &[16], Activation::Relu, OutputMode::Absolute, 3);
+    let model =
+        nik_infer::testing::random_model(&robot, &[16], Activation::Relu, OutputMode::Absolute, 3);
     let net = Network::new(&model);
     let mut out = [0.0f32; 6];
     net.forward_batch(&[0.0; 13], &mut out);
@@ -190,7 +194,8 @@ fn residual_mode_adds_the_input_joints() {
     // Same weights, two modes: the difference is exactly q_in (to f32
     // rounding of the folded bias).
     let robot = nik_kinematics::preset("real").unwrap();
-    let abs = Model::random(&robot, &[20], Activation::Tanh, OutputMode::Absolute, 9);
+    let abs =
+        nik_infer::testing::random_model(&robot, &[20], Activation::Tanh, OutputMode::Absolute, 9);
     let mut res = abs.clone();
     res.meta.output_mode = OutputMode::Residual;
     let (na, nr) = (Network::new(&abs), Network::new(&res));
@@ -208,7 +213,8 @@ fn residual_mode_adds_the_input_joints() {
 #[should_panic(expected = "input_std[1]")]
 fn an_invalid_model_is_refused_with_its_error() {
     let robot = nik_kinematics::preset("sim").unwrap();
-    let mut model = Model::random(&robot, &[16], Activation::Relu, OutputMode::Absolute, 3);
+    let mut model =
+        nik_infer::testing::random_model(&robot, &[16], Activation::Relu, OutputMode::Absolute, 3);
     model.meta.normalisation.input_std[1] = -1.0;
     Network::new(&model);
 }

@@ -11,7 +11,7 @@ mod common;
 use std::collections::HashMap;
 
 use nik_infer::{
-    Activation, Model, Network, ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, OutputMode,
+    Activation, Network, ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, OutputMode,
     SplitMix64, export_onnx, onnx_bytes,
 };
 use nik_kinematics::preset;
@@ -338,7 +338,7 @@ fn the_exported_graph_computes_the_model() {
         for act in Activation::ALL {
             for mode in OutputMode::ALL {
                 seed += 1;
-                let model = Model::random(&robot, &[32, 17], act, mode, seed);
+                let model = nik_infer::testing::random_model(&robot, &[32, 17], act, mode, seed);
                 let g = decode(&onnx_bytes(&model).unwrap());
                 assert_eq!((g.ir_version, g.opset), (ONNX_IR_VERSION, ONNX_OPSET));
                 assert_eq!((g.ir_version, g.opset), (8, 17));
@@ -390,7 +390,8 @@ fn the_exported_graph_computes_the_model() {
 fn export_writes_the_file_atomically_and_refuses_invalid_models() {
     let dir = tempfile::tempdir().unwrap();
     let robot = preset("real").unwrap();
-    let model = Model::random(&robot, &[8], Activation::Relu, OutputMode::Absolute, 1);
+    let model =
+        nik_infer::testing::random_model(&robot, &[8], Activation::Relu, OutputMode::Absolute, 1);
     let p = dir.path().join("net.onnx");
     export_onnx(&model, &p).unwrap();
     assert_eq!(std::fs::read(&p).unwrap(), onnx_bytes(&model).unwrap());
@@ -413,7 +414,8 @@ fn write_check_files(dir: &std::path::Path) -> usize {
         for act in Activation::ALL {
             for mode in OutputMode::ALL {
                 seed += 1;
-                let model = Model::random(&robot, &[128, 128, 64], act, mode, seed);
+                let model =
+                    nik_infer::testing::random_model(&robot, &[128, 128, 64], act, mode, seed);
                 let name = format!("{}_{act}_{mode}", robot.name());
                 export_onnx(&model, &dir.join(format!("{name}.onnx"))).unwrap();
                 let rows = queries(&robot, 64, seed);

@@ -11,7 +11,8 @@ use nik_kinematics::{IkError, Robot, Solver, distance, preset};
 /// A residual model whose output is exactly `q_in + delta`: zero last
 /// layer, `output_mean = delta`. A deliberately slightly wrong "network".
 fn offset_model(robot: &Robot, delta: &[f32]) -> Model {
-    let mut m = Model::random(robot, &[4], Activation::Tanh, OutputMode::Residual, 5);
+    let mut m =
+        nik_infer::testing::random_model(robot, &[4], Activation::Tanh, OutputMode::Residual, 5);
     let last = m.layers.last_mut().unwrap();
     last.weight.fill(0.0);
     last.bias.fill(0.0);
@@ -206,7 +207,13 @@ fn converged_means_the_refinement_tolerance() {
 fn the_bare_network_answer_is_the_clamped_engine_output() {
     for robot in common::robots() {
         let n = robot.dof();
-        let model = Model::random(&robot, &[24, 9], Activation::Swish, OutputMode::Absolute, 3);
+        let model = nik_infer::testing::random_model(
+            &robot,
+            &[24, 9],
+            Activation::Swish,
+            OutputMode::Absolute,
+            3,
+        );
         let net = Network::with_kernel(&model, Kernel::detect()).unwrap();
         let mut scratch = Scratch::new(&net);
         let mut solver = NetSolver::new(&model, 0);

@@ -5,7 +5,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use nik_infer::{Activation, Kernel, Model, NetSolver, Network, OutputMode, Scratch};
+use nik_infer::{Activation, Kernel, NetSolver, Network, OutputMode, Scratch};
 use nik_kinematics::{Solver, preset};
 
 struct Counting;
@@ -53,7 +53,8 @@ fn the_counter_sees_allocations() {
 fn single_queries_and_solves_do_not_allocate() {
     let robot = preset("sim").unwrap();
     for act in Activation::ALL {
-        let model = Model::random(&robot, &[128, 128, 64], act, OutputMode::Residual, 1);
+        let model =
+            nik_infer::testing::random_model(&robot, &[128, 128, 64], act, OutputMode::Residual, 1);
         for kernel in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
             let net = Network::with_kernel(&model, kernel).unwrap();
             let mut scratch = Scratch::new(&net);

@@ -10,6 +10,7 @@ use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::PlotError;
+use crate::colour_bar::{AXIS_TITLE_SIZE, BAR_W, ColourBar, Scale, TICK_SIZE};
 use crate::data::{bounds, log_ticks, nice_ticks, tick_labeller};
 use crate::render::{DrawResult, Figure, Target, ensure_font};
 use crate::style::font;
@@ -118,12 +119,9 @@ pub(crate) const MISSING: RGBColor = RGBColor(205, 205, 205);
 const MARGIN: i32 = 30;
 const TITLE_H: i32 = 70;
 const CELL_H: i32 = 80;
-const BAR_W: i32 = 34;
 const BAR_GAP: i32 = 40;
 const ANN_SIZE: f64 = 21.0;
 const LABEL_SIZE: f64 = 21.0;
-const AXIS_TITLE_SIZE: f64 = 23.0;
-const TICK_SIZE: f64 = 18.0;
 
 pub(crate) struct HeatFigure {
     title: String,
@@ -300,14 +298,12 @@ impl HeatFigure {
     }
 
     /// Vertical pixel of value `v` on the colour bar spanning `[top, bottom]`.
-    fn bar_y(&self, v: f64, top: i32, bottom: i32) -> i32 {
-        let (lo, hi, v) = if self.log {
-            (self.scale.0.ln(), self.scale.1.ln(), v.ln())
-        } else {
-            (self.scale.0, self.scale.1, v)
-        };
-        let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
-        bottom - (t * f64::from(bottom - top)).round() as i32
+    fn colour_scale(&self) -> Scale {
+        Scale {
+            lo: self.scale.0,
+            hi: self.scale.1,
+            log: self.log,
+        }
     }
 }
 
@@ -401,48 +397,17 @@ impl Figure for HeatFigure {
         }
 
         // Colour bar: as tall as the grid (at least 200 px), ticks on its right.
-        let bx = gx + nc * cw + BAR_GAP;
-        let (top, bottom) = (gy, (grid_bottom).max(gy + 200).min(h - MARGIN));
-        let steps = 120;
-        for k in 0..steps {
-            let t0 = f64::from(k) / f64::from(steps);
-            let t1 = f64::from(k + 1) / f64::from(steps);
-            let y0 = bottom - (t1 * f64::from(bottom - top)).round() as i32;
-            let y1 = bottom - (t0 * f64::from(bottom - top)).round() as i32;
-            root.draw(&Rectangle::new(
-                [(bx, y0), (bx + BAR_W, y1)],
-                viridis((t0 + t1) / 2.0).filled(),
-            ))?;
+        ColourBar {
+            x: gx + nc * cw + BAR_GAP,
+            top: gy,
+            bottom: grid_bottom.max(gy + 200).min(h - MARGIN),
+            steps: 120,
+            scale: self.colour_scale(),
+            ticks: &self.ticks,
+            tick_text: &self.tick_text,
+            label: &self.colour_label,
         }
-        root.draw(&Rectangle::new(
-            [(bx, top), (bx + BAR_W, bottom)],
-            BLACK.stroke_width(1),
-        ))?;
-        let left = Pos::new(HPos::Left, VPos::Center);
-        let mut tick_right = bx + BAR_W;
-        for (&t, label) in self.ticks.iter().zip(&self.tick_text) {
-            let y = self.bar_y(t, top, bottom);
-            root.draw(&PathElement::new(
-                vec![(bx + BAR_W, y), (bx + BAR_W + 6, y)],
-                BLACK.stroke_width(1),
-            ))?;
-            let label = label.clone();
-            tick_right = tick_right.max(bx + BAR_W + 10 + text_w(&label, TICK_SIZE));
-            root.draw(&Text::new(
-                label,
-                (bx + BAR_W + 10, y),
-                font(TICK_SIZE).pos(left),
-            ))?;
-        }
-        // Reads bottom to top, like the row title and every y axis label.
-        let style = font(AXIS_TITLE_SIZE)
-            .transform(FontTransform::Rotate270)
-            .pos(centre);
-        root.draw(&Text::new(
-            self.colour_label.clone(),
-            (tick_right + 30, (top + bottom) / 2),
-            style,
-        ))?;
+        .draw(root)?;
         Ok(())
     }
 }

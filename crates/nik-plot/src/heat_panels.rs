@@ -13,6 +13,7 @@ use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::PlotError;
+use crate::colour_bar::{AXIS_TITLE_SIZE, BAR_W, ColourBar, Scale, TICK_SIZE};
 use crate::data::{bounds, log_ticks, nice_ticks};
 use crate::heat::{MISSING, luminance, text_w, viridis};
 use crate::render::{DrawResult, Figure, Target, ensure_font};
@@ -125,14 +126,11 @@ const PANEL_TITLE_H: i32 = 44;
 const GAP_X: i32 = 50;
 const GAP_Y: i32 = 36;
 const LINE_H: i32 = 26;
-const BAR_W: i32 = 34;
 const BAR_GAP: i32 = 44;
 const LEGEND_H: i32 = 50;
 const ANN_SIZE: f64 = 21.0;
 const LABEL_SIZE: f64 = 21.0;
 const PANEL_TITLE_SIZE: f64 = 25.0;
-const AXIS_TITLE_SIZE: f64 = 23.0;
-const TICK_SIZE: f64 = 18.0;
 const HATCH_STEP: i32 = 14;
 
 /// Colour-bar tick labels with two significant digits (`1.0e-6`), three
@@ -398,15 +396,12 @@ impl PanelsFigure {
         )
     }
 
-    fn bar_y(&self, v: f64, top: i32, bottom: i32) -> i32 {
-        let f = |x: f64| if self.log { x.ln() } else { x };
-        let (lo, hi) = (f(self.scale.0), f(self.scale.1));
-        let t = if hi > lo {
-            (f(v) - lo) / (hi - lo)
-        } else {
-            0.5
-        };
-        bottom - (t * f64::from(bottom - top)).round() as i32
+    fn colour_scale(&self) -> Scale {
+        Scale {
+            lo: self.scale.0,
+            hi: self.scale.1,
+            log: self.log,
+        }
     }
 }
 
@@ -546,46 +541,19 @@ impl Figure for PanelsFigure {
         // One colour bar for every panel, from the first grid's top to the last grid's bottom.
         let top = self.grid_origin(0).1;
         let last = self.cells.len() - 1;
-        let bottom = (self.grid_origin(last).1 + nr * ch).max(top + 200);
-        let bx = self.bar_x;
-        let steps = 160;
-        for k in 0..steps {
-            let t0 = f64::from(k) / f64::from(steps);
-            let t1 = f64::from(k + 1) / f64::from(steps);
-            let y0 = bottom - (t1 * f64::from(bottom - top)).round() as i32;
-            let y1 = bottom - (t0 * f64::from(bottom - top)).round() as i32;
-            root.draw(&Rectangle::new(
-                [(bx, y0), (bx + BAR_W, y1)],
-                viridis((t0 + t1) / 2.0).filled(),
-            ))?;
+        ColourBar {
+            x: self.bar_x,
+            top,
+            bottom: (self.grid_origin(last).1 + nr * ch).max(top + 200),
+            steps: 160,
+            scale: self.colour_scale(),
+            ticks: &self.ticks,
+            tick_text: &self.tick_text,
+            label: &self.colour_label,
         }
-        root.draw(&Rectangle::new(
-            [(bx, top), (bx + BAR_W, bottom)],
-            BLACK.stroke_width(1),
-        ))?;
-        let left = Pos::new(HPos::Left, VPos::Center);
-        let mut tick_right = bx + BAR_W;
-        for (&t, label) in self.ticks.iter().zip(&self.tick_text) {
-            let y = self.bar_y(t, top, bottom);
-            root.draw(&PathElement::new(
-                vec![(bx + BAR_W, y), (bx + BAR_W + 6, y)],
-                BLACK.stroke_width(1),
-            ))?;
-            tick_right = tick_right.max(bx + BAR_W + 10 + text_w(label, TICK_SIZE));
-            root.draw(&Text::new(
-                label.clone(),
-                (bx + BAR_W + 10, y),
-                font(TICK_SIZE).pos(left),
-            ))?;
-        }
-        root.draw(&Text::new(
-            self.colour_label.clone(),
-            (tick_right + 30, (top + bottom) / 2),
-            font(AXIS_TITLE_SIZE)
-                .transform(FontTransform::Rotate270)
-                .pos(centre),
-        ))?;
+        .draw(root)?;
 
+        let left = Pos::new(HPos::Left, VPos::Center);
         // Legend: a swatch (a frame in the outline colour, or a hatched grey box) and its text.
         let y = self.size.1 as i32 - MARGIN - LEGEND_H / 2 + 6;
         let mut x = MARGIN;

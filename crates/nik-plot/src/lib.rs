@@ -25,6 +25,7 @@
 //! `nik-kinematics` only for its [`Vec3`] type (and nik-fs to write).
 
 mod chart;
+mod colour_bar;
 mod data;
 mod heat;
 mod heat_panels;

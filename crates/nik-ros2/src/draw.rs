@@ -40,6 +40,19 @@ pub struct DrawOutcome {
     pub final_error_m: Option<f64>,
 }
 
+/// The points of a path the drawing goes through: every `every`-th point
+/// from the first (`every` 0 counts as 1), and the last point always, so
+/// that a thinned closed path still closes.
+pub fn thin_path(points: &[Vec3], every: usize) -> Vec<Vec3> {
+    let mut thinned: Vec<Vec3> = points.iter().step_by(every.max(1)).copied().collect();
+    if let Some(&last) = points.last()
+        && thinned.last() != Some(&last)
+    {
+        thinned.push(last);
+    }
+    thinned
+}
+
 pub fn run_draw(
     mut planner: Planner,
     points: &[Vec3],
@@ -231,4 +244,36 @@ fn watch_until_reached(
         std::thread::sleep(Duration::from_millis(10));
     }
     tool_error(tracker, planner, points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::thin_path;
+
+    fn points(n: usize) -> Vec<[f64; 3]> {
+        (0..n).map(|k| [k as f64, 0.0, 0.0]).collect()
+    }
+
+    #[test]
+    fn every_kth_point_and_the_last() {
+        let p = points(10);
+        let xs = |v: Vec<[f64; 3]>| v.iter().map(|q| q[0] as usize).collect::<Vec<_>>();
+        assert_eq!(xs(thin_path(&p, 1)), (0..10).collect::<Vec<_>>());
+        assert_eq!(xs(thin_path(&p, 3)), [0, 3, 6, 9]);
+        assert_eq!(xs(thin_path(&p, 4)), [0, 4, 8, 9]);
+        assert_eq!(xs(thin_path(&p, 20)), [0, 9]);
+        assert_eq!(xs(thin_path(&p, 0)), xs(thin_path(&p, 1)));
+        assert_eq!(xs(thin_path(&points(1), 5)), [0]);
+        assert!(thin_path(&[], 2).is_empty());
+    }
+
+    #[test]
+    fn a_closed_path_stays_closed() {
+        let mut p = points(9);
+        p.push(p[0]);
+        // The last point equals the first: kept once at the end.
+        let t = thin_path(&p, 4);
+        assert_eq!(t.first(), t.last());
+        assert_eq!(t.len(), 4);
+    }
 }

@@ -27,7 +27,7 @@ pub mod send;
 pub mod trajectory;
 
 pub use crate::planner::{JointStateTracker, PathPlan, Planner, PlannerConfig, SolvedBy};
-pub use draw::{DrawConfig, DrawOutcome, run_draw};
+pub use draw::{DrawConfig, DrawOutcome, run_draw, thin_path};
 pub use error::{JointStateError, Rejection, Ros2Error, TrajectoryError};
 pub use ik_node::{IkNodeConfig, IkStats, Via, run_ik};
 pub use mock_arm::{MockArmConfig, MockStats, run_mock_arm};

@@ -9,6 +9,14 @@ pub enum SearchError {
     /// A [`crate::SearchSpec`] field that cannot describe a search.
     #[error("search spec: `{field}`: {message}")]
     Spec { field: String, message: String },
+    /// A `search.json` whose field cannot describe a search of this
+    /// runner: an unknown name, an empty list, settings of another kind.
+    #[error("{}: `{field}`: {message}", file.display())]
+    SpecFile {
+        file: PathBuf,
+        field: String,
+        message: String,
+    },
     /// A `--shard I/N` text or `(i, n)` pair that names no shard.
     #[error("shard {text:?}: {message}")]
     Shard { text: String, message: String },

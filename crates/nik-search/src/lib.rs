@@ -31,8 +31,8 @@ pub use report::{
 pub use run::{Runner, SearchSummary, read_failures, run_search};
 pub use slurm::{SlurmOptions, shell_quote, slurm_script};
 pub use spec::{
-    RunSpec, SPEC_FILE, SearchSpec, check_resumable, check_shard, parse_shard, read_spec, run_seed,
-    shard,
+    GridNames, RunSpec, SPEC_FILE, SearchSpec, SpecExtra, check_resumable, check_shard,
+    parse_shard, read_spec, run_seed, shard,
 };
 pub use table::{
     FIXED_COLUMNS, MERGED_FILE, PATH_COLUMNS, PathMetrics, Row, RunOutcome, TIMING_COLUMN, Table,

@@ -8,7 +8,7 @@ use std::sync::mpsc;
 
 use crate::error::{SearchError, io_err};
 use crate::fsutil::{self, Appender};
-use crate::spec::{RunSpec, SearchSpec, check_shard, record_spec, shard};
+use crate::spec::{RunSpec, SearchSpec, SpecExtra, check_shard, record_spec, shard};
 use crate::table::{self, Row, RunOutcome, Table, check_paths, csv_line, header_fields};
 
 /// The work of one run: train a model for the run's configuration and seed
@@ -110,8 +110,8 @@ fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
 ///   skipped count, then after every run (done counts failures too).
 ///
 /// Two processes must not run the same shard into one directory at once.
-pub fn run_search(
-    spec: &SearchSpec,
+pub fn run_search<E: SpecExtra>(
+    spec: &SearchSpec<E>,
     dir: &Path,
     shard_of: Option<(usize, usize)>,
     jobs: usize,

@@ -1,8 +1,11 @@
 //! What a search is: the grid, its run list and seeds, and shards of it.
 
 use std::collections::HashSet;
+use std::fmt;
 use std::path::Path;
 
+use nik_names::Named;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SearchError, io_err};
@@ -16,8 +19,16 @@ pub const SPEC_FILE: &str = "search.json";
 /// [`crate::Runner`], which is built from the same spec; this crate only
 /// records them, so that a directory never mixes results of different
 /// searches.
+///
+/// `extra` is the runner's side of the spec, of a type the runner's crate
+/// defines ([`SpecExtra`]): the settings that change a run's result, and
+/// the names the grid's axes accept, so that a spec naming an optimizer
+/// the runner does not know is refused when it is built or read, not when
+/// its runs fail. The default, [`serde_json::Value`], accepts any plain
+/// names and any settings (reports and tests, which need no runner).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SearchSpec {
+#[serde(bound(serialize = "E: Serialize", deserialize = "E: DeserializeOwned"))]
+pub struct SearchSpec<E = serde_json::Value> {
     pub robot: String,
     pub optimizers: Vec<String>,
     pub activations: Vec<String>,
@@ -27,9 +38,47 @@ pub struct SearchSpec {
     /// Maximum epochs (None = the trainer's default).
     pub epochs: Option<usize>,
     /// Anything else that changes a run's result (learning rate, data set
-    /// size, ...), compared as a whole when a directory is reused.
-    #[serde(default)]
-    pub extra: serde_json::Value,
+    /// size, ...), compared as a whole when a directory is reused. Read as
+    /// `null` from a file that has none.
+    pub extra: E,
+}
+
+/// The runner's side of a [`SearchSpec`]: settings recorded in
+/// `search.json` (as JSON, compared field by field when a directory is
+/// reused) and the names the grid axes accept.
+pub trait SpecExtra: Clone + PartialEq + fmt::Debug + Serialize + DeserializeOwned {
+    /// The names each grid axis accepts; `None` accepts any plain name
+    /// (letters, digits, `_`, `-`, `.`).
+    fn grid_names() -> Option<GridNames> {
+        None
+    }
+}
+
+/// Untyped settings: any JSON, any plain grid names.
+impl SpecExtra for serde_json::Value {}
+
+/// The names each grid axis of a search accepts, supplied by the runner's
+/// side (this crate does not know what an optimizer is).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GridNames {
+    pub optimizers: Vec<&'static str>,
+    pub activations: Vec<&'static str>,
+    pub losses: Vec<&'static str>,
+}
+
+impl GridNames {
+    /// The names of three enums named with `nik_names` (the runner's
+    /// optimizer, activation and loss types), in declaration order.
+    pub fn of<O: Named, A: Named, L: Named>() -> GridNames {
+        fn names<T: Named>() -> Vec<&'static str> {
+            T::ALL.iter().map(|v| v.name()).collect()
+        }
+        GridNames {
+            optimizers: names::<O>(),
+            activations: names::<A>(),
+            losses: names::<L>(),
+        }
+    }
 }
 
 /// One training run of a search.
@@ -79,7 +128,11 @@ pub(crate) fn valid_name(s: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
 }
 
-fn check_list(field: &str, values: &[String]) -> Result<(), SearchError> {
+fn check_list(
+    field: &str,
+    values: &[String],
+    allowed: Option<&[&'static str]>,
+) -> Result<(), SearchError> {
     let err = |message: String| SearchError::Spec {
         field: field.to_string(),
         message,
@@ -92,6 +145,14 @@ fn check_list(field: &str, values: &[String]) -> Result<(), SearchError> {
         if !valid_name(v) {
             return Err(err(format!(
                 "{v:?} is not a name (letters, digits, '_', '-', '.')"
+            )));
+        }
+        if let Some(allowed) = allowed
+            && !allowed.contains(&v.as_str())
+        {
+            return Err(err(format!(
+                "unknown value {v:?}; expected one of: {}",
+                allowed.join(", ")
             )));
         }
         if !seen.insert(v.as_str()) {
@@ -117,8 +178,11 @@ impl SearchSpec {
             extra: serde_json::Value::Null,
         }
     }
+}
 
-    /// Checks that the spec describes a non-empty grid of distinct plain names.
+impl<E: SpecExtra> SearchSpec<E> {
+    /// Checks that the spec describes a non-empty grid of distinct plain
+    /// names, each one the runner's side accepts ([`SpecExtra::grid_names`]).
     pub fn validate(&self) -> Result<(), SearchError> {
         if self.robot.is_empty() || self.robot.contains(['\n', '\r']) {
             return Err(SearchError::Spec {
@@ -126,9 +190,19 @@ impl SearchSpec {
                 message: format!("{:?} is not a robot name", self.robot),
             });
         }
-        check_list("optimizers", &self.optimizers)?;
-        check_list("activations", &self.activations)?;
-        check_list("losses", &self.losses)?;
+        let names = E::grid_names();
+        let names = names.as_ref();
+        check_list(
+            "optimizers",
+            &self.optimizers,
+            names.map(|n| n.optimizers.as_slice()),
+        )?;
+        check_list(
+            "activations",
+            &self.activations,
+            names.map(|n| n.activations.as_slice()),
+        )?;
+        check_list("losses", &self.losses, names.map(|n| n.losses.as_slice()))?;
         if self.repeats == 0 {
             return Err(SearchError::Spec {
                 field: "repeats".into(),
@@ -176,6 +250,76 @@ impl SearchSpec {
             }
         }
         out
+    }
+
+    /// The spec with its settings as JSON: what `search.json` holds and
+    /// what reused directories are compared on.
+    pub fn to_untyped(&self) -> SearchSpec {
+        SearchSpec {
+            robot: self.robot.clone(),
+            optimizers: self.optimizers.clone(),
+            activations: self.activations.clone(),
+            losses: self.losses.clone(),
+            repeats: self.repeats,
+            base_seed: self.base_seed,
+            epochs: self.epochs,
+            // A derived Serialize of plain fields cannot fail.
+            extra: serde_json::to_value(&self.extra).unwrap_or(serde_json::Value::Null),
+        }
+    }
+
+    /// Parses `search.json` text (`file` names it in errors): the JSON,
+    /// then the grid's names ([`SearchSpec::validate`]), then the settings
+    /// as `E`. Each error names the file and the field.
+    pub fn parse(file: &Path, text: &str) -> Result<Self, SearchError> {
+        let json_err = |message: String| SearchError::Json {
+            file: file.to_path_buf(),
+            message,
+        };
+        let mut value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| json_err(format!("not a search spec: {e}")))?;
+        if let Some(obj) = value.as_object_mut() {
+            obj.entry("extra").or_insert(serde_json::Value::Null);
+        }
+        let untyped: SearchSpec = serde_json::from_value(value)
+            .map_err(|e| json_err(format!("not a search spec: {e}")))?;
+        let spec = SearchSpec {
+            robot: untyped.robot,
+            optimizers: untyped.optimizers,
+            activations: untyped.activations,
+            losses: untyped.losses,
+            repeats: untyped.repeats,
+            base_seed: untyped.base_seed,
+            epochs: untyped.epochs,
+            extra: serde_json::from_value::<E>(untyped.extra).map_err(|e| {
+                SearchError::SpecFile {
+                    file: file.to_path_buf(),
+                    field: "extra".into(),
+                    message: e.to_string(),
+                }
+            })?,
+        };
+        spec.validate().map_err(|e| match e {
+            SearchError::Spec { field, message } => SearchError::SpecFile {
+                file: file.to_path_buf(),
+                field,
+                message,
+            },
+            other => other,
+        })?;
+        Ok(spec)
+    }
+
+    /// Reads `dir/search.json` as a spec of this runner's side, if there
+    /// is one (see [`SearchSpec::parse`]).
+    pub fn read(dir: &Path) -> Result<Option<Self>, SearchError> {
+        let file = dir.join(SPEC_FILE);
+        let text = match std::fs::read_to_string(&file) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(io_err(&file)(e)),
+        };
+        Self::parse(&file, &text).map(Some)
     }
 }
 
@@ -271,10 +415,10 @@ fn first_difference(
 
 /// Checks `spec` against the first run-relevant field that differs from
 /// `recorded`.
-pub(crate) fn compare_specs(
+pub(crate) fn compare_specs<E: SpecExtra>(
     file: &Path,
-    recorded: &SearchSpec,
-    spec: &SearchSpec,
+    recorded: &SearchSpec<E>,
+    spec: &SearchSpec<E>,
 ) -> Result<(), SearchError> {
     let (r, s) = (to_value(recorded), to_value(spec));
     for field in RUN_RELEVANT {
@@ -291,33 +435,24 @@ pub(crate) fn compare_specs(
     Ok(())
 }
 
-fn to_value(spec: &SearchSpec) -> serde_json::Value {
+fn to_value<E: SpecExtra>(spec: &SearchSpec<E>) -> serde_json::Value {
     // A derived Serialize of plain fields cannot fail.
     serde_json::to_value(spec).unwrap_or(serde_json::Value::Null)
 }
 
-/// Reads `dir/search.json`, if there is one.
+/// Reads `dir/search.json`, if there is one, with its settings as JSON
+/// (any runner's search: what reports read). [`SearchSpec::read`] reads
+/// it as one runner's spec, its names and settings checked.
 pub fn read_spec(dir: &Path) -> Result<Option<SearchSpec>, SearchError> {
-    let file = dir.join(SPEC_FILE);
-    let text = match std::fs::read_to_string(&file) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(io_err(&file)(e)),
-    };
-    serde_json::from_str(&text)
-        .map(Some)
-        .map_err(|e| SearchError::Json {
-            file,
-            message: format!("not a search spec: {e}"),
-        })
+    SearchSpec::read(dir)
 }
 
 /// Checks `spec` against the one recorded in `dir`, if any, without
 /// writing anything: a search is refused before any work when it would
 /// resume a directory under different run-relevant settings.
-pub fn check_resumable(dir: &Path, spec: &SearchSpec) -> Result<(), SearchError> {
+pub fn check_resumable<E: SpecExtra>(dir: &Path, spec: &SearchSpec<E>) -> Result<(), SearchError> {
     spec.validate()?;
-    match read_spec(dir)? {
+    match SearchSpec::<E>::read(dir)? {
         Some(recorded) => compare_specs(&dir.join(SPEC_FILE), &recorded, spec),
         None => Ok(()),
     }
@@ -327,17 +462,22 @@ pub fn check_resumable(dir: &Path, spec: &SearchSpec) -> Result<(), SearchError>
 /// Creating the file is race-free between shards started at once (hard
 /// link of a complete temporary file, which fails if the name exists); a
 /// grid change replaces the recorded spec.
-pub(crate) fn record_spec(dir: &Path, spec: &SearchSpec) -> Result<(), SearchError> {
+pub(crate) fn record_spec<E: SpecExtra>(
+    dir: &Path,
+    spec: &SearchSpec<E>,
+) -> Result<(), SearchError> {
     let file = dir.join(SPEC_FILE);
-    let mut text = serde_json::to_string_pretty(spec).map_err(|e| SearchError::Json {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
+    // Settings as JSON (keys sorted), the spec's fields in their order.
+    let mut text =
+        serde_json::to_string_pretty(&spec.to_untyped()).map_err(|e| SearchError::Json {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
     text.push('\n');
     if fsutil::create_new_atomic(&file, text.as_bytes())? {
         return Ok(());
     }
-    let recorded = read_spec(dir)?.ok_or_else(|| SearchError::Json {
+    let recorded = SearchSpec::<E>::read(dir)?.ok_or_else(|| SearchError::Json {
         file: file.clone(),
         message: "vanished while being read".into(),
     })?;
@@ -347,4 +487,81 @@ pub(crate) fn record_spec(dir: &Path, spec: &SearchSpec) -> Result<(), SearchErr
         fsutil::write_atomic(&file, text.as_bytes())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A runner's side that knows two optimizers.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    struct Known {
+        lr: f64,
+    }
+
+    impl SpecExtra for Known {
+        fn grid_names() -> Option<GridNames> {
+            Some(GridNames {
+                optimizers: vec!["sgd", "adam"],
+                activations: vec!["relu"],
+                losses: vec!["mse"],
+            })
+        }
+    }
+
+    fn spec() -> SearchSpec<Known> {
+        SearchSpec {
+            robot: "sim".into(),
+            optimizers: vec!["adam".into()],
+            activations: vec!["relu".into()],
+            losses: vec!["mse".into()],
+            repeats: 1,
+            base_seed: 0,
+            epochs: Some(2),
+            extra: Known { lr: 0.5 },
+        }
+    }
+
+    #[test]
+    fn names_the_runner_does_not_know_are_refused_when_built_and_read() {
+        let mut s = spec();
+        s.validate().unwrap();
+        s.optimizers.push("adamw".into());
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("optimizers") && e.contains("adamw") && e.contains("sgd, adam"),
+            "{e}"
+        );
+
+        let text = serde_json::to_string(&s.to_untyped()).unwrap();
+        let e = SearchSpec::<Known>::parse(Path::new("d/search.json"), &text).unwrap_err();
+        assert!(
+            matches!(&e, SearchError::SpecFile { field, .. } if field == "optimizers"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("d/search.json"), "{e}");
+        // Read untyped (a report), any plain name is a name.
+        assert!(SearchSpec::<serde_json::Value>::parse(Path::new("x"), &text).is_ok());
+    }
+
+    #[test]
+    fn typed_settings_round_trip_and_a_missing_extra_reads_as_null() {
+        let s = spec();
+        let text = serde_json::to_string_pretty(&s.to_untyped()).unwrap();
+        assert_eq!(
+            SearchSpec::<Known>::parse(Path::new("x"), &text).unwrap(),
+            s
+        );
+        let e = SearchSpec::<Known>::parse(Path::new("x"), &text.replace("\"lr\"", "\"rate\""))
+            .unwrap_err();
+        assert!(
+            matches!(&e, SearchError::SpecFile { field, .. } if field == "extra"),
+            "{e}"
+        );
+        let mut v = serde_json::to_value(s.to_untyped()).unwrap();
+        v.as_object_mut().unwrap().remove("extra");
+        let untyped =
+            SearchSpec::<serde_json::Value>::parse(Path::new("x"), &v.to_string()).unwrap();
+        assert_eq!(untyped.extra, serde_json::Value::Null);
+    }
 }

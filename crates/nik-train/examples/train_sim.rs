@@ -163,6 +163,6 @@ fn main() {
         out.stopped_early,
         mean_s,
         out.seconds,
-        out.model.meta.metrics
+        serde_json::to_string(&out.model.meta.metrics).expect("metrics serialise")
     );
 }

@@ -1,249 +1,13 @@
-//! Training configuration: the choices of SPEC 3 and their names.
+//! Training configuration: the choices of SPEC 3 and their defaults.
 
-use std::fmt;
-use std::str::FromStr;
-
-use nik_infer::{Activation, OutputMode, ParseNameError};
+use nik_infer::{Activation, OutputMode, TrainingRecord};
 use serde::{Deserialize, Serialize};
 
 use crate::error::TrainError;
 
-fn parse_name<T: Copy>(
-    what: &'static str,
-    s: &str,
-    all: &[T],
-    name: fn(T) -> &'static str,
-) -> Result<T, ParseNameError> {
-    let wanted = s.trim().to_ascii_lowercase();
-    all.iter()
-        .copied()
-        .find(|&v| name(v) == wanted)
-        .ok_or_else(|| ParseNameError {
-            what,
-            got: s.to_string(),
-            expected: all.iter().map(|&v| name(v)).collect::<Vec<_>>().join(", "),
-        })
-}
-
-macro_rules! named_enum {
-    ($ty:ident, $what:literal) => {
-        impl fmt::Display for $ty {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.name())
-            }
-        }
-
-        impl FromStr for $ty {
-            type Err = ParseNameError;
-            /// Parses the lowercase name (surrounding spaces and case ignored).
-            fn from_str(s: &str) -> Result<Self, Self::Err> {
-                parse_name($what, s, &$ty::ALL, $ty::name)
-            }
-        }
-    };
-}
-
-/// The optimizer (SPEC 3), with Keras's defaults.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OptimizerKind {
-    /// Plain SGD, no momentum.
-    Sgd,
-    /// RMSprop: rho 0.9, epsilon 1e-7, no momentum, not centred.
-    Rmsprop,
-    /// Adam: beta1 0.9, beta2 0.999, epsilon 1e-7.
-    Adam,
-    /// Nadam (Keras 3 formulation, see [`crate::KerasOptimizer`]): beta1 0.9, beta2 0.999, epsilon 1e-7.
-    Nadam,
-}
-
-impl OptimizerKind {
-    pub const ALL: [OptimizerKind; 4] = [
-        OptimizerKind::Sgd,
-        OptimizerKind::Rmsprop,
-        OptimizerKind::Adam,
-        OptimizerKind::Nadam,
-    ];
-
-    /// The name used in files and on command lines.
-    pub fn name(self) -> &'static str {
-        match self {
-            OptimizerKind::Sgd => "sgd",
-            OptimizerKind::Rmsprop => "rmsprop",
-            OptimizerKind::Adam => "adam",
-            OptimizerKind::Nadam => "nadam",
-        }
-    }
-
-    /// Keras's default learning rate: 0.01 for SGD, 0.001 for the others.
-    pub fn default_lr(self) -> f64 {
-        match self {
-            OptimizerKind::Sgd => 0.01,
-            _ => 0.001,
-        }
-    }
-}
-named_enum!(OptimizerKind, "optimizer");
-
-/// The training loss, computed on standardised outputs (SPEC 3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LossKind {
-    /// Mean squared error.
-    Mse,
-    /// Mean absolute error.
-    Mae,
-    /// Huber loss with delta 1.0: `x²/2` for `|x| <= 1`, `|x| - 1/2` beyond.
-    Huber,
-    /// `log(cosh(x))`, computed as `|x| + softplus(-2|x|) - ln 2` so that it
-    /// does not overflow for large errors.
-    LogCosh,
-}
-
-impl LossKind {
-    pub const ALL: [LossKind; 4] = [
-        LossKind::Mse,
-        LossKind::Mae,
-        LossKind::Huber,
-        LossKind::LogCosh,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            LossKind::Mse => "mse",
-            LossKind::Mae => "mae",
-            LossKind::Huber => "huber",
-            LossKind::LogCosh => "log_cosh",
-        }
-    }
-}
-named_enum!(LossKind, "loss");
-
-/// The learning-rate schedule. `lr` below is the resolved learning rate of
-/// [`TrainConfig`] (the optimizer's Keras default unless set); the
-/// schedules step once per batch unless said otherwise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Schedule {
-    /// `lr` throughout (the seed's choice).
-    #[serde(rename = "constant")]
-    Constant,
-    /// Smith's one-cycle over the `epochs` budget, shaped like PyTorch's
-    /// `OneCycleLR`: cosine warm-up from `peak / 25` to `peak` over the
-    /// first 30 % of the steps, then cosine annealing to `peak / 25e4`,
-    /// with `peak = 10 * lr` (1e-2 for Adam). No momentum cycling. The best
-    /// schedule when training runs its whole budget, but its high-rate
-    /// middle makes SPEC 3 early stopping end it early.
-    #[serde(rename = "one-cycle")]
-    OneCycle,
-    /// Cosine annealing from `lr` to `lr / 1000` over the `epochs` budget.
-    #[serde(rename = "cosine")]
-    Cosine,
-    /// Reduce on plateau, in one annealed step: `3 * lr` until the first
-    /// plateau — 3 epochs without an early-stopping improvement (at least
-    /// `min_delta` rad) — then `0.3 x` that, cosine-annealed to 1e-5 of it
-    /// over 40 epochs. Measured the best under SPEC 3 early stopping.
-    #[serde(rename = "plateau")]
-    ReduceOnPlateau,
-}
-
-impl Schedule {
-    pub const ALL: [Schedule; 4] = [
-        Schedule::Constant,
-        Schedule::OneCycle,
-        Schedule::Cosine,
-        Schedule::ReduceOnPlateau,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Schedule::Constant => "constant",
-            Schedule::OneCycle => "one-cycle",
-            Schedule::Cosine => "cosine",
-            Schedule::ReduceOnPlateau => "plateau",
-        }
-    }
-}
-named_enum!(Schedule, "schedule");
-
-/// Where a run's training rows come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum TrainRows {
-    /// The dataset's training split, every epoch (SPEC 3).
-    #[default]
-    Dataset,
-    /// Rows drawn fresh from the forward kinematics every epoch: target
-    /// joints uniform inside the limits, perturbed as SPEC 2 with the
-    /// config's `fresh_eps`.
-    Fresh,
-}
-
-impl TrainRows {
-    pub const ALL: [TrainRows; 2] = [TrainRows::Dataset, TrainRows::Fresh];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            TrainRows::Dataset => "dataset",
-            TrainRows::Fresh => "fresh",
-        }
-    }
-}
-named_enum!(TrainRows, "training rows");
-
-/// The training protocol (SPEC 3.1): what is fixed besides the flags.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Protocol {
-    /// The seed's Keras experiment: inputs standardised on the training
-    /// split (Keras `Normalization`), outputs and losses in raw radians,
-    /// Glorot-uniform weights and zero biases. Its defaults
-    /// ([`TrainConfig::seed`]) are the constant Keras rate and absolute
-    /// outputs.
-    Seed,
-    /// nik's measured recipe: standardised inputs and outputs, PyTorch-style
-    /// initialisation, and the defaults of [`TrainConfig::nik`].
-    #[default]
-    Nik,
-}
-
-impl Protocol {
-    pub const ALL: [Protocol; 2] = [Protocol::Seed, Protocol::Nik];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Protocol::Seed => "seed",
-            Protocol::Nik => "nik",
-        }
-    }
-}
-named_enum!(Protocol, "protocol");
-
-/// Where training runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TrainDevice {
-    /// burn's flex backend on the CPU threads (the default; needs nothing installed).
-    Cpu,
-    /// GPU 0 through burn's CUDA backend: only in builds with the `cuda`
-    /// feature, otherwise a config error.
-    Cuda,
-    /// The default GPU through burn's wgpu backend (Vulkan, Metal, DX12):
-    /// only in builds with the `wgpu` feature, otherwise a config error.
-    Wgpu,
-}
-
-impl TrainDevice {
-    pub const ALL: [TrainDevice; 3] = [TrainDevice::Cpu, TrainDevice::Cuda, TrainDevice::Wgpu];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            TrainDevice::Cpu => "cpu",
-            TrainDevice::Cuda => "cuda",
-            TrainDevice::Wgpu => "wgpu",
-        }
-    }
-}
-named_enum!(TrainDevice, "device");
+// The training vocabulary lives in nik-infer, beside the model file that
+// records it (nik-infer cannot depend on this crate); re-exported here.
+pub use nik_infer::{LossKind, OptimizerKind, Protocol, Schedule, TrainDevice, TrainRows};
 
 /// Everything that decides a training run besides the robot and the data.
 ///
@@ -504,6 +268,70 @@ impl TrainConfig {
     /// The learning rate actually used: `lr`, or the optimizer's Keras default.
     pub fn resolved_lr(&self) -> f64 {
         self.lr.unwrap_or_else(|| self.optimizer.default_lr())
+    }
+
+    /// The model file's record of a run of this configuration that used
+    /// `lr` and `threads`, on `train_rows` training rows per epoch and
+    /// `val_rows` validation rows.
+    pub fn record(
+        &self,
+        lr: f64,
+        threads: usize,
+        train_rows: usize,
+        val_rows: usize,
+    ) -> TrainingRecord {
+        // Destructured in full so that a new setting cannot be left out of
+        // the record (`lr` and `threads` are the resolved values instead).
+        let TrainConfig {
+            protocol,
+            optimizer,
+            activation,
+            loss,
+            lr: _,
+            schedule,
+            epochs,
+            batch,
+            patience,
+            min_delta,
+            val_fraction,
+            seed,
+            hidden,
+            output_mode,
+            early_stopping,
+            rows,
+            fresh_rows,
+            fresh_eps,
+            ema,
+            position_loss,
+            threads: _,
+            device,
+        } = self.clone();
+        TrainingRecord {
+            activation,
+            batch,
+            device,
+            early_stopping,
+            ema,
+            epochs,
+            fresh_eps,
+            fresh_rows,
+            hidden,
+            loss,
+            lr,
+            min_delta,
+            optimizer,
+            output_mode,
+            patience,
+            position_loss,
+            protocol,
+            rows,
+            schedule,
+            seed,
+            threads,
+            train_rows,
+            val_fraction,
+            val_rows,
+        }
     }
 }
 

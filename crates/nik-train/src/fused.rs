@@ -22,6 +22,7 @@ use burn::backend::{
     Autodiff, Backend, Bytes, DType, Dispatch, Flex, TensorData, backend_extension,
 };
 use burn::tensor::Tensor;
+use nik_infer::simd::{self, Variant};
 
 /// Which fused activation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,36 +55,20 @@ pub trait FusedKernels: Backend {
 
 // ---------------------------------------------------------------- kernels
 
-const LOG2E: f32 = std::f32::consts::LOG2_E;
-// 1.5 * 2^23: adding it rounds to the nearest integer, which then sits in
-// the low mantissa bits (no float-to-int conversion needed).
-const ROUND_MAGIC: f32 = 12_582_912.0;
-const LN2_HI: f32 = 0.693_359_4;
-const LN2_LO: f32 = -2.121_944_4e-4;
-
-/// Branch-free `exp` for `f32` (Cephes `expf`): `x = n ln2 + r`,
-/// `exp(x) = 2^n p(r)`. Inputs are clamped to [-87, 88] so the result stays
+/// Branch-free `exp` for `f32`: nik-infer's one Cephes `expf`
+/// (`x = n ln2 + r`, `exp(x) = 2^n p(r)`), rounded as nik-train always has
+/// (`Variant::Train`). Inputs are clamped to [-87, 88] so the result stays
 /// a normal float; NaN stays NaN.
 #[inline(always)]
 pub(crate) fn exp_f32(x: f32) -> f32 {
-    let x = x.clamp(-87.0, 88.0);
-    let t = x * LOG2E + ROUND_MAGIC;
-    let n = t - ROUND_MAGIC;
-    let i = (t.to_bits() as i32).wrapping_sub(ROUND_MAGIC.to_bits() as i32);
-    let r = x - n * LN2_HI - n * LN2_LO;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * r + 1.398_199_9e-3;
-    p = p * r + 8.333_452e-3;
-    p = p * r + 4.166_579_6e-2;
-    p = p * r + 0.166_666_65;
-    p = p * r + 0.5;
-    let y = p * r * r + r + 1.0;
-    y * f32::from_bits((i.wrapping_add(127) as u32) << 23)
+    // SAFETY: f32 needs no CPU features.
+    unsafe { simd::exp(Variant::Train, x) }
 }
 
 #[inline(always)]
 pub(crate) fn sigmoid_f32(x: f32) -> f32 {
-    1.0 / (1.0 + exp_f32(-x))
+    // SAFETY: f32 needs no CPU features.
+    unsafe { simd::sigmoid(Variant::Train, x) }
 }
 
 #[inline(always)]

@@ -5,7 +5,10 @@
 //! [`nik_data::Dataset`] and returns a [`nik_infer::Model`] ready to
 //! [`save`](nik_infer::Model::save), with its [`ModelMeta`](nik_infer::ModelMeta)
 //! filled in (robot, layer sizes, activation, output mode, normalisation,
-//! seed, the training config as JSON and the final metrics).
+//! seed, the [`TrainingRecord`](nik_infer::TrainingRecord) of the run and
+//! its [`TrainingMetrics`](nik_infer::TrainingMetrics)). The training
+//! vocabulary ([`OptimizerKind`], [`LossKind`], [`Schedule`], …) is
+//! nik-infer's, re-exported here: the model file records it.
 //!
 //! This crate must not depend on ROS, plotting or the CLI; it knows
 //! kinematics (`nik-kinematics`), data (`nik-data`), the model file

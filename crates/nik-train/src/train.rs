@@ -5,12 +5,11 @@
 use std::time::Instant;
 
 use nik_data::Dataset;
-use nik_infer::{FORMAT_VERSION, Model, ModelMeta, OutputMode};
+use nik_infer::{FORMAT_VERSION, Model, ModelMeta, OutputMode, TrainingMetrics};
 use nik_kinematics::Robot;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use serde_json::json;
 
 use crate::config::{Protocol, TrainConfig, TrainRows};
 use crate::cpu::{CpuMlp, MatKernel, Workspace, loss_gradient};
@@ -339,28 +338,19 @@ fn train_in_pool(
     let n_val = prep.val_rows.len();
     let seconds = started.elapsed().as_secs_f64();
     let last = history.last().expect("at least one epoch");
-    let mut training = serde_json::to_value(TrainConfig {
-        lr: Some(lr),
-        threads,
-        ..cfg.clone()
-    })
-    .expect("config serialises");
-    if let Some(obj) = training.as_object_mut() {
-        obj.insert("train_rows".into(), json!(n_train));
-        obj.insert("val_rows".into(), json!(n_val));
-    }
-    let metrics = json!({
-        "epochs_run": history.len(),
-        "best_epoch": best_epoch,
-        "best_val_mae_rad": best_mae,
-        "stopped_early": stopped_early,
-        "final_train_loss": last.train_loss,
-        "final_val_loss": last.val_loss,
-        "best_val_loss": eval.loss,
-        "seconds": seconds,
-        "val_position_error_mm_mean": pos_sum / n_val as f64,
-        "val_position_error_mm_max": pos_max,
-    });
+    let training = cfg.record(lr, threads, n_train, n_val);
+    let metrics = TrainingMetrics {
+        best_epoch,
+        best_val_loss: eval.loss,
+        best_val_mae_rad: best_mae,
+        epochs_run: history.len(),
+        final_train_loss: last.train_loss,
+        final_val_loss: last.val_loss,
+        seconds,
+        stopped_early,
+        val_position_error_mm_max: pos_max,
+        val_position_error_mm_mean: pos_sum / n_val as f64,
+    };
     let model = Model {
         meta: ModelMeta {
             format_version: FORMAT_VERSION,
@@ -371,8 +361,8 @@ fn train_in_pool(
             output_mode: cfg.output_mode,
             normalisation: prep.norm.clone(),
             seed: cfg.seed,
-            training,
-            metrics,
+            training: Some(training),
+            metrics: Some(metrics),
         },
         layers: best_model.to_dense(),
     };
@@ -553,8 +543,8 @@ mod tests {
                     output_mode: mode,
                     normalisation: prep.norm.clone(),
                     seed: 5,
-                    training: json!({}),
-                    metrics: json!({}),
+                    training: None,
+                    metrics: None,
                 },
                 layers: mlp.export(),
             };

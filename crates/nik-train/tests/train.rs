@@ -75,13 +75,13 @@ fn short_training_learns_the_inverse_kinematics() {
         .map(|r| r.val_mae_rad)
         .fold(f64::INFINITY, f64::min);
     assert_eq!(best, lowest);
-    let m = &out.model.meta.metrics;
-    assert_eq!(m["best_epoch"], out.best_epoch);
-    assert_eq!(m["best_val_mae_rad"].as_f64().unwrap(), lowest);
-    assert_eq!(m["epochs_run"], 30);
+    let m = out.model.meta.metrics.as_ref().unwrap();
+    assert_eq!(m.best_epoch, out.best_epoch);
+    assert_eq!(m.best_val_mae_rad, lowest);
+    assert_eq!(m.epochs_run, 30);
     // Position error through the robot's FK, consistent with the joint error.
-    let mean_mm = m["val_position_error_mm_mean"].as_f64().unwrap();
-    let max_mm = m["val_position_error_mm_max"].as_f64().unwrap();
+    let mean_mm = m.val_position_error_mm_mean;
+    let max_mm = m.val_position_error_mm_max;
     assert!(mean_mm > 0.0 && mean_mm <= max_mm, "{mean_mm} / {max_mm}");
     // Measured 3.1-3.7 mm; a joint error of `best` on each joint moves the
     // tool by at most (0.25 + 0.20) m * 3 * best.
@@ -131,7 +131,7 @@ fn early_stopping_counts_only_min_delta_improvements() {
     let out = train(&robot, &data, &cfg, &mut |_| {}).unwrap();
     assert_eq!(out.history.len(), 3);
     assert!(out.stopped_early);
-    assert_eq!(out.model.meta.metrics["stopped_early"], true);
+    assert!(out.model.meta.metrics.as_ref().unwrap().stopped_early);
 }
 
 /// The validation joint error of the untrained network: one epoch at a
@@ -194,9 +194,10 @@ fn every_optimizer_loss_and_activation_trains() {
                 last < 0.3 * untrained,
                 "{optimizer}/{loss}: last epoch {last} vs untrained {untrained}"
             );
-            assert_eq!(out.model.meta.training["optimizer"], optimizer.name());
-            assert_eq!(out.model.meta.training["loss"], loss.name());
-            assert_eq!(out.model.meta.training["lr"], cfg.resolved_lr());
+            let record = out.model.meta.training.as_ref().unwrap();
+            assert_eq!(record.optimizer, optimizer);
+            assert_eq!(record.loss, loss);
+            assert_eq!(record.lr, cfg.resolved_lr());
         }
     }
     for activation in Activation::ALL {
@@ -236,26 +237,29 @@ fn the_model_file_holds_the_metadata_and_round_trips() {
     assert_eq!(meta.robot, robot);
     assert_eq!(meta.layer_sizes, vec![6, 128, 128, 64, 3]);
     assert_eq!(meta.seed, 42);
-    assert_eq!(meta.training["schedule"], cfg.schedule.name());
-    assert_eq!(meta.training["epochs"], 2);
-    assert_eq!(meta.training["threads"], 2);
-    let (train_rows, val_rows) = (
-        meta.training["train_rows"].as_u64().unwrap(),
-        meta.training["val_rows"].as_u64().unwrap(),
+    let training = meta.training.as_ref().unwrap();
+    // The record is the configuration as run: its lr and threads resolved.
+    assert_eq!(
+        *training,
+        cfg.record(cfg.resolved_lr(), 2, training.train_rows, training.val_rows)
     );
-    assert_eq!(train_rows + val_rows, data.rows() as u64);
-    assert_eq!(val_rows, (data.rows() as f64 * 0.1).round() as u64);
-    for key in [
-        "epochs_run",
-        "best_epoch",
-        "best_val_mae_rad",
-        "final_train_loss",
-        "final_val_loss",
-        "seconds",
-        "val_position_error_mm_mean",
-        "val_position_error_mm_max",
+    assert_eq!(training.schedule, cfg.schedule);
+    assert_eq!((training.epochs, training.threads), (2, 2));
+    let (train_rows, val_rows) = (training.train_rows, training.val_rows);
+    assert_eq!(train_rows + val_rows, data.rows());
+    assert_eq!(val_rows, (data.rows() as f64 * 0.1).round() as usize);
+    let metrics = meta.metrics.as_ref().unwrap();
+    assert_eq!(metrics.epochs_run, 2);
+    assert!(metrics.best_epoch >= 1 && metrics.best_epoch <= 2);
+    for v in [
+        metrics.best_val_mae_rad,
+        metrics.final_train_loss,
+        metrics.final_val_loss,
+        metrics.seconds,
+        metrics.val_position_error_mm_mean,
+        metrics.val_position_error_mm_max,
     ] {
-        assert!(meta.metrics.get(key).is_some(), "metrics lack {key}");
+        assert!(v.is_finite() && v >= 0.0, "{metrics:?}");
     }
     let n = &meta.normalisation;
     assert!(n.input_std.iter().chain(&n.output_std).all(|&s| s > 0.0));

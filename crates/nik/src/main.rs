@@ -8,12 +8,14 @@
 //! in `nik-ros2`. No kinematics, learning, file-format or DDS logic lives
 //! here.
 
+mod args;
 mod cmd;
 mod files;
 mod joints;
 mod pictures;
 mod progress;
 mod solvers;
+mod training;
 
 use std::process::ExitCode;
 

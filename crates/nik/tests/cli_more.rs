@@ -6,25 +6,11 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 use serde_json::Value;
 
 mod common;
-use common::nik;
-
-fn stdout_of(cmd: &mut Command) -> String {
-    let out = cmd.assert().success().get_output().stdout.clone();
-    String::from_utf8(out).unwrap()
-}
-
-/// JSON objects, one per line (`eval --json`).
-fn json_lines(text: &str) -> Vec<Value> {
-    text.lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
-        .collect()
-}
+use common::{json_lines, nik, stdout_of};
 
 fn big_file(p: &Path) {
     let len = std::fs::metadata(p)
@@ -109,7 +95,7 @@ fn demo_writes_every_file_and_its_report() {
     // The model: for the sim arm, trained 2 epochs.
     let model = nik_infer::Model::load(&out.join("model.nikm")).unwrap();
     assert_eq!(model.robot(), &robot);
-    assert_eq!(model.meta.metrics["epochs_run"], 2);
+    assert_eq!(model.meta.metrics.as_ref().unwrap().epochs_run, 2);
     let history = std::fs::read_to_string(out.join("model-history.csv")).unwrap();
     assert_eq!(history.lines().count(), 3, "{history}");
     // The metrics: 3 paths x (net, net+refine, analytic), all finite; the

@@ -37,14 +37,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::{mkfifo, nik_bin};
+
 const DEFAULT_CASES: usize = 300;
 const DEFAULT_SEED: u64 = 20_251_215;
 /// A case still running after this is a hang.
 const TIMEOUT: Duration = Duration::from_secs(60);
-
-fn nik_bin() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_nik"))
-}
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name)
@@ -519,8 +518,7 @@ impl Builder<'_> {
             8 => {
                 self.mark(Absurd, "--out: a FIFO");
                 let f = self.dir.join(format!("fifo.{ext}"));
-                let ok = Command::new("mkfifo").arg(&f).status().unwrap().success();
-                assert!(ok, "mkfifo");
+                mkfifo(&f);
                 f.display().to_string()
             }
             9 => {
@@ -545,7 +543,7 @@ impl Builder<'_> {
                     .is_ok_and(|s| s.success());
                 if !ok {
                     // No right to make device nodes here: a FIFO instead.
-                    assert!(Command::new("mkfifo").arg(&f).status().unwrap().success());
+                    mkfifo(&f);
                 }
                 f.display().to_string()
             }

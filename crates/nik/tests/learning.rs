@@ -5,21 +5,11 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 use serde_json::Value;
 
 mod common;
-use common::nik;
-
-fn json_lines(cmd: &mut Command) -> Vec<Value> {
-    let out = cmd.assert().success().get_output().stdout.clone();
-    String::from_utf8(out)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .collect()
-}
+use common::{json_lines_of, nik};
 
 /// A small sim dataset and a model trained on it for a few epochs.
 fn small_model(dir: &Path) -> std::path::PathBuf {
@@ -54,14 +44,14 @@ fn train_then_use_the_model_everywhere() {
     let history = std::fs::read_to_string(dir.path().join("small-history.csv")).unwrap();
     assert_eq!(history.lines().count(), 1 + 4, "{history}");
 
-    let meta = &json_lines(nik().args(["model", "show", "--json"]).arg(&model))[0];
+    let meta = &json_lines_of(nik().args(["model", "show", "--json"]).arg(&model))[0];
     assert_eq!(meta["layer_sizes"], serde_json::json!([6, 128, 128, 64, 3]));
     assert_eq!(meta["robot"]["name"], "sim");
     assert_eq!(meta["activation"], "swish");
 
     // The network's answer refined by damped Gauss-Newton reaches the target.
     let target = "0.1,0.25,0.05";
-    let v = &json_lines(
+    let v = &json_lines_of(
         nik()
             .args([
                 "ik", "sim", "--target", target, "--refine", "30", "--json", "--model",
@@ -79,7 +69,7 @@ fn train_then_use_the_model_everywhere() {
     let p = robot.fk(&joints).unwrap();
     assert!(nik_kinematics::distance(p, [0.1, 0.25, 0.05]) < 1e-9);
 
-    let rows = json_lines(nik().args(["eval", "sim", "--json", "--model"]).arg(&model));
+    let rows = json_lines_of(nik().args(["eval", "sim", "--json", "--model"]).arg(&model));
     assert_eq!(rows.len(), 6, "3 paths x (net, net+refine)");
     for r in &rows {
         for key in [
@@ -322,7 +312,7 @@ fn seed_protocol_is_recorded_in_the_model() {
             .arg(&model)
             .assert()
             .success();
-        let meta = &json_lines(nik().args(["model", "show", "--json"]).arg(&model))[0];
+        let meta = &json_lines_of(nik().args(["model", "show", "--json"]).arg(&model))[0];
         assert_eq!(meta["training"]["protocol"], protocol, "{meta}");
         if protocol == "seed" {
             // SPEC 3.1: constant Keras rate, raw radian outputs.

@@ -28,9 +28,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
-fn nik_bin() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_nik"))
-}
+mod common;
+use common::{nik_bin, repo_file};
 
 /// DDS tests run one at a time: they time things and share two cores.
 fn serial() -> std::sync::MutexGuard<'static, ()> {
@@ -60,16 +59,6 @@ fn python_imports(modules: &str) -> bool {
         .args(["-c", &format!("import {modules}")])
         .status()
         .is_ok_and(|s| s.success())
-}
-
-fn repo_file(rel: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-        .canonicalize()
-        .unwrap()
-        .display()
-        .to_string()
 }
 
 /// A model for the sim arm, trained once per test run (a few seconds).
@@ -251,7 +240,7 @@ fn a_useless_network_is_answered_by_the_exact_fallback_and_says_so() {
     // Random weights: the network's answer is nowhere near the target.
     let robot = nik_kinematics::preset("sim").unwrap();
     let useless = work.path().join("useless.nikm");
-    nik_infer::Model::random(
+    nik_infer::testing::random_model(
         &robot,
         &[16],
         nik_infer::Activation::Tanh,

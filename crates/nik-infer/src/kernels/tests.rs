@@ -1,132 +1,120 @@
-//! The vectorised exp / sigmoid / tanh of every kernel against f64 libm.
+//! Every kernel's outputs, bit for bit, on fixed layers: the one panel
+//! body must give what the three hand-written kernels it replaced gave
+//! (the pins were taken from them).
 
-use super::expf;
+use super::{Act, AlignedBuf, Packed, scalar};
+use crate::SplitMix64;
 
-/// A dense grid over the interesting range plus edge values.
-fn grid() -> Vec<f32> {
-    let mut xs: Vec<f32> = (-20_000..=20_000).map(|i| i as f32 * 0.005).collect();
-    xs.extend((-120..=120).map(|i| i as f32));
-    xs.extend([
-        0.0, -0.0, 1e-30, -1e-30, 1e-8, -1e-8, 0.624_999, 0.625, -0.625, 0.625_001, 86.9, 87.0,
-        87.1, 88.0, 88.1, -86.9, -87.0, -87.1, -88.0, -88.1, 1e6, -1e6, 3.4e38, -3.4e38,
-    ]);
-    xs
+/// FNV-1a over the bits.
+fn fnv(h: &mut u64, v: f32) {
+    for b in v.to_bits().to_le_bytes() {
+        *h ^= b as u64;
+        *h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
 }
 
-fn rel(got: f32, want: f64) -> f64 {
-    let d = (got as f64 - want).abs();
-    if want == 0.0 { d } else { d / want.abs() }
-}
+type Forward = unsafe fn(&[Packed], *const f32, usize, *mut f32, *mut f32, usize) -> *const f32;
 
-/// The function under test on 16 lanes: (exp, sigmoid, swish, tanh).
-type Lanes = dyn Fn(&[f32; 16]) -> ([f32; 16], [f32; 16], [f32; 16], [f32; 16]);
-
-fn check_all(name: &str, f: &Lanes) {
-    let xs = grid();
-    let (mut e_exp, mut e_sig, mut e_swish, mut e_tanh) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for chunk in xs.chunks(16) {
-        let mut a = [0.0f32; 16];
-        a[..chunk.len()].copy_from_slice(chunk);
-        let (ex, sg, sw, th) = f(&a);
-        for (l, &x) in chunk.iter().enumerate() {
-            let xd = x as f64;
-            let clamped = xd.clamp(expf::LO as f64, expf::HI as f64);
-            e_exp = e_exp.max(rel(ex[l], clamped.exp()));
-            let sig = 1.0 / (1.0 + (-xd).exp());
-            // Relative where sigmoid is representable, absolute below
-            // (inputs under -87 are clamped).
-            let es = if xd > -80.0 {
-                rel(sg[l], sig)
-            } else {
-                (sg[l] as f64 - sig).abs()
-            };
-            e_sig = e_sig.max(es);
-            let sw_want = xd * sig;
-            let ew = if xd > -80.0 {
-                rel(sw[l], sw_want)
-            } else {
-                (sw[l] as f64 - sw_want).abs()
-            };
-            e_swish = e_swish.max(ew);
-            e_tanh = e_tanh.max(rel(th[l], xd.tanh()));
-            assert!(
-                sg[l].is_finite() && sw[l].is_finite() && th[l].is_finite(),
-                "{name} x={x}"
-            );
+/// Hash of the outputs of 3-layer networks (odd widths, every activation,
+/// weights large enough to saturate), one row at a time and in tiles.
+fn outputs_hash(lanes: usize, single: Forward, tile: Forward, tile_rows: usize) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut rng = SplitMix64::new(12);
+    let acts = [Act::Relu, Act::Tanh, Act::Swish, Act::Sigmoid];
+    for (k, widths) in [[6, 37, 5, 3], [9, 128, 64, 3], [6, 17, 33, 2]]
+        .iter()
+        .enumerate()
+    {
+        for act in acts {
+            let layers: Vec<Packed> = widths
+                .windows(2)
+                .enumerate()
+                .map(|(j, w)| {
+                    let (i, o) = (w[0], w[1]);
+                    let s = 2.5 / (i as f64).sqrt();
+                    let wt: Vec<f32> = (0..i * o).map(|_| rng.uniform(-s, s) as f32).collect();
+                    let b: Vec<f32> = (0..o).map(|_| rng.uniform(-0.5, 0.5) as f32).collect();
+                    let a = if j == 1 + k % 2 { Act::Identity } else { act };
+                    Packed::new(i, o, &wt, &b, a, lanes)
+                })
+                .collect();
+            let stride = layers.iter().map(|l| l.panels * lanes).max().unwrap();
+            let inputs = widths[0];
+            for (rows, f) in [(1, single), (tile_rows, tile)] {
+                let x: Vec<f32> = (0..rows * inputs)
+                    .map(|_| rng.uniform(-6.0, 6.0) as f32)
+                    .collect();
+                let (mut a, mut b) = (
+                    AlignedBuf::zeros(rows * stride),
+                    AlignedBuf::zeros(rows * stride),
+                );
+                // SAFETY: x holds `rows` rows of `inputs` floats; a and b are
+                // aligned and hold rows * stride floats; the caller checked
+                // the kernel's CPU features.
+                let y = unsafe {
+                    f(
+                        &layers,
+                        x.as_ptr(),
+                        inputs,
+                        a.as_mut_ptr(),
+                        b.as_mut_ptr(),
+                        stride,
+                    )
+                };
+                for r in 0..rows {
+                    for o in 0..widths[3] {
+                        // SAFETY: row r of the result holds the last layer's outputs.
+                        fnv(&mut h, unsafe { *y.add(r * stride + o) });
+                    }
+                }
+            }
         }
     }
-    eprintln!(
-        "{name}: max rel error exp {e_exp:.2e} sigmoid {e_sig:.2e} swish {e_swish:.2e} tanh {e_tanh:.2e}"
+    h
+}
+
+#[test]
+fn scalar_outputs_are_pinned() {
+    let h = outputs_hash(
+        scalar::LANES,
+        scalar::forward::<1>,
+        scalar::forward::<{ scalar::TILE_ROWS }>,
+        scalar::TILE_ROWS,
     );
-    assert!(e_exp < 1.5e-7, "{name} exp {e_exp:e}");
-    assert!(e_sig < 3e-7, "{name} sigmoid {e_sig:e}");
-    assert!(e_swish < 3e-7, "{name} swish {e_swish:e}");
-    assert!(e_tanh < 3e-7, "{name} tanh {e_tanh:e}");
-}
-
-#[test]
-fn scalar_math_is_accurate() {
-    check_all("scalar", &|a| {
-        (
-            a.map(expf::exp),
-            a.map(expf::sigmoid),
-            a.map(expf::swish),
-            a.map(expf::tanh),
-        )
-    });
+    assert_eq!(h, 0x43bb_ec5e_c075_0140, "scalar: {h:#x}");
 }
 
 #[cfg(target_arch = "x86_64")]
 #[test]
-fn avx512_math_is_accurate() {
-    use std::arch::x86_64::*;
-    if !std::arch::is_x86_feature_detected!("avx512f") {
-        eprintln!("note: no avx512f, skipped");
-        return;
-    }
-    #[target_feature(enable = "avx512f")]
-    fn lanes(a: &[f32; 16]) -> ([f32; 16], [f32; 16], [f32; 16], [f32; 16]) {
-        use super::avx512::{exp, sigmoid, swish, tanh};
-        let mut out = [[0.0f32; 16]; 4];
-        // SAFETY: arrays of 16 floats, unaligned loads and stores.
-        unsafe {
-            let v = _mm512_loadu_ps(a.as_ptr());
-            _mm512_storeu_ps(out[0].as_mut_ptr(), exp(v));
-            _mm512_storeu_ps(out[1].as_mut_ptr(), sigmoid(v));
-            _mm512_storeu_ps(out[2].as_mut_ptr(), swish(v));
-            _mm512_storeu_ps(out[3].as_mut_ptr(), tanh(v));
-        }
-        (out[0], out[1], out[2], out[3])
-    }
-    // SAFETY: avx512f detected above.
-    check_all("avx512", &|a| unsafe { lanes(a) });
-}
-
-#[cfg(target_arch = "x86_64")]
-#[test]
-fn avx2_math_is_accurate() {
-    use std::arch::x86_64::*;
+fn avx2_outputs_are_pinned() {
+    use super::avx2;
     if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"))
     {
         eprintln!("note: no avx2+fma, skipped");
         return;
     }
-    #[target_feature(enable = "avx2,fma")]
-    fn lanes(a: &[f32; 16]) -> ([f32; 16], [f32; 16], [f32; 16], [f32; 16]) {
-        use super::avx2::{exp, sigmoid, swish, tanh};
-        let mut out = [[0.0f32; 16]; 4];
-        for h in 0..2 {
-            // SAFETY: 8 floats at offset 8h of 16-float arrays.
-            unsafe {
-                let v = _mm256_loadu_ps(a.as_ptr().add(8 * h));
-                _mm256_storeu_ps(out[0].as_mut_ptr().add(8 * h), exp(v));
-                _mm256_storeu_ps(out[1].as_mut_ptr().add(8 * h), sigmoid(v));
-                _mm256_storeu_ps(out[2].as_mut_ptr().add(8 * h), swish(v));
-                _mm256_storeu_ps(out[3].as_mut_ptr().add(8 * h), tanh(v));
-            }
-        }
-        (out[0], out[1], out[2], out[3])
+    let h = outputs_hash(
+        avx2::LANES,
+        avx2::forward::<1>,
+        avx2::forward::<{ avx2::TILE_ROWS }>,
+        avx2::TILE_ROWS,
+    );
+    assert_eq!(h, 0xd330_0312_e54b_f530, "avx2: {h:#x}");
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn avx512_outputs_are_pinned() {
+    use super::avx512;
+    if !std::arch::is_x86_feature_detected!("avx512f") {
+        eprintln!("note: no avx512f, skipped");
+        return;
     }
-    // SAFETY: avx2 and fma detected above.
-    check_all("avx2", &|a| unsafe { lanes(a) });
+    let h = outputs_hash(
+        avx512::LANES,
+        avx512::forward::<1>,
+        avx512::forward::<{ avx512::TILE_ROWS }>,
+        avx512::TILE_ROWS,
+    );
+    assert_eq!(h, 0xbdfb_c7ca_e471_4bf8, "avx512: {h:#x}");
 }

@@ -3,6 +3,8 @@
 
 use std::arch::x86_64::*;
 
+use nik_infer::simd::{self, Variant};
+
 /// Rows of a register tile for `v` vectors (16 floats each) of columns:
 /// 24 accumulators of the 32 zmm registers where the width allows.
 const fn tile_rows(v: usize) -> usize {
@@ -265,60 +267,16 @@ unsafe fn tile<const R: usize, const V: usize>(t: Tile) {
 
 // ------------------------------------------------------------ activations
 
-/// `exp(x)` on 16 lanes: [`crate::fused`]'s Cephes `expf` (same clamp,
-/// reduction and polynomial) with fused multiply-adds; NaN stays NaN.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn exp16(x: __m512) -> __m512 {
-    const MAGIC: f32 = 12_582_912.0;
-    // max/min return their second operand when it is NaN.
-    let x = _mm512_min_ps(
-        _mm512_set1_ps(88.0),
-        _mm512_max_ps(_mm512_set1_ps(-87.0), x),
-    );
-    let t = _mm512_fmadd_ps(
-        x,
-        _mm512_set1_ps(std::f32::consts::LOG2_E),
-        _mm512_set1_ps(MAGIC),
-    );
-    let n = _mm512_sub_ps(t, _mm512_set1_ps(MAGIC));
-    let i = _mm512_sub_epi32(
-        _mm512_castps_si512(t),
-        _mm512_set1_epi32(MAGIC.to_bits() as i32),
-    );
-    let r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693_359_4), x);
-    let r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.121_944_4e-4), r);
-    let mut p = _mm512_set1_ps(1.987_569_1e-4);
-    for c in [
-        1.398_199_9e-3,
-        8.333_452e-3,
-        4.166_579_6e-2,
-        0.166_666_65,
-        0.5,
-    ] {
-        p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(c));
-    }
-    let y = _mm512_fmadd_ps(
-        _mm512_mul_ps(p, r),
-        r,
-        _mm512_add_ps(r, _mm512_set1_ps(1.0)),
-    );
-    let scale = _mm512_castsi512_ps(_mm512_slli_epi32::<23>(_mm512_add_epi32(
-        i,
-        _mm512_set1_epi32(127),
-    )));
-    _mm512_mul_ps(y, scale)
-}
-
-/// `1 / (1 + exp(-x))`, the reciprocal from `rcp14` and one Newton step
-/// (within a few ulp of the division, at a fraction of its cost).
+/// `1 / (1 + exp(-x))` on 16 lanes: nik-infer's one Cephes `exp`, rounded
+/// as this kernel always has (`Variant::TrainFma`: same clamp, reduction
+/// and polynomial as [`crate::fused`], with fused multiply-adds; NaN stays
+/// NaN), and the reciprocal from `rcp14` and one Newton step (within a few
+/// ulp of the division, at a fraction of its cost).
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn sigmoid16(x: __m512) -> __m512 {
-    let one = _mm512_set1_ps(1.0);
-    let den = _mm512_add_ps(one, exp16(_mm512_sub_ps(_mm512_setzero_ps(), x)));
-    let r = _mm512_rcp14_ps(den);
-    _mm512_fmadd_ps(r, _mm512_fnmadd_ps(den, r, one), r)
+    // SAFETY: AVX-512F is enabled in this function.
+    unsafe { simd::sigmoid(Variant::TrainFma, x) }
 }
 
 macro_rules! rows_loop {

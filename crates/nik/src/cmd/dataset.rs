@@ -3,39 +3,31 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use nik_data::{DatasetConfig, Sampling};
 use tracing::info;
 
-use super::load_robot;
+use crate::args::GridDataArgs;
+use crate::args::RobotArg;
 
 #[derive(Debug, Args)]
 pub struct DatasetArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     /// Output file: `.parquet` or `.csv`.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
-    /// Grid values per joint, both limits included (SPEC 2).
-    #[arg(long, default_value_t = nik_data::SPEC_GRID, conflicts_with = "random")]
-    grid: usize,
+    #[command(flatten)]
+    data: GridDataArgs,
     /// Draw N target joint vectors uniformly inside the limits instead of a
     /// grid (for chains where grid^joints is too large).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", conflicts_with = "grid")]
     random: Option<usize>,
-    /// Perturbed rows per target (each gives a different current-joint input).
-    #[arg(long, default_value_t = nik_data::SPEC_SAMPLES)]
-    samples: usize,
-    /// Perturbation width: q_in = q + eps * (U(0,1) - 0.5) per joint, rad.
-    /// Larger values train the network for larger jumps.
-    #[arg(long, default_value_t = nik_data::SPEC_EPS)]
-    eps: f64,
     /// Random seed; the same seed gives the same file bit for bit.
     #[arg(long, default_value_t = 0)]
     seed: u64,
 }
 
 pub fn run(args: DatasetArgs, quiet: bool) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let robot = args.robot.load()?;
     if args.out.is_dir() {
         bail!(
             "--out {} is a directory; give a dataset file name ending in .parquet or .csv \
@@ -45,24 +37,10 @@ pub fn run(args: DatasetArgs, quiet: bool) -> Result<()> {
         );
     }
     // Checked before generating: a bad output fails at once.
-    let mut out = crate::files::outputs(crate::files::robot_file(&args.robot))?;
+    let mut out = crate::files::outputs(args.robot.file())?;
     out.check(&args.out)?;
     nik_data::Format::from_path(&args.out)?;
-    let sampling = match args.random {
-        Some(targets) => Sampling::Random {
-            targets,
-            samples: args.samples,
-        },
-        None => Sampling::Grid {
-            points_per_joint: args.grid,
-            samples: args.samples,
-        },
-    };
-    let cfg = DatasetConfig {
-        sampling,
-        eps: args.eps,
-        seed: args.seed,
-    };
+    let cfg = args.data.config(args.random, args.seed);
     let spinner = crate::progress::spinner(quiet, "generating dataset");
     let start = Instant::now();
     let dataset = nik_data::generate(&robot, &cfg).with_context(|| match args.random {

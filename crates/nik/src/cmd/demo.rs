@@ -8,7 +8,7 @@ use nik_data::{DatasetConfig, Sampling};
 use tracing::info;
 
 use super::load_robot;
-use super::train::TrainOptions;
+use crate::training::{TrainOptions, save_outcome, train_with_progress};
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
@@ -92,9 +92,9 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
         args.train.optimizer, args.train.activation, args.train.loss
     );
     let train_cfg = args.train.config(threads);
-    let outcome = super::train::train_with_progress(&robot, &data, &train_cfg, quiet)?;
+    let outcome = train_with_progress(&robot, &data, &train_cfg, quiet)?;
     let model_path = out.join("model.nikm");
-    super::train::save_outcome(&mut set, &outcome, &model_path)?;
+    save_outcome(&mut set, &outcome, &model_path)?;
     let best = outcome
         .history
         .iter()

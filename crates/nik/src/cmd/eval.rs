@@ -6,13 +6,13 @@ use nik_eval::Shape;
 use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use tracing::info;
 
-use super::load_robot;
+use crate::args::{ModelArgs, RobotArg};
 use crate::solvers;
 
 #[derive(Debug, Args)]
 pub struct PathArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     /// circle, ellipse or star.
     name: String,
     /// Output CSV file (header x,y,z; metres).
@@ -21,9 +21,9 @@ pub struct PathArgs {
 }
 
 pub fn path(args: PathArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let robot = args.robot.load()?;
     let shape: Shape = args.name.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut out = crate::files::outputs(crate::files::robot_file(&args.robot))?;
+    let mut out = crate::files::outputs(args.robot.file())?;
     out.check(&args.out)?;
     let path = nik_eval::path_for(&robot, shape)?;
     nik_eval::write_csv_into(&mut out, &path, &args.out)?;
@@ -39,11 +39,10 @@ pub fn path(args: PathArgs) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
-    /// Model file (needed for the net solvers).
-    #[arg(long)]
-    model: Option<String>,
+    #[command(flatten)]
+    robot: RobotArg,
+    #[command(flatten)]
+    model: ModelArgs,
     /// circle, ellipse, star, all, or a CSV file with header x,y,z.
     #[arg(long, default_value = "all")]
     path: String,
@@ -60,10 +59,6 @@ pub struct EvalArgs {
     /// for every solver, m.
     #[arg(long, default_value_t = nik_eval::FAILURE_TOLERANCE_M, value_name = "M")]
     tolerance: f64,
-    /// Use a model trained for an arm of other geometry (refused
-    /// otherwise); errors are always measured on ROBOT.
-    #[arg(long, requires = "model")]
-    allow_other_robot: bool,
     /// Print one JSON object per path and solver instead of the table.
     #[arg(long)]
     json: bool,
@@ -74,12 +69,8 @@ pub struct EvalArgs {
 }
 
 pub fn eval(args: EvalArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
-    let model = args
-        .model
-        .as_deref()
-        .map(|m| solvers::load_model(m, Some(&robot), args.allow_other_robot))
-        .transpose()?;
+    let robot = args.robot.load()?;
+    let model = args.model.load(&robot)?;
     let kinds: Vec<SolverKind> = if !args.solver.is_empty() {
         args.solver.clone()
     } else if model.is_some() {
@@ -94,8 +85,8 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     let mut solvers = solvers::build_all(&kinds, &robot, model.as_ref(), &settings)?;
     let paths = nik_eval::paths_named(&robot, &args.path).context("--path")?;
     let inputs = [
-        crate::files::robot_file(&args.robot),
-        args.model.as_deref().map(std::path::Path::new),
+        args.robot.file(),
+        args.model.file(),
         Some(std::path::Path::new(&args.path)),
     ];
     let mut out = crate::files::outputs(inputs.into_iter().flatten())?;

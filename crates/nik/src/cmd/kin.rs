@@ -4,14 +4,14 @@ use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use nik_kinematics::{ClosedForm, DlsConfig, Solution, Solver, distance};
 use serde_json::json;
 
-use super::{load_robot, print_json};
+use super::print_json;
+use crate::args::{ModelArgs, RobotArg};
 use crate::joints::{format_joints, joints_from_user, joints_to_user, parse_point};
-use crate::solvers::load_model;
 
 #[derive(Debug, Args)]
 pub struct FkArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     /// Joint values, one per joint (radians, or degrees with --deg).
     #[arg(required = true, num_args = 1.., allow_negative_numbers = true, value_name = "Q")]
     joints: Vec<f64>,
@@ -24,7 +24,7 @@ pub struct FkArgs {
 }
 
 pub fn fk(args: FkArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let robot = args.robot.load()?;
     let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
     let p = robot.fk(&q)?;
     if args.json {
@@ -45,8 +45,8 @@ pub fn fk(args: FkArgs) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct IkArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     /// Target tool position x,y,z in metres.
     #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     target: String,
@@ -61,7 +61,7 @@ pub struct IkArgs {
     #[arg(long)]
     solver: Option<SolverKind>,
     /// Print every closed-form branch inside the limits.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "model")]
     all: bool,
     /// Joints (input and output) in degrees.
     #[arg(long)]
@@ -70,28 +70,22 @@ pub struct IkArgs {
     /// `{"solutions": [[...], ...]}` with --all.
     #[arg(long)]
     json: bool,
-    /// Answer with a trained network (model file): the solvers net,
-    /// net+refine and cascade need one.
-    #[arg(long, value_name = "MODEL", conflicts_with = "all")]
-    model: Option<String>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// With --model: refine the network's answer by K damped Gauss-Newton
     /// steps (`--refine` alone means 2; also the cascade's network).
     #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "2", requires = "model")]
     refine: Option<usize>,
-    /// With --model: use a model trained for an arm of other geometry
-    /// (refused otherwise); the residual is computed on ROBOT.
-    #[arg(long, requires = "model")]
-    allow_other_robot: bool,
     /// DLS: stop below this position error, m (finite, > 0, at most 1).
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = DlsConfig::default().tolerance)]
     tolerance: f64,
     /// DLS: most iterations.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = DlsConfig::default().max_iterations)]
     max_iterations: usize,
 }
 
 pub fn ik(args: IkArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let robot = args.robot.load()?;
     let target = parse_point(&args.target, "--target")?;
     let current = match &args.current {
         Some(values) => {
@@ -115,7 +109,7 @@ pub fn ik(args: IkArgs) -> Result<()> {
     // Beyond the summed reach no joints put the tool at the target: that
     // is an error whatever a solver answers.
     let reach = robot.check_target(target);
-    let kind = match (args.solver, &args.model) {
+    let kind = match (args.solver, &args.model.model) {
         (Some(kind), _) => kind,
         (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
         (None, Some(_)) => SolverKind::Net,
@@ -149,8 +143,8 @@ pub fn ik(args: IkArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let model = match (&args.model, kind.needs_model()) {
-        (Some(path), true) => Some(load_model(path, Some(&robot), args.allow_other_robot)?),
+    let model = match (&args.model.model, kind.needs_model()) {
+        (Some(_), true) => args.model.load(&robot)?,
         (Some(_), false) => bail!("--model is used by net, net+refine and cascade, not by {kind}"),
         (None, true) => bail!("--solver {kind} needs --model"),
         (None, false) => None,

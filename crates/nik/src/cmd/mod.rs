@@ -9,13 +9,7 @@ pub mod ros2;
 pub mod search;
 pub mod train;
 
-use anyhow::{Context, Result};
-use nik_kinematics::Robot;
-
-/// Loads a preset or robot file, with the argument in the error.
-pub fn load_robot(name_or_path: &str) -> Result<Robot> {
-    Robot::load(name_or_path).with_context(|| format!("cannot load robot `{name_or_path}`"))
-}
+pub use crate::args::load_robot;
 
 /// Prints one JSON object on stdout.
 pub fn print_json(value: &serde_json::Value) {

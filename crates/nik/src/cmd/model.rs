@@ -2,7 +2,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use nik_infer::Network;
 use tracing::info;
 
 use crate::solvers;
@@ -55,9 +54,10 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
                 meta.layer_sizes, meta.activation, meta.output_mode
             );
             println!("  seed {}", meta.seed);
-            // Models from before SPEC 3.1 were all trained with nik's protocol.
-            let protocol = meta.training.get("protocol").and_then(|v| v.as_str());
-            println!("  protocol {}", protocol.unwrap_or("nik"));
+            // A model from before SPEC 3.1 reads as nik's protocol (the
+            // record's default); a random initialisation has no record.
+            let protocol = meta.training.as_ref().map(|t| t.protocol.name());
+            println!("  protocol {}", protocol.unwrap_or("none (untrained)"));
             println!(
                 "  training {}",
                 serde_json::to_string_pretty(&meta.training)?
@@ -108,44 +108,20 @@ pub fn predict(args: PredictArgs) -> Result<()> {
         args.model,
         robot.dof()
     );
-    let n = robot.dof();
-    let inputs: Vec<f32> = data
-        .iter_rows()
-        .flat_map(|r| r[..3 + n].iter().map(|&v| v as f32))
-        .collect();
-    let mut outputs = vec![0f32; data.rows() * n];
-    let net = Network::new(&model);
-    let start = std::time::Instant::now();
-    net.forward_batch(&inputs, &mut outputs);
-    let secs = start.elapsed().as_secs_f64();
-    let width = data.width() + n + 1;
-    let mut table = Vec::with_capacity(data.rows() * width);
-    let mut q = vec![0.0; n];
-    let mut sum_err = 0.0;
-    for (row, out) in data.iter_rows().zip(outputs.chunks_exact(n)) {
-        for (qi, &o) in q.iter_mut().zip(out) {
-            *qi = o as f64;
-        }
-        robot.clamp(&mut q);
-        let p = robot.fk(&q)?;
-        let err = nik_kinematics::distance(p, [row[0], row[1], row[2]]);
-        sum_err += err;
-        table.extend_from_slice(row);
-        table.extend_from_slice(&q);
-        table.push(err);
-    }
+    let predictions = nik_infer::predict_rows(&model, data.values(), data.width())?;
     let mut names = data.column_names();
-    names.extend((1..=n).map(|j| format!("q{j}_pred")));
-    names.push("err_m".into());
+    names.extend(predictions.column_names());
+    let table = predictions.append_to(data.values(), data.width());
     nik_data::write_table_into(&mut out, &args.out, &names, &table)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     out.commit()?;
+    let secs = predictions.forward_seconds;
     info!(
         "{} rows in {:.1} ms ({:.2} M rows/s); mean position error {:.4} mm -> {}",
         data.rows(),
         secs * 1e3,
         data.rows() as f64 / secs / 1e6,
-        sum_err / data.rows() as f64 * 1e3,
+        predictions.mean_error_m() * 1e3,
         args.out.display()
     );
     Ok(())

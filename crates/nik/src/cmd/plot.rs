@@ -53,7 +53,7 @@ fn workspace_sampling(robot: &Robot, args: &WorkspaceArgs) -> Result<(Sampling, 
             format!("{n} random joint vectors"),
         ),
         (None, grid) => {
-            let m = grid.unwrap_or(30);
+            let m = grid.unwrap_or(nik_data::SPEC_GRID);
             let points = (m as u128).checked_pow(dof).unwrap_or(u128::MAX);
             (
                 Sampling::Grid {

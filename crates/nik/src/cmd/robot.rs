@@ -1,8 +1,7 @@
+use crate::args::RobotArg;
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use nik_kinematics::{ClosedForm, PRESETS};
-
-use super::load_robot;
 
 #[derive(Debug, Subcommand)]
 pub enum RobotCommand {
@@ -14,8 +13,8 @@ pub enum RobotCommand {
 
 #[derive(Debug, Args)]
 pub struct ShowArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     /// Print the robot file (TOML) instead of the summary.
     #[arg(long, conflicts_with = "json")]
     toml: bool,
@@ -52,7 +51,7 @@ pub fn run(cmd: RobotCommand) -> Result<()> {
 }
 
 fn show(args: ShowArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let robot = args.robot.load()?;
     if args.toml {
         print!("{}", robot.to_toml());
         return Ok(());

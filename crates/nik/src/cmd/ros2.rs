@@ -3,13 +3,13 @@
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use nik_infer::{NetSolver, Network};
-use nik_kinematics::{Robot, Vec3};
+use nik_kinematics::Robot;
 use nik_ros2::{
     DrawConfig, IkNodeConfig, MockArmConfig, MotionLimits, NetworkOptions, Planner, PlannerConfig,
     Via,
 };
 
-use super::load_robot;
+use crate::args::RobotArg;
 use crate::joints::joints_from_user;
 use crate::solvers::load_model;
 
@@ -80,7 +80,7 @@ pub struct MotionArgs {
     /// Largest joint speed, rad/s: longer moves are slowed, never cut.
     #[arg(
         long,
-        default_value_t = 0.5,
+        default_value_t = MotionLimits::default().max_joint_velocity,
         value_name = "RAD_S",
         allow_negative_numbers = true
     )]
@@ -88,7 +88,7 @@ pub struct MotionArgs {
     /// Shortest move, s.
     #[arg(
         long,
-        default_value_t = 0.1,
+        default_value_t = MotionLimits::default().min_duration,
         value_name = "S",
         allow_negative_numbers = true
     )]
@@ -96,7 +96,7 @@ pub struct MotionArgs {
     /// Targets solved worse than this are unreachable and not sent, m.
     #[arg(
         long,
-        default_value_t = 1e-3,
+        default_value_t = PlannerConfig::default().max_error,
         value_name = "M",
         allow_negative_numbers = true
     )]
@@ -163,8 +163,8 @@ impl MotionArgs {
 
 #[derive(Debug, Args)]
 pub struct IkArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     #[command(flatten)]
     motion: MotionArgs,
     /// The node's name.
@@ -190,8 +190,8 @@ pub struct IkArgs {
 
 #[derive(Debug, Args)]
 pub struct DrawArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     #[command(flatten)]
     motion: MotionArgs,
     /// circle, ellipse, star (SPEC 4 for the presets) or a CSV path file.
@@ -225,8 +225,8 @@ pub struct DrawArgs {
 
 #[derive(Debug, Args)]
 pub struct MockArmArgs {
-    /// Preset name or TOML robot file.
-    robot: String,
+    #[command(flatten)]
+    robot: RobotArg,
     /// Joint-state rate, Hz.
     #[arg(
         long,
@@ -277,7 +277,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
     let stop = nik_ros2::stop_flag();
     match command {
         Ros2Command::Ik(a) => {
-            let robot = load_robot(&a.robot)?;
+            let robot = a.robot.load()?;
             let planner = a.motion.planner(&robot)?;
             if !(a.stale_timeout.is_finite() && a.stale_timeout > 0.0) {
                 bail!("--stale-timeout must be a positive number of seconds");
@@ -313,7 +313,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
             Ok(())
         }
         Ros2Command::Draw(a) => {
-            let robot = load_robot(&a.robot)?;
+            let robot = a.robot.load()?;
             let planner = a.motion.planner(&robot)?;
             if a.every == 0 {
                 bail!("--every must be at least 1");
@@ -329,12 +329,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 bail!("--path must name one path (circle, ellipse, star or a CSV file)");
             }
             let path = paths.remove(0);
-            let mut points: Vec<Vec3> = path.points.iter().step_by(a.every).copied().collect();
-            if let Some(&last) = path.points.last()
-                && points.last() != Some(&last)
-            {
-                points.push(last);
-            }
+            let points = nik_ros2::thin_path(&path.points, a.every);
             let config = DrawConfig {
                 node_name: a.node_name,
                 joint_states_topic: a.motion.controller.joint_states_topic.clone(),
@@ -365,7 +360,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
             Ok(())
         }
         Ros2Command::MockArm(a) => {
-            let robot = load_robot(&a.robot)?;
+            let robot = a.robot.load()?;
             let initial = match &a.initial {
                 Some(text) => {
                     let values: Vec<f64> = text

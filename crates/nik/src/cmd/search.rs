@@ -2,18 +2,16 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
-use nik_data::{Dataset, DatasetConfig, Sampling};
-use nik_eval::Path as EvalPath;
 use nik_infer::Activation;
-use nik_infer::NetSolver;
 use nik_kinematics::Robot;
-use nik_search::{PathMetrics, RunOutcome, RunSpec, Runner, SearchSpec, SlurmOptions};
-use nik_train::{LossKind, OptimizerKind, TrainConfig};
-use serde_json::json;
+use nik_search::SlurmOptions;
+use nik_study::Study;
+use nik_train::{LossKind, OptimizerKind};
 use tracing::{info, warn};
 
 use super::load_robot;
-use super::train::TrainSettings;
+use crate::args::GridDataArgs;
+use crate::training::TrainSettings;
 
 /// `nik search`: the seed's grid search, resumable, shardable.
 #[derive(Debug, Args)]
@@ -69,15 +67,9 @@ pub struct SearchArgs {
     /// search's identity in search.json.
     #[command(flatten)]
     settings: TrainSettings,
-    /// Dataset grid values per joint (SPEC 2).
-    #[arg(long, default_value_t = nik_data::SPEC_GRID)]
-    grid: usize,
-    /// Dataset rows per grid point.
-    #[arg(long, default_value_t = nik_data::SPEC_SAMPLES)]
-    samples: usize,
-    /// Dataset perturbation width, rad.
-    #[arg(long, default_value_t = nik_data::SPEC_EPS)]
-    eps: f64,
+    /// The dataset every run trains on (seeded with --seed).
+    #[command(flatten)]
+    data: GridDataArgs,
     /// Trainings at a time (default: one per core).
     #[arg(long)]
     jobs: Option<usize>,
@@ -116,50 +108,19 @@ struct SlurmArgs {
 }
 
 impl SearchArgs {
-    /// The training config every run starts from (optimizer, activation,
-    /// loss and seed are set per run).
-    fn base_config(&self) -> TrainConfig {
-        self.settings.config(self.train_threads)
-    }
-
-    fn spec(&self, robot: &Robot) -> SearchSpec {
-        let names = |v: &mut dyn Iterator<Item = String>| v.collect::<Vec<_>>();
-        let base = self.base_config();
-        // The run-independent training settings, as resolved for this
-        // protocol, so that a search is never resumed under other settings.
-        let mut training = serde_json::to_value(&base).unwrap_or_default();
-        if let Some(obj) = training.as_object_mut() {
-            // The protocol is recorded on its own, so that resuming under
-            // another one names it rather than one of its defaults.
-            for per_run in [
-                "protocol",
-                "optimizer",
-                "activation",
-                "loss",
-                "seed",
-                "threads",
-                "device",
-            ] {
-                obj.remove(per_run);
-            }
-        }
-        SearchSpec {
-            robot: robot.name().to_string(),
-            optimizers: names(&mut self.optimizers.iter().map(|o| o.to_string())),
-            activations: names(&mut self.activations.iter().map(|a| a.to_string())),
-            losses: names(&mut self.losses.iter().map(|l| l.to_string())),
+    /// The study these flags describe, on `robot`.
+    fn study(&self, robot: Robot) -> Study {
+        Study {
+            robot,
+            optimizers: self.optimizers.clone(),
+            activations: self.activations.clone(),
+            losses: self.losses.clone(),
             repeats: self.repeats,
             base_seed: self.seed,
-            epochs: Some(base.epochs),
-            extra: json!({
-                "protocol": base.protocol,
-                "training": training,
-                "grid": self.grid,
-                "samples": self.samples,
-                "eps": self.eps,
-                "train_threads": self.train_threads,
-                "robot_definition": robot,
-            }),
+            base: self.settings.config(self.train_threads),
+            grid: self.data.grid,
+            samples: self.data.samples,
+            eps: self.data.eps,
         }
     }
 
@@ -235,65 +196,11 @@ impl SearchArgs {
         if let Some(v) = t.position_loss {
             push("--position-loss", v.to_string());
         }
-        push("--grid", self.grid.to_string());
-        push("--samples", self.samples.to_string());
-        push("--eps", self.eps.to_string());
+        push("--grid", self.data.grid.to_string());
+        push("--samples", self.data.samples.to_string());
+        push("--eps", self.data.eps.to_string());
         push("--train-threads", self.train_threads.to_string());
         a
-    }
-}
-
-/// Trains and evaluates one run of the search.
-struct NikRunner {
-    robot: Robot,
-    data: Dataset,
-    paths: Vec<EvalPath>,
-    base: TrainConfig,
-}
-
-impl Runner for NikRunner {
-    fn path_names(&self) -> Vec<String> {
-        self.paths.iter().map(|p| p.name.clone()).collect()
-    }
-
-    fn run(&self, run: &RunSpec) -> Result<RunOutcome, String> {
-        let cfg = TrainConfig {
-            optimizer: run.optimizer.parse().map_err(|e| format!("{e}"))?,
-            activation: run.activation.parse().map_err(|e| format!("{e}"))?,
-            loss: run.loss.parse().map_err(|e| format!("{e}"))?,
-            seed: run.seed,
-            ..self.base.clone()
-        };
-        let outcome = nik_train::train(&self.robot, &self.data, &cfg, &mut |_| {})
-            .map_err(|e| e.to_string())?;
-        let mut solver = NetSolver::new(&outcome.model, 0);
-        let mut paths = Vec::with_capacity(self.paths.len());
-        for path in &self.paths {
-            let (_, m) =
-                nik_eval::evaluate(&self.robot, &mut solver, path).map_err(|e| e.to_string())?;
-            paths.push(PathMetrics {
-                ise: m.ise,
-                rmse_mm: m.rmse_mm,
-                mean_mm: m.mean_mm,
-                max_mm: m.max_mm,
-                success_1mm: m.success_1mm,
-                max_step_rad: m.max_step_rad,
-            });
-        }
-        let last = outcome.history.last().ok_or("training ran no epoch")?;
-        let best = outcome
-            .history
-            .iter()
-            .find(|r| r.epoch == outcome.best_epoch)
-            .unwrap_or(last);
-        Ok(RunOutcome {
-            epochs: outcome.history.len(),
-            train_seconds: outcome.seconds,
-            final_train_loss: last.train_loss,
-            final_val_loss: last.val_loss,
-            val_mae_rad: best.val_mae_rad,
-            paths,
-        })
     }
 }
 
@@ -339,10 +246,10 @@ pub fn run(cmd: SearchCommand, quiet: bool) -> Result<()> {
 }
 
 fn search(args: SearchArgs, quiet: bool) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let study = args.study(load_robot(&args.robot)?);
     let dir = args.out.clone().context("--out DIR is required")?;
-    let spec = args.spec(&robot);
-    args.base_config().validate()?;
+    let spec = study.spec();
+    study.validate()?;
     nik_search::check_resumable(&dir, &spec)?;
     let shard = args
         .shard
@@ -356,24 +263,7 @@ fn search(args: SearchArgs, quiet: bool) -> Result<()> {
     if jobs == 0 {
         bail!("--jobs must be at least 1");
     }
-    let data = nik_data::generate(
-        &robot,
-        &DatasetConfig {
-            sampling: Sampling::Grid {
-                points_per_joint: args.grid,
-                samples: args.samples,
-            },
-            eps: args.eps,
-            seed: args.seed,
-        },
-    )?;
-    let paths = nik_eval::paths_named(&robot, "all")?;
-    let runner = NikRunner {
-        robot,
-        data,
-        paths,
-        base: args.base_config(),
-    };
+    let runner = study.into_runner()?;
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let bar = crate::progress::bar(quiet, 0, "search runs");
     let progress = |done: usize, total: usize| {

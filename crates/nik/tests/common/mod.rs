@@ -1,10 +1,67 @@
 //! Helpers shared by the CLI test binaries.
+//!
+//! Each test binary compiles this module and uses a subset of it.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
+use serde_json::Value;
 
 /// The `nik` binary under test, logging warnings only.
 pub fn nik() -> Command {
     let mut cmd = Command::cargo_bin("nik").unwrap();
     cmd.env("NIK_LOG", "warn");
     cmd
+}
+
+/// The path of the `nik` binary, for tests that spawn it themselves.
+pub fn nik_bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_nik"))
+}
+
+/// A file of the repository (`robots/desk-arm.toml`), absolute.
+pub fn repo_file(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+        .canonicalize()
+        .unwrap_or_else(|e| panic!("{rel}: {e}"))
+        .display()
+        .to_string()
+}
+
+/// The stdout of a command that must succeed.
+pub fn stdout_of(cmd: &mut Command) -> String {
+    let out = cmd.assert().success().get_output().stdout.clone();
+    String::from_utf8(out).unwrap()
+}
+
+/// The one JSON value a command that must succeed prints.
+pub fn json_of(cmd: &mut Command) -> Value {
+    let out = cmd.assert().success().get_output().stdout.clone();
+    serde_json::from_slice(&out)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out)))
+}
+
+/// JSON objects, one per non-empty line (`eval --json`).
+pub fn json_lines(text: &str) -> Vec<Value> {
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect()
+}
+
+/// The JSON lines a command that must succeed prints.
+pub fn json_lines_of(cmd: &mut Command) -> Vec<Value> {
+    json_lines(&stdout_of(cmd))
+}
+
+/// A named pipe at `path`: an output nik must refuse to replace.
+pub fn mkfifo(path: &Path) {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .unwrap();
+    assert!(ok.success(), "mkfifo {}", path.display());
 }

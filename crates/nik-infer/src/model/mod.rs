@@ -1,0 +1,129 @@
+//! The nik model file: the contract between the trainer (writer) and this
+//! crate (owner, reader and writer). See `docs/MODEL_FORMAT.md`.
+//!
+//! On disk a model is one safetensors file (conventional extension
+//! `.nikm`): F32 little-endian tensors `layers.{k}.weight` `[outputs, inputs]`
+//! and `layers.{k}.bias` `[outputs]`, and a `__metadata__` entry `"nik"`
+//! holding the JSON of [`ModelMeta`]. Loading checks everything and every
+//! error names the file and the tensor or field at fault.
+//!
+//! One job per module: `vocab` (activation, output mode), `meta` (the
+//! metadata), `training` (the training record and its vocabulary),
+//! `validate` (the checks), `json` (reading the metadata field by field),
+//! `codec` (safetensors bytes and files), `error`; this module holds the
+//! model itself and its reference forward pass.
+
+mod codec;
+mod error;
+mod json;
+mod meta;
+mod training;
+mod validate;
+mod vocab;
+
+pub use error::ModelError;
+pub use meta::{ModelMeta, Normalisation};
+pub use training::{
+    LossKind, OptimizerKind, Protocol, Schedule, TrainDevice, TrainRows, TrainingMetrics,
+    TrainingRecord,
+};
+pub use vocab::{Activation, OutputMode};
+
+use nik_kinematics::Robot;
+
+/// The model-file format version this nik writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// Conventional file extension of model files (any name is accepted).
+pub const MODEL_EXTENSION: &str = "nikm";
+/// The safetensors `__metadata__` key holding the JSON of [`ModelMeta`].
+pub const METADATA_KEY: &str = "nik";
+
+/// The source name used in errors of models that are not (yet) files.
+pub(crate) const IN_MEMORY: &str = "<in-memory model>";
+
+/// One dense layer: `y = W x + b`, `W` row-major outputs × inputs:
+/// `weight[o * inputs + i]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dense {
+    pub inputs: usize,
+    pub outputs: usize,
+    pub weight: Vec<f32>,
+    pub bias: Vec<f32>,
+}
+
+/// Glorot-uniform's bound (Keras's `Dense` default): weights are drawn from
+/// `U(-l, l)` with `l = sqrt(6 / (fan_in + fan_out))`.
+pub fn glorot_limit(fan_in: usize, fan_out: usize) -> f64 {
+    (6.0 / (fan_in + fan_out) as f64).sqrt()
+}
+
+/// A trained (or randomly initialised) network with its metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub meta: ModelMeta,
+    pub layers: Vec<Dense>,
+}
+
+/// Names of the tensors of layer `k`.
+pub fn weight_name(k: usize) -> String {
+    format!("layers.{k}.weight")
+}
+pub fn bias_name(k: usize) -> String {
+    format!("layers.{k}.bias")
+}
+
+impl Model {
+    /// The robot the model was trained for.
+    pub fn robot(&self) -> &Robot {
+        &self.meta.robot
+    }
+
+    /// Number of network inputs (`3 + dof`).
+    pub fn inputs(&self) -> usize {
+        self.meta.layer_sizes.first().copied().unwrap_or(0)
+    }
+
+    /// Number of network outputs (`dof`).
+    pub fn outputs(&self) -> usize {
+        self.meta.layer_sizes.last().copied().unwrap_or(0)
+    }
+
+    /// Naive f64 forward pass, the oracle for tests: `3 + dof` inputs
+    /// (x, y, z, q_in...) to `dof` joints.
+    ///
+    /// # Panics
+    /// If `input.len()` is not the model's input count.
+    pub fn forward_reference(&self, input: &[f64]) -> Vec<f64> {
+        assert_eq!(input.len(), self.inputs(), "forward_reference input length");
+        let norm = &self.meta.normalisation;
+        let mut x: Vec<f64> = input
+            .iter()
+            .zip(norm.input_mean.iter().zip(&norm.input_std))
+            .map(|(&v, (&m, &s))| (v - m as f64) / s as f64)
+            .collect();
+        let last = self.layers.len() - 1;
+        for (k, layer) in self.layers.iter().enumerate() {
+            let mut y = Vec::with_capacity(layer.outputs);
+            for o in 0..layer.outputs {
+                let row = &layer.weight[o * layer.inputs..(o + 1) * layer.inputs];
+                let s: f64 = row.iter().zip(&x).map(|(&w, &v)| w as f64 * v).sum();
+                let s = s + layer.bias[o] as f64;
+                y.push(if k == last {
+                    s
+                } else {
+                    self.meta.activation.apply(s)
+                });
+            }
+            x = y;
+        }
+        let dof = self.outputs();
+        for (j, v) in x.iter_mut().enumerate() {
+            *v = *v * norm.output_std[j] as f64 + norm.output_mean[j] as f64;
+            if self.meta.output_mode == OutputMode::Residual {
+                *v += input[3 + j];
+            }
+        }
+        debug_assert_eq!(x.len(), dof);
+        x
+    }
+}
