@@ -169,7 +169,7 @@ impl Solver for Cascade {
         check_query(self.robot.dof(), target, current, out.len())?;
         // Farther from the base than the summed reach plus the error allowed:
         // no answer can be accepted.
-        let (distance_m, reach_m) = (crate::sanity::norm(target), self.robot.summed_reach());
+        let (distance_m, reach_m) = (crate::bounds::norm(target), self.robot.summed_reach());
         if distance_m > reach_m + self.max_error {
             return Err(IkError::OutOfReach {
                 target,

@@ -14,11 +14,15 @@
 //!
 //! This crate must not depend on machine learning, plotting, file formats
 //! other than TOML, or ROS: it is pure f64 geometry, allocation-free on the
-//! per-query paths.
+//! per-query paths. Its modules depend in one direction: `bounds` is a
+//! leaf, `robot` builds on it, the FK paths (`dh`), solvers and presets on
+//! `robot`.
 
 mod analytic;
+mod bounds;
 mod cascade;
 mod chain;
+mod dh;
 mod dls;
 mod error;
 mod presets;
@@ -27,6 +31,7 @@ mod sanity;
 mod solver;
 
 pub use analytic::ClosedForm;
+pub use bounds::{LIMIT_SLACK_RAD, MAX_ANGLE_RAD, MAX_LENGTH_M, MAX_POSITION_M};
 pub use cascade::{
     CASCADE_MAX_ERROR_M, Cascade, FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION, Stage,
 };
@@ -35,7 +40,6 @@ pub use dls::{Dls, DlsConfig};
 pub use error::{IkError, RobotError};
 pub use presets::{PRESETS, preset};
 pub use robot::{Joint, JointSpec, Robot, RobotSpec};
-pub use sanity::{LIMIT_SLACK_RAD, MAX_ANGLE_RAD, MAX_LENGTH_M, MAX_POSITION_M};
 pub use solver::{Solution, SolveInfo, Solver, check_query};
 
 /// A point or vector in world coordinates, metres.

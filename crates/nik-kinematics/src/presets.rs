@@ -2,6 +2,9 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use std::path::Path;
+
+use crate::error::RobotError;
 use crate::robot::{JointSpec, Robot, RobotSpec};
 
 /// Names of the built-in robots.
@@ -61,4 +64,22 @@ pub fn preset_spec(name: &str) -> Option<RobotSpec> {
 pub fn preset(name: &str) -> Option<Robot> {
     preset_spec(name)
         .map(|spec| Robot::from_spec(spec, &format!("<preset {name}>")).expect("presets are valid"))
+}
+
+// Here rather than in `robot` so that `robot` does not depend on the presets.
+impl Robot {
+    /// A preset name or the path of a robot file.
+    pub fn load(name_or_path: &str) -> Result<Robot, RobotError> {
+        if let Some(robot) = preset(name_or_path) {
+            return Ok(robot);
+        }
+        let path = Path::new(name_or_path);
+        if path.exists() {
+            return Robot::from_file(path);
+        }
+        Err(RobotError::Unknown {
+            name: name_or_path.to_string(),
+            presets: PRESETS.join(", "),
+        })
+    }
 }

@@ -3,9 +3,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::Vec3;
+use crate::bounds::{MAX_LENGTH_M, check_angle, check_length, norm};
 use crate::chain::MAX_JOINTS;
 use crate::error::{IkError, RobotError};
-use crate::sanity::{MAX_LENGTH_M, check_angle, check_length, norm};
 
 /// One joint as written in a robot file (SPEC 1.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -238,21 +238,6 @@ impl Robot {
             source,
         })?;
         Robot::from_toml_str(&text, &path.display().to_string())
-    }
-
-    /// A preset name or the path of a robot file.
-    pub fn load(name_or_path: &str) -> Result<Robot, RobotError> {
-        if let Some(robot) = crate::preset(name_or_path) {
-            return Ok(robot);
-        }
-        let path = Path::new(name_or_path);
-        if path.exists() {
-            return Robot::from_file(path);
-        }
-        Err(RobotError::Unknown {
-            name: name_or_path.to_string(),
-            presets: crate::PRESETS.join(", "),
-        })
     }
 
     /// The serialisable description (round-trips through [`Robot::from_spec`]).

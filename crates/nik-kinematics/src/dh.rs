@@ -1,0 +1,134 @@
+//! The DH fast path: forward kinematics and the positional Jacobian of a
+//! [`Robot`] in standard DH form, walked directly on its DH table.
+
+use crate::Vec3;
+use crate::chain::MAX_JOINTS;
+use crate::error::IkError;
+use crate::robot::Robot;
+
+type Mat3 = [[f64; 3]; 3];
+
+#[inline]
+fn mat_vec(m: &Mat3, v: Vec3) -> Vec3 {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+    ]
+}
+
+#[inline]
+fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (k, cell) in row.iter_mut().enumerate() {
+            *cell = a[i][0] * b[0][k] + a[i][1] * b[1][k] + a[i][2] * b[2][k];
+        }
+    }
+    out
+}
+
+#[inline]
+fn add(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline]
+fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+impl Robot {
+    /// Walks the chain, calling `visit(i, z_axis, origin)` with the world
+    /// z axis and origin of frame `i - 1` before joint `i` moves it, and
+    /// returns the tool point and the last frame's origin.
+    #[inline]
+    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> (Vec3, Vec3) {
+        let mut rot = self.base_rotation;
+        let mut origin = [0.0; 3];
+        for (i, (j, &(ca, sa))) in self.joints.iter().zip(&self.alpha_cs).enumerate() {
+            visit(i, [rot[0][2], rot[1][2], rot[2][2]], origin);
+            let theta = j.sign * q[i] + j.offset;
+            let (st, ct) = theta.sin_cos();
+            let local: Mat3 = [
+                [ct, -st * ca, st * sa],
+                [st, ct * ca, -ct * sa],
+                [0.0, sa, ca],
+            ];
+            origin = add(origin, mat_vec(&rot, [j.a * ct, j.a * st, j.d]));
+            rot = mat_mul(&rot, &local);
+        }
+        (add(origin, mat_vec(&rot, self.tool)), origin)
+    }
+
+    /// Tool position for joints `q` (rad).
+    pub fn fk(&self, q: &[f64]) -> Result<Vec3, IkError> {
+        self.check_dof(q)?;
+        Ok(self.walk(q, |_, _, _| {}).0)
+    }
+
+    /// FK for many joint vectors: `qs` holds `dof` values per row, `out` 3 per row.
+    pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) -> Result<(), IkError> {
+        let n = self.dof();
+        if !qs.len().is_multiple_of(n)
+            || qs.len() / n != out.len() / 3
+            || !out.len().is_multiple_of(3)
+        {
+            return Err(IkError::WrongJointCount {
+                expected: out.len() / 3 * n,
+                got: qs.len(),
+            });
+        }
+        for (q, p) in qs.chunks_exact(n).zip(out.chunks_exact_mut(3)) {
+            p.copy_from_slice(&self.walk(q, |_, _, _| {}).0);
+        }
+        Ok(())
+    }
+
+    /// Tool position and the positional Jacobian `d p / d q`, written
+    /// row-major (3 rows of `dof` columns) into `jac`.
+    pub fn fk_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Vec3, IkError> {
+        self.check_dof(q)?;
+        let n = self.dof();
+        if jac.len() != 3 * n {
+            return Err(IkError::WrongJointCount {
+                expected: 3 * n,
+                got: jac.len(),
+            });
+        }
+        let mut axes = [[0.0; 3]; MAX_JOINTS];
+        let mut origins = [[0.0; 3]; MAX_JOINTS];
+        let (tool, _) = self.walk(q, |i, z, o| {
+            axes[i] = z;
+            origins[i] = o;
+        });
+        for (i, j) in self.joints.iter().enumerate() {
+            let r = [
+                tool[0] - origins[i][0],
+                tool[1] - origins[i][1],
+                tool[2] - origins[i][2],
+            ];
+            let c = cross(axes[i], r);
+            for row in 0..3 {
+                jac[row * n + i] = j.sign * c[row];
+            }
+        }
+        Ok(tool)
+    }
+
+    /// World positions for drawing the arm: the base origin, every frame
+    /// origin after each joint, and the tool point (`dof + 2` points; the
+    /// tool point repeats the last origin when the tool offset is zero).
+    pub fn joint_positions(&self, q: &[f64]) -> Result<Vec<Vec3>, IkError> {
+        self.check_dof(q)?;
+        let mut points = Vec::with_capacity(self.dof() + 2);
+        let (tool, last) = self.walk(q, |_, _, o| points.push(o));
+        points.push(last);
+        points.push(tool);
+        Ok(points)
+    }
+}
