@@ -1,4 +1,304 @@
-//! Chain-wide constants, depended on by the robot model and the FK paths.
+//! The general joint model: a serial chain of fixed transforms and joints
+//! (revolute, continuous, prismatic; any unit axis), its full-pose forward
+//! kinematics and its 6×n Jacobian.
+//!
+//! A chain is what a URDF file describes between a base and a tip link
+//! (fixed joints folded into the neighbouring transforms), and a DH robot
+//! is one way to build it ([`crate::Robot::to_chain`]). This module
+//! depends only on [`crate::transform`] and the error types; [`crate::Robot`]
+//! builds on it, never the other way round.
+
+use crate::Vec3;
+use crate::bounds::{MAX_ANGLE_RAD, MAX_LENGTH_M};
+use crate::error::{IkError, RobotError};
+use crate::transform::{Mat3, Pose, add, cross, mat_mul, mat_vec};
 
 /// The longest chain nik handles; per-query scratch lives on the stack.
 pub const MAX_JOINTS: usize = 16;
+
+/// Longest fixed transform of a chain, m: a DH joint plus a tool, or
+/// several URDF fixed joints folded into one, stay below it, and
+/// `(MAX_JOINTS + 1) * MAX_FIXED_M` stays below [`crate::MAX_POSITION_M`].
+pub const MAX_FIXED_M: f64 = 5.0 * MAX_LENGTH_M;
+const _: () = assert!((MAX_JOINTS as f64 + 1.0) * MAX_FIXED_M < crate::bounds::MAX_POSITION_M);
+
+/// Limits given to a continuous joint (it has none), rad: two turns.
+pub const CONTINUOUS_LIMIT_RAD: f64 = 2.0 * std::f64::consts::TAU;
+
+/// How a joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, with limits, rad.
+    Revolute,
+    /// Rotation about the axis without limits (nik gives it
+    /// ±[`CONTINUOUS_LIMIT_RAD`] so solvers stay bounded).
+    Continuous,
+    /// Translation along the axis, m.
+    Prismatic,
+}
+
+impl JointKind {
+    /// URDF's name for it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+    pub fn is_rotation(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
+}
+
+/// One moving joint of a chain: the fixed transform from the previous
+/// joint's (moved) frame to this joint's frame, then the motion
+/// `q` along or about `axis` (a unit vector in this joint's frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJoint {
+    pub name: String,
+    pub kind: JointKind,
+    pub origin: Pose,
+    pub axis: Vec3,
+    /// Lower limit, rad or m.
+    pub min: f64,
+    /// Upper limit, rad or m.
+    pub max: f64,
+}
+
+/// A validated serial chain: `T(q) = O_1 M_1(q_1) O_2 M_2(q_2) … O_n M_n(q_n) T_tip`.
+///
+/// Built with [`Chain::new`] (or from a robot or a URDF file), so every
+/// chain has 1..=[`MAX_JOINTS`] joints, finite transforms with orthonormal
+/// rotations, unit axes and `min <= max`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    name: String,
+    joints: Vec<ChainJoint>,
+    tip: Pose,
+    base_link: String,
+    tip_link: String,
+}
+
+fn check_pose(p: &Pose) -> Result<(), String> {
+    if p.translation
+        .iter()
+        .chain(p.rotation.iter().flatten())
+        .any(|v| !v.is_finite())
+    {
+        return Err("contains a non-finite number".into());
+    }
+    let t = p.translation;
+    if (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt() > MAX_FIXED_M {
+        return Err(format!(
+            "translation {t:?} m is not plausible: it must be at most {MAX_FIXED_M} m long"
+        ));
+    }
+    let r = &p.rotation;
+    for i in 0..3 {
+        for k in 0..3 {
+            let dot: f64 = (0..3).map(|c| r[i][c] * r[k][c]).sum();
+            let want = if i == k { 1.0 } else { 0.0 };
+            if (dot - want).abs() > 1e-9 {
+                return Err("rotation is not orthonormal".into());
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Chain {
+    /// Validates a chain. `base_link`/`tip_link` name its ends (URDF link
+    /// names; free text for chains built otherwise).
+    pub fn new(
+        name: &str,
+        joints: Vec<ChainJoint>,
+        tip: Pose,
+        base_link: &str,
+        tip_link: &str,
+    ) -> Result<Chain, RobotError> {
+        let invalid = |field: String, message: String| RobotError::Invalid {
+            path: name.to_string(),
+            field,
+            message,
+        };
+        let n = joints.len();
+        if n == 0 {
+            return Err(invalid(
+                "joint".into(),
+                format!("the chain from `{base_link}` to `{tip_link}` has no moving joint"),
+            ));
+        }
+        if n > MAX_JOINTS {
+            return Err(invalid(
+                "joint".into(),
+                format!("{n} moving joints; nik supports at most {MAX_JOINTS}"),
+            ));
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let at = |f: &str| format!("joint \"{}\".{f}", j.name);
+            check_pose(&j.origin).map_err(|m| invalid(at("origin"), m))?;
+            let len =
+                (j.axis[0] * j.axis[0] + j.axis[1] * j.axis[1] + j.axis[2] * j.axis[2]).sqrt();
+            if !len.is_finite() || (len - 1.0).abs() > 1e-9 {
+                return Err(invalid(
+                    at("axis"),
+                    format!("{:?} is not a unit vector", j.axis),
+                ));
+            }
+            let bound = if j.kind.is_rotation() {
+                MAX_ANGLE_RAD
+            } else {
+                MAX_LENGTH_M
+            };
+            for (f, v) in [("min", j.min), ("max", j.max)] {
+                if !v.is_finite() || v.abs() > bound {
+                    return Err(invalid(
+                        at(f),
+                        format!("{v} is not a finite limit of at most {bound} in magnitude"),
+                    ));
+                }
+            }
+            if j.min > j.max {
+                return Err(invalid(
+                    at("min"),
+                    format!("min ({}) is greater than max ({})", j.min, j.max),
+                ));
+            }
+            if j.name.trim().is_empty() || joints[..i].iter().any(|o| o.name == j.name) {
+                return Err(invalid(
+                    at("name"),
+                    "joint names must be non-empty and unique".into(),
+                ));
+            }
+        }
+        check_pose(&tip).map_err(|m| invalid("tip".into(), m))?;
+        Ok(Chain {
+            name: name.to_string(),
+            joints,
+            tip,
+            base_link: base_link.to_string(),
+            tip_link: tip_link.to_string(),
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+    /// The fixed transform from the last joint's frame to the tip.
+    pub fn tip(&self) -> &Pose {
+        &self.tip
+    }
+    pub fn base_link(&self) -> &str {
+        &self.base_link
+    }
+    pub fn tip_link(&self) -> &str {
+        &self.tip_link
+    }
+
+    /// An upper bound on the tip's distance from the base origin, m: the
+    /// summed lengths of every fixed translation plus the prismatic
+    /// travel.
+    pub fn summed_reach(&self) -> f64 {
+        let len = |v: Vec3| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        self.joints
+            .iter()
+            .map(|j| {
+                len(j.origin.translation)
+                    + if j.kind.is_rotation() {
+                        0.0
+                    } else {
+                        j.min.abs().max(j.max.abs())
+                    }
+            })
+            .sum::<f64>()
+            + len(self.tip.translation)
+    }
+
+    /// Walks the chain, calling `visit(i, axis, origin)` with joint `i`'s
+    /// world axis and frame origin, and returns the tip pose.
+    #[inline]
+    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> Pose {
+        let mut rot: Mat3 = crate::transform::IDENTITY;
+        let mut p: Vec3 = [0.0; 3];
+        for (i, j) in self.joints.iter().enumerate() {
+            p = add(p, mat_vec(&rot, j.origin.translation));
+            rot = mat_mul(&rot, &j.origin.rotation);
+            let w = mat_vec(&rot, j.axis);
+            visit(i, w, p);
+            match j.kind {
+                JointKind::Revolute | JointKind::Continuous => {
+                    rot = mat_mul(&rot, &crate::transform::axis_angle(j.axis, q[i]));
+                }
+                JointKind::Prismatic => {
+                    p = [p[0] + w[0] * q[i], p[1] + w[1] * q[i], p[2] + w[2] * q[i]];
+                }
+            }
+        }
+        Pose {
+            rotation: mat_mul(&rot, &self.tip.rotation),
+            translation: add(p, mat_vec(&rot, self.tip.translation)),
+        }
+    }
+
+    fn check_dof(&self, q: &[f64]) -> Result<(), IkError> {
+        if q.len() != self.dof() {
+            return Err(IkError::WrongJointCount {
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The tip pose for joints `q` (rad for rotations, m for prismatic).
+    pub fn fk_pose(&self, q: &[f64]) -> Result<Pose, IkError> {
+        self.check_dof(q)?;
+        Ok(self.walk(q, |_, _, _| {}))
+    }
+
+    /// The tip pose and the 6×n Jacobian in the world frame at the tip
+    /// point, row-major into `jac`: rows 0–2 `d p / d q`, rows 3–5 the
+    /// angular velocity per joint velocity.
+    pub fn fk_pose_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Pose, IkError> {
+        self.check_dof(q)?;
+        let n = self.dof();
+        if jac.len() != 6 * n {
+            return Err(IkError::WrongJointCount {
+                expected: 6 * n,
+                got: jac.len(),
+            });
+        }
+        let mut axes = [[0.0; 3]; MAX_JOINTS];
+        let mut origins = [[0.0; 3]; MAX_JOINTS];
+        let tip = self.walk(q, |i, w, o| {
+            axes[i] = w;
+            origins[i] = o;
+        });
+        let t = tip.translation;
+        for (i, j) in self.joints.iter().enumerate() {
+            let w = axes[i];
+            let (lin, ang) = if j.kind.is_rotation() {
+                let r = [
+                    t[0] - origins[i][0],
+                    t[1] - origins[i][1],
+                    t[2] - origins[i][2],
+                ];
+                (cross(w, r), w)
+            } else {
+                (w, [0.0; 3])
+            };
+            for r in 0..3 {
+                jac[r * n + i] = lin[r];
+                jac[(3 + r) * n + i] = ang[r];
+            }
+        }
+        Ok(tip)
+    }
+}

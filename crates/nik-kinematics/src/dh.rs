@@ -1,53 +1,21 @@
-//! The DH fast path: forward kinematics and the positional Jacobian of a
-//! [`Robot`] in standard DH form, walked directly on its DH table.
+//! The DH fast path: forward kinematics, the positional and the 6×n
+//! Jacobian of a [`Robot`] in standard DH form, walked directly on its DH
+//! table. These are the numbers every dataset, model and closed-form test
+//! was made with; [`Robot::to_chain`] gives the same arm as a general
+//! [`crate::Chain`], which agrees to 1e-12 (tests/chain.rs).
 
 use crate::Vec3;
 use crate::chain::MAX_JOINTS;
 use crate::error::IkError;
 use crate::robot::Robot;
-
-type Mat3 = [[f64; 3]; 3];
-
-#[inline]
-fn mat_vec(m: &Mat3, v: Vec3) -> Vec3 {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-
-#[inline]
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut out = [[0.0; 3]; 3];
-    for (i, row) in out.iter_mut().enumerate() {
-        for (k, cell) in row.iter_mut().enumerate() {
-            *cell = a[i][0] * b[0][k] + a[i][1] * b[1][k] + a[i][2] * b[2][k];
-        }
-    }
-    out
-}
-
-#[inline]
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-#[inline]
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
+use crate::transform::{Mat3, Pose, add, cross, mat_mul, mat_vec};
 
 impl Robot {
     /// Walks the chain, calling `visit(i, z_axis, origin)` with the world
     /// z axis and origin of frame `i - 1` before joint `i` moves it, and
-    /// returns the tool point and the last frame's origin.
+    /// returns the tool point, the last frame's origin and its rotation.
     #[inline]
-    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> (Vec3, Vec3) {
+    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> (Vec3, Vec3, Mat3) {
         let mut rot = self.base_rotation;
         let mut origin = [0.0; 3];
         for (i, (j, &(ca, sa))) in self.joints.iter().zip(&self.alpha_cs).enumerate() {
@@ -62,7 +30,7 @@ impl Robot {
             origin = add(origin, mat_vec(&rot, [j.a * ct, j.a * st, j.d]));
             rot = mat_mul(&rot, &local);
         }
-        (add(origin, mat_vec(&rot, self.tool)), origin)
+        (add(origin, mat_vec(&rot, self.tool)), origin, rot)
     }
 
     /// Tool position for joints `q` (rad).
@@ -102,7 +70,7 @@ impl Robot {
         }
         let mut axes = [[0.0; 3]; MAX_JOINTS];
         let mut origins = [[0.0; 3]; MAX_JOINTS];
-        let (tool, _) = self.walk(q, |i, z, o| {
+        let (tool, _, _) = self.walk(q, |i, z, o| {
             axes[i] = z;
             origins[i] = o;
         });
@@ -120,13 +88,55 @@ impl Robot {
         Ok(tool)
     }
 
+    /// The tool pose for joints `q`: the tool point (exactly [`Robot::fk`])
+    /// and the last DH frame's orientation (the tool has no rotation of
+    /// its own).
+    pub fn fk_pose(&self, q: &[f64]) -> Result<Pose, IkError> {
+        self.check_dof(q)?;
+        let (tool, _, rot) = self.walk(q, |_, _, _| {});
+        Ok(Pose::new(rot, tool))
+    }
+
+    /// The tool pose and the 6×n Jacobian, row-major into `jac`: rows 0–2
+    /// exactly those of [`Robot::fk_jacobian`], rows 3–5 the world angular
+    /// velocity per joint velocity.
+    pub fn fk_pose_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Pose, IkError> {
+        self.check_dof(q)?;
+        let n = self.dof();
+        if jac.len() != 6 * n {
+            return Err(IkError::WrongJointCount {
+                expected: 6 * n,
+                got: jac.len(),
+            });
+        }
+        let mut axes = [[0.0; 3]; MAX_JOINTS];
+        let mut origins = [[0.0; 3]; MAX_JOINTS];
+        let (tool, _, rot) = self.walk(q, |i, z, o| {
+            axes[i] = z;
+            origins[i] = o;
+        });
+        for (i, j) in self.joints.iter().enumerate() {
+            let r = [
+                tool[0] - origins[i][0],
+                tool[1] - origins[i][1],
+                tool[2] - origins[i][2],
+            ];
+            let c = cross(axes[i], r);
+            for row in 0..3 {
+                jac[row * n + i] = j.sign * c[row];
+                jac[(3 + row) * n + i] = j.sign * axes[i][row];
+            }
+        }
+        Ok(Pose::new(rot, tool))
+    }
+
     /// World positions for drawing the arm: the base origin, every frame
     /// origin after each joint, and the tool point (`dof + 2` points; the
     /// tool point repeats the last origin when the tool offset is zero).
     pub fn joint_positions(&self, q: &[f64]) -> Result<Vec<Vec3>, IkError> {
         self.check_dof(q)?;
         let mut points = Vec::with_capacity(self.dof() + 2);
-        let (tool, last) = self.walk(q, |_, _, o| points.push(o));
+        let (tool, last, _) = self.walk(q, |_, _, o| points.push(o));
         points.push(last);
         points.push(tool);
         Ok(points)

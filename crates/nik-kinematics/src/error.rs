@@ -66,6 +66,12 @@ pub enum IkError {
     },
     #[error("{solver} solver does not apply to this robot: {reason}")]
     NotApplicable { solver: String, reason: String },
+    /// An orientation that is no rotation (NaN, zero norm).
+    #[error("orientation quaternion {quaternion:?} [qx, qy, qz, qw] {reason}")]
+    BadQuaternion {
+        quaternion: [f64; 4],
+        reason: String,
+    },
 }
 
 /// A length for messages: 4 decimals, or scientific notation when huge.

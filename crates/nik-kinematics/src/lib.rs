@@ -1,22 +1,35 @@
-//! Kinematics of serial revolute arms: the foundation every other nik crate
-//! builds on.
+//! Kinematics of serial arms: the foundation every other nik crate builds
+//! on.
 //!
-//! A [`Robot`] is a chain of revolute joints in standard (distal)
-//! Denavit–Hartenberg form behind a fixed base rotation, loaded from a TOML
-//! robot file or taken from the built-in presets (`sim`, `real`; SPEC 1).
-//! It answers forward kinematics, the positional Jacobian and joint-limit
-//! questions. Inverse kinematics is behind one [`Solver`] trait, implemented
-//! here by the exact [`ClosedForm`] solver (any 3-joint arm whose first axis is
-//! perpendicular to two parallel ones, which includes both presets) and the
-//! [`Dls`] damped-least-squares solver (any chain); the learned solver
+//! Two ways to describe an arm, one joint model:
+//!
+//! - A [`Robot`] is a chain of revolute joints in standard (distal)
+//!   Denavit–Hartenberg form behind a fixed base rotation, loaded from a
+//!   TOML robot file or taken from the built-in presets (`sim`, `real`;
+//!   SPEC 1). Its FK, positional Jacobian and limits run on the DH table
+//!   directly (the numbers every dataset and model was made with).
+//! - A [`Chain`] is the general joint model: fixed transforms (URDF
+//!   `origin` xyz + rpy) and revolute, continuous or prismatic joints about
+//!   any unit axis, with limits. It is read from URDF files ([`Urdf`],
+//!   [`Chain::from_urdf_file`]: base and tip links chosen by name, fixed
+//!   joints folded in, mimic joints refused), and every DH robot converts
+//!   to one ([`Robot::to_chain`], equal to the DH path to 1e-12).
+//!
+//! Both give the full tool pose ([`Pose`]: rotation + translation) and the
+//! 6×n Jacobian through the [`Kinematics`] trait. Inverse kinematics is
+//! behind one [`Solver`] trait: the exact [`ClosedForm`] solver (any
+//! 3-joint arm whose first axis is perpendicular to two parallel ones,
+//! which includes both presets) and the [`Dls`] damped-least-squares
+//! position solver (any DH chain); the learned solver
 //! implements the same trait elsewhere, and [`Cascade`] chains any primary
 //! solver with stepping and a DLS last resort (what the arm runs).
 //!
-//! This crate must not depend on machine learning, plotting, file formats
-//! other than TOML, or ROS: it is pure f64 geometry, allocation-free on the
-//! per-query paths. Its modules depend in one direction: `bounds` is a
-//! leaf, `robot` builds on it, the FK paths (`dh`), solvers and presets on
-//! `robot`.
+//! This crate must not depend on machine learning, plotting, ROS, or file
+//! formats other than TOML and URDF (read with `roxmltree`, a small
+//! dependency-free XML parser); it is pure f64 geometry, allocation-free
+//! on the per-query paths. Its modules depend in one direction: `bounds`
+//! and `transform` are leaves, `chain` builds on them, `robot` on `chain`,
+//! and the FK paths, solvers and presets on `robot` and `chain`.
 
 mod analytic;
 mod bounds;
@@ -25,22 +38,28 @@ mod chain;
 mod dh;
 mod dls;
 mod error;
+mod kinematics;
 mod presets;
 mod robot;
 mod sanity;
 mod solver;
+pub mod transform;
+mod urdf;
 
 pub use analytic::ClosedForm;
 pub use bounds::{LIMIT_SLACK_RAD, MAX_ANGLE_RAD, MAX_LENGTH_M, MAX_POSITION_M};
 pub use cascade::{
     CASCADE_MAX_ERROR_M, Cascade, FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION, Stage,
 };
-pub use chain::MAX_JOINTS;
+pub use chain::{CONTINUOUS_LIMIT_RAD, Chain, ChainJoint, JointKind, MAX_FIXED_M, MAX_JOINTS};
 pub use dls::{Dls, DlsConfig};
 pub use error::{IkError, RobotError};
+pub use kinematics::Kinematics;
 pub use presets::{PRESETS, preset};
 pub use robot::{Joint, JointSpec, Robot, RobotSpec};
 pub use solver::{Solution, SolveInfo, Solver, check_query};
+pub use transform::{Mat3, Pose};
+pub use urdf::{BadAttribute, Urdf, UrdfError};
 
 /// A point or vector in world coordinates, metres.
 pub type Vec3 = [f64; 3];

@@ -4,8 +4,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::Vec3;
 use crate::bounds::{MAX_LENGTH_M, check_angle, check_length, norm};
-use crate::chain::MAX_JOINTS;
+use crate::chain::{Chain, ChainJoint, JointKind, MAX_JOINTS};
 use crate::error::{IkError, RobotError};
+use crate::transform::{Pose, axis_angle};
 
 /// One joint as written in a robot file (SPEC 1.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -262,6 +263,33 @@ impl Robot {
                 })
                 .collect(),
         }
+    }
+
+    /// The same arm as a general [`Chain`]: joint `i` is a revolute joint
+    /// about `(0, 0, sign_i)` behind the fixed transform
+    /// `Tz(d) Tx(a) Rx(alpha)` of joint `i - 1` (the base rotation for the
+    /// first) and `Rz(offset_i)`; the tip is the last joint's fixed part
+    /// and the tool point. Its FK agrees with the DH fast path
+    /// ([`Robot::fk_pose`]) to rounding.
+    pub fn to_chain(&self) -> Chain {
+        let z = [0.0, 0.0, 1.0];
+        let x = [1.0, 0.0, 0.0];
+        let mut before = Pose::new(self.base_rotation, [0.0; 3]);
+        let mut joints = Vec::with_capacity(self.dof());
+        for (j, name) in self.joints.iter().zip(&self.joint_names) {
+            joints.push(ChainJoint {
+                name: name.clone(),
+                kind: JointKind::Revolute,
+                origin: before.compose(&Pose::new(axis_angle(z, j.offset), [0.0; 3])),
+                axis: [0.0, 0.0, j.sign],
+                min: j.min,
+                max: j.max,
+            });
+            before = Pose::new(axis_angle(x, j.alpha), [j.a, 0.0, j.d]);
+        }
+        let tip = before.compose(&Pose::new(crate::transform::IDENTITY, self.tool));
+        Chain::new(&self.name, joints, tip, "base", "tool")
+            .expect("a validated DH robot is a valid chain")
     }
 
     /// The robot file text of this robot.
