@@ -1,9 +1,18 @@
-//! Damped least squares (Levenberg–Marquardt) IK for any chain.
+//! Damped least squares (Levenberg–Marquardt) IK for any chain, on the
+//! position error (3 rows) or the full 6-D pose error (position and the
+//! rotation vector of the orientation error, each weighted).
+//!
+//! One core ([`lm`]) serves both: [`Dls`] is the position solver of a
+//! [`Robot`] (orientation weight 0; its numbers are those of nik's original
+//! DLS bit for bit, tests/dh_golden.rs), [`PoseDls`] the pose solver of any
+//! [`Kinematics`] (a URDF [`crate::Chain`] or a DH robot).
 
 use crate::chain::MAX_JOINTS;
 use crate::error::IkError;
+use crate::kinematics::Kinematics;
 use crate::robot::Robot;
-use crate::solver::{SolveInfo, Solver, check_query};
+use crate::solver::{PoseSolveInfo, SolveInfo, Solver, check_pose_query, check_query};
+use crate::transform::{Mat3, Pose, orientation_error};
 use crate::{Vec3, distance};
 
 /// Settings of the damped-least-squares solver.
@@ -137,95 +146,249 @@ impl Dls {
 
     /// One Levenberg–Marquardt run from `start`; writes the best iterate.
     fn run(&self, target: Vec3, start: &[f64], out: &mut [f64]) -> SolveInfo {
-        let robot = &self.robot;
-        let n = robot.dof();
-        let cfg = &self.config;
-        let mut q = [0.0; MAX_JOINTS];
-        q[..n].copy_from_slice(start);
-        robot.clamp(&mut q[..n]);
-        let mut jac = [0.0; 3 * MAX_JOINTS];
-        let mut p = robot
-            .fk_jacobian(&q[..n], &mut jac[..3 * n])
-            .expect("sizes checked");
-        let mut err = distance(p, target);
-        let mut mu = cfg.damping;
-        let mut trial = [0.0; MAX_JOINTS];
-        let mut dq = [0.0; MAX_JOINTS];
-        let mut iterations = 0;
-        while err > cfg.tolerance && iterations < cfg.max_iterations && mu < MU_MAX {
-            iterations += 1;
-            let e = [target[0] - p[0], target[1] - p[1], target[2] - p[2]];
-            // Joints at a limit that the unconstrained step would push
-            // further out are frozen (their Jacobian column dropped).
-            let mut frozen = [false; MAX_JOINTS];
-            for _pass in 0..2 {
-                step(&jac[..3 * n], n, &frozen, e, mu, &mut dq[..n]);
-                let mut changed = false;
-                for (i, j) in robot.joints().iter().enumerate() {
-                    let at_min = q[i] <= j.min && dq[i] < 0.0;
-                    let at_max = q[i] >= j.max && dq[i] > 0.0;
-                    if !frozen[i] && (at_min || at_max) {
-                        frozen[i] = true;
-                        changed = true;
-                    }
-                }
-                if !changed {
-                    break;
-                }
-            }
-            let norm = dq[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
-            let scale = if norm > cfg.max_step {
-                cfg.max_step / norm
-            } else {
-                1.0
-            };
-            for i in 0..n {
-                trial[i] = q[i] + scale * dq[i];
-            }
-            robot.clamp(&mut trial[..n]);
-            let p_trial = robot.fk(&trial[..n]).expect("sizes checked");
-            let err_trial = distance(p_trial, target);
-            if err_trial < err {
-                q[..n].copy_from_slice(&trial[..n]);
-                p = robot
-                    .fk_jacobian(&q[..n], &mut jac[..3 * n])
-                    .expect("sizes checked");
-                err = err_trial;
-                mu = (mu / 3.0).max(MU_MIN);
-            } else {
-                mu *= 4.0;
-            }
-        }
-        out.copy_from_slice(&q[..n]);
+        let info = lm(
+            &self.robot,
+            target,
+            None,
+            &self.config.settings(),
+            start,
+            out,
+        );
         SolveInfo {
-            residual: err,
-            iterations,
-            converged: err <= cfg.tolerance,
+            residual: info.residual_m,
+            iterations: info.iterations,
+            converged: info.converged,
         }
     }
 }
 
-/// `dq = J^T (J J^T + mu I)^-1 e` over the joints not frozen.
-fn step(jac: &[f64], n: usize, frozen: &[bool], e: Vec3, mu: f64, dq: &mut [f64]) {
-    let mut a = [[0.0; 3]; 3];
-    for r in 0..3 {
-        for c in 0..3 {
+impl DlsConfig {
+    fn settings(&self) -> Settings {
+        Settings {
+            position_tolerance: self.tolerance,
+            orientation_tolerance: f64::INFINITY,
+            position_weight: 1.0,
+            orientation_weight: 0.0,
+            max_iterations: self.max_iterations,
+            damping: self.damping,
+            max_step: self.max_step,
+        }
+    }
+}
+
+/// What the core needs; both configs map onto it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settings {
+    pub position_tolerance: f64,
+    pub orientation_tolerance: f64,
+    pub position_weight: f64,
+    pub orientation_weight: f64,
+    pub max_iterations: usize,
+    pub damping: f64,
+    pub max_step: f64,
+}
+
+/// The Levenberg–Marquardt core from `start`; writes the best iterate.
+///
+/// With no target orientation, or an orientation weight of 0, it works on
+/// the 3 position rows alone, the merit is the position error and only
+/// the position tolerance decides convergence (`residual_rad` then
+/// reports the orientation error when a target orientation was given, 0
+/// otherwise). Otherwise the 6 rows `[w_p (p* - p); w_r log(R* R^T)]`
+/// and the merit `sqrt(w_p² |e_p|² + w_r² |e_r|²)`; convergence needs
+/// both tolerances. Every iterate is clamped into the limits; joints at a
+/// limit that a step would push further out are frozen for that step.
+pub(crate) fn lm<K: Kinematics + ?Sized>(
+    kin: &K,
+    target: Vec3,
+    orientation: Option<&Mat3>,
+    cfg: &Settings,
+    start: &[f64],
+    out: &mut [f64],
+) -> PoseSolveInfo {
+    let n = kin.dof();
+    let full = orientation.is_some() && cfg.orientation_weight > 0.0;
+    let m = if full { 6 } else { 3 };
+    let (wp, wr) = (cfg.position_weight, cfg.orientation_weight);
+    let weights = [wp, wp, wp, wr, wr, wr];
+    let rot_error = |pose: &Pose| -> Vec3 {
+        match orientation {
+            Some(r) => orientation_error(r, &pose.rotation),
+            None => [0.0; 3],
+        }
+    };
+    let norm3 = |v: Vec3| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let merit = |pos: f64, rot: f64| {
+        if full {
+            ((wp * pos) * (wp * pos) + (wr * rot) * (wr * rot)).sqrt()
+        } else {
+            pos
+        }
+    };
+    let mut q = [0.0; MAX_JOINTS];
+    q[..n].copy_from_slice(start);
+    kin.clamp(&mut q[..n]);
+    let mut jac = [0.0; 6 * MAX_JOINTS];
+    let mut pose = kin
+        .fk_pose_jacobian(&q[..n], &mut jac[..6 * n])
+        .expect("sizes checked");
+    let mut pos_err = distance(pose.translation, target);
+    let mut er = rot_error(&pose);
+    let mut rot_err = norm3(er);
+    let mut err = merit(pos_err, rot_err);
+    let unconverged = |pos: f64, rot: f64| {
+        pos > cfg.position_tolerance || (full && rot > cfg.orientation_tolerance)
+    };
+    let mut mu = cfg.damping;
+    let mut trial = [0.0; MAX_JOINTS];
+    let mut dq = [0.0; MAX_JOINTS];
+    let mut iterations = 0;
+    while unconverged(pos_err, rot_err) && iterations < cfg.max_iterations && mu < MU_MAX {
+        iterations += 1;
+        let p = pose.translation;
+        let mut e = [0.0; 6];
+        for r in 0..3 {
+            e[r] = wp * (target[r] - p[r]);
+            e[3 + r] = wr * er[r];
+        }
+        // Joints at a limit that the unconstrained step would push
+        // further out are frozen (their Jacobian column dropped).
+        let mut frozen = [false; MAX_JOINTS];
+        for _pass in 0..2 {
+            step(&jac[..m * n], n, m, &weights, &frozen, &e, mu, &mut dq[..n]);
+            let mut changed = false;
+            for i in 0..n {
+                let (lo, hi) = kin.limits(i);
+                let at_min = q[i] <= lo && dq[i] < 0.0;
+                let at_max = q[i] >= hi && dq[i] > 0.0;
+                if !frozen[i] && (at_min || at_max) {
+                    frozen[i] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let norm = dq[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let scale = if norm > cfg.max_step {
+            cfg.max_step / norm
+        } else {
+            1.0
+        };
+        for i in 0..n {
+            trial[i] = q[i] + scale * dq[i];
+        }
+        kin.clamp(&mut trial[..n]);
+        let pose_trial = kin.fk_pose(&trial[..n]).expect("sizes checked");
+        let pos_trial = distance(pose_trial.translation, target);
+        let er_trial = rot_error(&pose_trial);
+        let rot_trial = norm3(er_trial);
+        let err_trial = merit(pos_trial, rot_trial);
+        if err_trial < err {
+            q[..n].copy_from_slice(&trial[..n]);
+            pose = kin
+                .fk_pose_jacobian(&q[..n], &mut jac[..6 * n])
+                .expect("sizes checked");
+            (pos_err, er, rot_err, err) = (pos_trial, er_trial, rot_trial, err_trial);
+            mu = (mu / 3.0).max(MU_MIN);
+        } else {
+            mu *= 4.0;
+        }
+    }
+    out.copy_from_slice(&q[..n]);
+    PoseSolveInfo {
+        residual_m: pos_err,
+        residual_rad: rot_err,
+        iterations,
+        converged: pos_err <= cfg.position_tolerance
+            && (!full || rot_err <= cfg.orientation_tolerance),
+    }
+}
+
+/// `dq = J^T (J J^T + mu I)^-1 e` over the joints not frozen, with the
+/// rows of `J` (the first `m` of `jac`, `n` columns each) scaled by
+/// `weights`; `e` is already weighted.
+#[allow(clippy::too_many_arguments)]
+fn step(
+    jac: &[f64],
+    n: usize,
+    m: usize,
+    weights: &[f64; 6],
+    frozen: &[bool],
+    e: &[f64; 6],
+    mu: f64,
+    dq: &mut [f64],
+) {
+    let mut a = [[0.0; 6]; 6];
+    for r in 0..m {
+        for c in 0..m {
             let mut s = 0.0;
             for i in 0..n {
                 if !frozen[i] {
-                    s += jac[r * n + i] * jac[c * n + i];
+                    s += (weights[r] * jac[r * n + i]) * (weights[c] * jac[c * n + i]);
                 }
             }
             a[r][c] = s + if r == c { mu } else { 0.0 };
         }
     }
-    let y = solve3_spd(a, e);
+    let mut y = [0.0; 6];
+    if m == 3 {
+        let a3 = [
+            [a[0][0], a[0][1], a[0][2]],
+            [a[1][0], a[1][1], a[1][2]],
+            [a[2][0], a[2][1], a[2][2]],
+        ];
+        let y3 = solve3_spd(a3, [e[0], e[1], e[2]]);
+        y[..3].copy_from_slice(&y3);
+    } else {
+        solve_spd(&a, e, m, &mut y);
+    }
     for i in 0..n {
         dq[i] = if frozen[i] {
             0.0
         } else {
-            jac[i] * y[0] + jac[n + i] * y[1] + jac[2 * n + i] * y[2]
+            let mut s = (weights[0] * jac[i]) * y[0];
+            for r in 1..m {
+                s += (weights[r] * jac[r * n + i]) * y[r];
+            }
+            s
         };
+    }
+}
+
+/// Solves a symmetric positive-definite `m`×`m` system (m ≤ 6) by Cholesky.
+#[allow(clippy::needless_range_loop)] // index-for-index as the textbook writes it
+fn solve_spd(a: &[[f64; 6]; 6], b: &[f64; 6], m: usize, x: &mut [f64; 6]) {
+    let mut l = [[0.0; 6]; 6];
+    for j in 0..m {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        l[j][j] = d.max(f64::MIN_POSITIVE).sqrt();
+        for i in j + 1..m {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s / l[j][j];
+        }
+    }
+    let mut z = [0.0; 6];
+    for i in 0..m {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * z[k];
+        }
+        z[i] = s / l[i][i];
+    }
+    for i in (0..m).rev() {
+        let mut s = z[i];
+        for k in i + 1..m {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
     }
 }
 
@@ -264,6 +427,189 @@ impl Solver for Dls {
         check_query(self.robot.dof(), target, current, out.len())?;
         self.config.validate()?;
         Ok(self.run(target, current, out))
+    }
+}
+
+/// Settings of the pose solver [`PoseDls`] (and of each run of
+/// [`crate::Global`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseDlsConfig {
+    /// Converged when the position error is at most this, m.
+    pub position_tolerance: f64,
+    /// … and the orientation error at most this, rad.
+    pub orientation_tolerance: f64,
+    /// Weight of the position rows, 1/m (> 0).
+    pub position_weight: f64,
+    /// Weight of the orientation rows, 1/rad (≥ 0; 0 solves for the
+    /// position alone and ignores the orientation in convergence).
+    pub orientation_weight: f64,
+    /// Give up after this many iterations.
+    pub max_iterations: usize,
+    /// Initial damping `mu` of `(J J^T + mu I)`.
+    pub damping: f64,
+    /// Largest joint change per iteration (Euclidean norm), rad.
+    pub max_step: f64,
+}
+
+impl Default for PoseDlsConfig {
+    fn default() -> Self {
+        PoseDlsConfig {
+            position_tolerance: 1e-5,
+            orientation_tolerance: 1e-4,
+            position_weight: 1.0,
+            orientation_weight: 1.0,
+            max_iterations: 100,
+            damping: 1e-4,
+            max_step: 0.5,
+        }
+    }
+}
+
+impl PoseDlsConfig {
+    /// Checks that the settings can work: tolerances finite and > 0
+    /// (position at most 1 m, orientation at most pi rad), weights finite
+    /// (position > 0, orientation ≥ 0), `max_iterations` ≥ 1, `damping`
+    /// finite and ≥ 0, `max_step` finite and > 0.
+    pub fn validate(&self) -> Result<(), IkError> {
+        let bad = |field: &'static str, value: f64, message: &str| {
+            Err(IkError::Config {
+                solver: "pose-dls".into(),
+                field,
+                value,
+                message: message.into(),
+            })
+        };
+        let t = self.position_tolerance;
+        if !(t.is_finite() && t > 0.0 && t <= DlsConfig::MAX_TOLERANCE_M) {
+            return bad(
+                "position_tolerance",
+                t,
+                "must be a finite number > 0 and at most 1 m",
+            );
+        }
+        let t = self.orientation_tolerance;
+        if !(t.is_finite() && t > 0.0 && t <= std::f64::consts::PI) {
+            return bad(
+                "orientation_tolerance",
+                t,
+                "must be a finite number > 0 and at most pi rad",
+            );
+        }
+        let w = self.position_weight;
+        if !(w.is_finite() && w > 0.0) {
+            return bad("position_weight", w, "must be a finite number > 0 (1/m)");
+        }
+        let w = self.orientation_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            return bad(
+                "orientation_weight",
+                w,
+                "must be a finite number >= 0 (1/rad)",
+            );
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations", 0.0, "at least one iteration is needed");
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return bad("damping", self.damping, "must be a finite number >= 0");
+        }
+        if !(self.max_step.is_finite() && self.max_step > 0.0) {
+            return bad(
+                "max_step",
+                self.max_step,
+                "must be a finite number > 0 (rad)",
+            );
+        }
+        Ok(())
+    }
+
+    pub(crate) fn settings(&self) -> Settings {
+        Settings {
+            position_tolerance: self.position_tolerance,
+            orientation_tolerance: self.orientation_tolerance,
+            position_weight: self.position_weight,
+            orientation_weight: self.orientation_weight,
+            max_iterations: self.max_iterations,
+            damping: self.damping,
+            max_step: self.max_step,
+        }
+    }
+}
+
+/// The pose solver: Levenberg–Marquardt on the weighted 6-D error from the
+/// current joints, limit-aware like [`Dls`] (every iterate inside the
+/// limits), with an honest `converged`: both tolerances met, measured by
+/// the arm's own FK. Works on any [`Kinematics`]: a URDF [`crate::Chain`]
+/// or a DH [`Robot`]. Position targets ([`Solver::solve_into`]) are solved
+/// with the position rows alone.
+#[derive(Debug, Clone)]
+pub struct PoseDls<K: Kinematics = crate::Chain> {
+    kin: K,
+    pub config: PoseDlsConfig,
+}
+
+impl<K: Kinematics> PoseDls<K> {
+    pub fn new(kin: K, config: PoseDlsConfig) -> PoseDls<K> {
+        PoseDls { kin, config }
+    }
+
+    pub fn kinematics(&self) -> &K {
+        &self.kin
+    }
+
+    /// One run from `start` (no query checks; the caller made them).
+    pub(crate) fn run_pose(&self, target: &Pose, start: &[f64], out: &mut [f64]) -> PoseSolveInfo {
+        lm(
+            &self.kin,
+            target.translation,
+            Some(&target.rotation),
+            &self.config.settings(),
+            start,
+            out,
+        )
+    }
+
+    pub(crate) fn run_position(
+        &self,
+        target: Vec3,
+        start: &[f64],
+        out: &mut [f64],
+    ) -> PoseSolveInfo {
+        lm(&self.kin, target, None, &self.config.settings(), start, out)
+    }
+}
+
+impl<K: Kinematics> Solver for PoseDls<K> {
+    fn name(&self) -> &str {
+        "pose-dls"
+    }
+    fn dof(&self) -> usize {
+        self.kin.dof()
+    }
+    fn solve_into(
+        &mut self,
+        target: Vec3,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<SolveInfo, IkError> {
+        check_query(self.kin.dof(), target, current, out.len())?;
+        self.config.validate()?;
+        let info = self.run_position(target, current, out);
+        Ok(SolveInfo {
+            residual: info.residual_m,
+            iterations: info.iterations,
+            converged: info.converged,
+        })
+    }
+    fn solve_pose_into(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<PoseSolveInfo, IkError> {
+        check_pose_query(self.kin.dof(), target, current, out.len())?;
+        self.config.validate()?;
+        Ok(self.run_pose(target, current, out))
     }
 }
 

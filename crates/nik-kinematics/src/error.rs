@@ -72,6 +72,11 @@ pub enum IkError {
         quaternion: [f64; 4],
         reason: String,
     },
+    /// A target rotation matrix that is not orthonormal and right-handed.
+    #[error(
+        "target rotation {rotation:?} is not a rotation matrix (orthonormal rows, determinant +1)"
+    )]
+    BadRotation { rotation: [[f64; 3]; 3] },
 }
 
 /// A length for messages: 4 decimals, or scientific notation when huge.

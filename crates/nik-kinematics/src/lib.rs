@@ -19,8 +19,10 @@
 //! 6×n Jacobian through the [`Kinematics`] trait. Inverse kinematics is
 //! behind one [`Solver`] trait: the exact [`ClosedForm`] solver (any
 //! 3-joint arm whose first axis is perpendicular to two parallel ones,
-//! which includes both presets) and the [`Dls`] damped-least-squares
-//! position solver (any DH chain); the learned solver
+//! which includes both presets), the [`Dls`] damped-least-squares position
+//! solver (any DH chain), the pose solvers [`PoseDls`] (Levenberg–Marquardt
+//! on the weighted 6-D error, limit-aware) and [`Global`] (seeded,
+//! stratified restarts) for any [`Kinematics`]; the learned solver
 //! implements the same trait elsewhere, and [`Cascade`] chains any primary
 //! solver with stepping and a DLS last resort (what the arm runs).
 //!
@@ -38,6 +40,7 @@ mod chain;
 mod dh;
 mod dls;
 mod error;
+mod global;
 mod kinematics;
 mod presets;
 mod robot;
@@ -52,12 +55,13 @@ pub use cascade::{
     CASCADE_MAX_ERROR_M, Cascade, FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION, Stage,
 };
 pub use chain::{CONTINUOUS_LIMIT_RAD, Chain, ChainJoint, JointKind, MAX_FIXED_M, MAX_JOINTS};
-pub use dls::{Dls, DlsConfig};
+pub use dls::{Dls, DlsConfig, PoseDls, PoseDlsConfig};
 pub use error::{IkError, RobotError};
+pub use global::{Global, GlobalConfig};
 pub use kinematics::Kinematics;
 pub use presets::{PRESETS, preset};
 pub use robot::{Joint, JointSpec, Robot, RobotSpec};
-pub use solver::{Solution, SolveInfo, Solver, check_query};
+pub use solver::{PoseSolveInfo, Solution, SolveInfo, Solver, check_pose_query, check_query};
 pub use transform::{Mat3, Pose};
 pub use urdf::{BadAttribute, Urdf, UrdfError};
 

@@ -1,5 +1,6 @@
 use crate::Vec3;
 use crate::error::IkError;
+use crate::transform::Pose;
 
 /// How a solve went.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,6 +12,20 @@ pub struct SolveInfo {
     /// Whether the solver met its tolerance. Direct solvers that return an
     /// answer always converge; iterative ones may not, and still return
     /// their best joints so a caller can decide.
+    pub converged: bool,
+}
+
+/// How a full-pose solve went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseSolveInfo {
+    /// Distance between the target position and the answer's, m.
+    pub residual_m: f64,
+    /// Rotation angle between the target orientation and the answer's, rad.
+    pub residual_rad: f64,
+    /// Iterations spent (summed over restarts).
+    pub iterations: usize,
+    /// Whether the answer meets the solver's position *and* orientation
+    /// tolerances (only the position one when the orientation weight is 0).
     pub converged: bool,
 }
 
@@ -49,6 +64,57 @@ pub trait Solver {
         let info = self.solve_into(target, current, &mut joints)?;
         Ok(Solution { joints, info })
     }
+
+    /// Joints that put the tool at the full pose `target` (position and
+    /// orientation), written into `out`. Solvers for positions only keep
+    /// this default, which refuses with [`IkError::NotApplicable`].
+    fn solve_pose_into(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<PoseSolveInfo, IkError> {
+        let _ = (target, current, out);
+        Err(IkError::NotApplicable {
+            solver: self.name().to_string(),
+            reason: "it solves for tool positions only, not orientations".into(),
+        })
+    }
+
+    /// Allocating convenience over [`Solver::solve_pose_into`].
+    fn solve_pose(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+    ) -> Result<(Vec<f64>, PoseSolveInfo), IkError> {
+        let mut joints = vec![0.0; self.dof()];
+        let info = self.solve_pose_into(target, current, &mut joints)?;
+        Ok((joints, info))
+    }
+}
+
+/// [`check_query`] for a pose target: also a finite, orthonormal,
+/// right-handed rotation (what [`Pose::from_quaternion`] makes).
+pub fn check_pose_query(
+    dof: usize,
+    target: &Pose,
+    current: &[f64],
+    out_len: usize,
+) -> Result<(), IkError> {
+    check_query(dof, target.translation, current, out_len)?;
+    let r = &target.rotation;
+    let ok = r.iter().flatten().all(|v| v.is_finite())
+        && (0..3).all(|i| {
+            (0..3).all(|k| {
+                let dot: f64 = (0..3).map(|c| r[i][c] * r[k][c]).sum();
+                (dot - if i == k { 1.0 } else { 0.0 }).abs() <= 1e-6
+            })
+        })
+        && crate::transform::det(r) > 0.0;
+    if !ok {
+        return Err(IkError::BadRotation { rotation: *r });
+    }
+    Ok(())
 }
 
 /// Checks the common preconditions of a query.

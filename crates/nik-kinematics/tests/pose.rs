@@ -1,0 +1,376 @@
+//! The pose solvers against independent oracles: FK→IK round trips of
+//! full poses on URDF chains and a DH robot, every answer checked by FK
+//! (not by the solver's report); the position DLS as the pose solver with
+//! orientation weight 0, bit for bit; unreachable poses as failures; the
+//! seeded stratified starts; the checks of targets and settings.
+
+use std::path::PathBuf;
+
+use nik_kinematics::transform::angle_between;
+use nik_kinematics::{
+    Chain, Dls, DlsConfig, Global, GlobalConfig, IkError, Kinematics, Pose, PoseDls, PoseDlsConfig,
+    Robot, Solver, distance, preset,
+};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn dh_robots() -> Vec<Robot> {
+    vec![
+        preset("sim").unwrap(),
+        preset("real").unwrap(),
+        Robot::from_file(&root().join("robots/desk-arm.toml")).unwrap(),
+        Robot::from_file(&root().join("robots/four-link.toml")).unwrap(),
+    ]
+}
+
+fn six_axis() -> Chain {
+    Chain::from_urdf_file(&root().join("robots/six-axis.urdf"), None, None).unwrap()
+}
+
+fn panda(tip: &str) -> Chain {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/panda.urdf");
+    Chain::from_urdf_file(&path, None, Some(tip)).unwrap()
+}
+
+/// SplitMix64 in [0, 1): every random step here is seeded.
+struct Rng(u64);
+impl Rng {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    fn within<K: Kinematics>(&mut self, k: &K) -> Vec<f64> {
+        (0..k.dof())
+            .map(|i| {
+                let (lo, hi) = k.limits(i);
+                lo + self.unit() * (hi - lo)
+            })
+            .collect()
+    }
+}
+
+/// Round trips: a random pose FK reached, solved from a start near the
+/// answer (warm) or by the global solver (cold); every answer is checked
+/// by FK, not by the solver's report.
+fn round_trips<K: Kinematics + Clone>(k: &K, seed: u64, n_poses: usize) -> (usize, usize) {
+    let mut rng = Rng(seed);
+    let cfg = PoseDlsConfig {
+        position_tolerance: 1e-9,
+        orientation_tolerance: 1e-9,
+        ..PoseDlsConfig::default()
+    };
+    let mut warm = PoseDls::new(k.clone(), cfg);
+    let mut cold = Global::new(
+        k.clone(),
+        GlobalConfig {
+            local: PoseDlsConfig::default(),
+            restarts: 64,
+            seed,
+        },
+    )
+    .unwrap();
+    let (mut warm_ok, mut cold_ok) = (0, 0);
+    let n = k.dof();
+    let home: Vec<f64> = (0..n)
+        .map(|i| {
+            let (lo, hi) = k.limits(i);
+            0.5 * (lo + hi)
+        })
+        .collect();
+    for _ in 0..n_poses {
+        let q = rng.within(k);
+        let target = k.fk_pose(&q).unwrap();
+        let start: Vec<f64> = q
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let (lo, hi) = k.limits(i);
+                (v + 0.2 * (rng.unit() - 0.5)).clamp(lo, hi)
+            })
+            .collect();
+        for (solver, tol, ok, from) in [
+            (
+                &mut warm as &mut dyn Solver,
+                (1e-9, 1e-9),
+                &mut warm_ok,
+                &start,
+            ),
+            (
+                &mut cold as &mut dyn Solver,
+                (1e-5, 1e-4),
+                &mut cold_ok,
+                &home,
+            ),
+        ] {
+            let (joints, info) = solver.solve_pose(&target, from).unwrap();
+            let got = k.fk_pose(&joints).unwrap();
+            let dp = distance(got.translation, target.translation);
+            let da = angle_between(&got.rotation, &target.rotation);
+            // The report is FK's truth, and the answer is inside the limits.
+            assert!((dp - info.residual_m).abs() <= 1e-12, "{dp} vs {info:?}");
+            assert!((da - info.residual_rad).abs() <= 1e-9, "{da} vs {info:?}");
+            assert!(
+                (0..n).all(|i| {
+                    let (lo, hi) = k.limits(i);
+                    joints[i] >= lo && joints[i] <= hi
+                }),
+                "{joints:?} outside the limits"
+            );
+            if info.converged {
+                assert!(dp <= tol.0 && da <= tol.1, "converged but {dp} m, {da} rad");
+                *ok += 1;
+            } else {
+                assert!(
+                    dp > tol.0 || da > tol.1,
+                    "not converged but within tolerance"
+                );
+            }
+        }
+    }
+    (warm_ok, cold_ok)
+}
+
+#[test]
+fn six_axis_round_trips_warm_and_cold() {
+    let (warm, cold) = round_trips(&six_axis(), 11, 200);
+    println!("six-axis: warm {warm}/200, cold {cold}/200");
+    assert!(warm >= 198, "warm {warm}/200");
+    assert!(cold >= 196, "cold {cold}/200");
+}
+
+#[test]
+fn panda_round_trips_warm_and_cold() {
+    let (warm, cold) = round_trips(&panda("panda_hand_tcp"), 12, 200);
+    println!("panda: warm {warm}/200, cold {cold}/200");
+    assert!(warm >= 198, "warm {warm}/200");
+    assert!(cold >= 196, "cold {cold}/200");
+}
+
+#[test]
+fn dh_robot_pose_round_trip_through_the_kinematics_trait() {
+    // A 3-joint DH arm reaches only some orientations: take them from FK.
+    let robot = preset("real").unwrap();
+    let (warm, cold) = round_trips(&robot, 13, 100);
+    assert!(warm >= 99 && cold >= 97, "warm {warm}, cold {cold}");
+}
+
+#[test]
+fn the_position_dls_is_the_pose_solver_with_orientation_weight_0() {
+    let mut rng = Rng(5);
+    for robot in dh_robots() {
+        let d = DlsConfig::default();
+        let mut dls = Dls::new(&robot, d);
+        let mut pose = PoseDls::new(
+            robot.clone(),
+            PoseDlsConfig {
+                position_tolerance: d.tolerance,
+                orientation_weight: 0.0,
+                max_iterations: d.max_iterations,
+                damping: d.damping,
+                max_step: d.max_step,
+                ..PoseDlsConfig::default()
+            },
+        );
+        for _ in 0..300 {
+            let q = rng.within(&robot);
+            let target = robot.fk(&q).unwrap();
+            let start = rng.within(&robot);
+            let a = dls.solve(target, &start).unwrap();
+            let b = pose.solve(target, &start).unwrap();
+            assert_eq!(a, b);
+            // Weight 0 with a target orientation: the same joints, and the
+            // orientation error is reported, not chased.
+            let t = Pose::new(robot.fk_pose(&start).unwrap().rotation, target);
+            let (joints, info) = pose.solve_pose(&t, &start).unwrap();
+            assert_eq!(joints, a.joints);
+            assert_eq!(info.converged, a.info.converged);
+        }
+    }
+}
+
+#[test]
+fn unreachable_poses_are_failures_with_their_residuals() {
+    let chain = six_axis();
+    let mut global = Global::new(
+        chain.clone(),
+        GlobalConfig {
+            restarts: 16,
+            ..GlobalConfig::default()
+        },
+    )
+    .unwrap();
+    // 3 m up: beyond the arm's reach (about 1.4 m).
+    let target = Pose::from_quaternion([0.0, 0.0, 3.0], [0.0, 0.0, 0.0, 1.0]).unwrap();
+    let (joints, info) = global.solve_pose(&target, &[0.0; 6]).unwrap();
+    assert!(!info.converged);
+    let got = chain.fk_pose(&joints).unwrap();
+    assert!((distance(got.translation, target.translation) - info.residual_m).abs() < 1e-12);
+    assert!(info.residual_m > 1.0, "{info:?}");
+    // Reachable position, orientation the wrist cannot give together
+    // with the joint limits is still a failure, never a wrong "converged".
+    let mut dls = PoseDls::new(chain.clone(), PoseDlsConfig::default());
+    let q = [0.2, 0.3, -0.4, 0.5, 0.6, 0.7];
+    let t = chain.fk_pose(&q).unwrap();
+    let flipped = Pose::new(
+        nik_kinematics::transform::rpy(std::f64::consts::PI, 0.0, 0.0),
+        t.translation,
+    );
+    let (joints, info) = dls.solve_pose(&flipped, &[0.0; 6]).unwrap();
+    let got = chain.fk_pose(&joints).unwrap();
+    let ok = distance(got.translation, flipped.translation) <= 1e-5
+        && angle_between(&got.rotation, &flipped.rotation) <= 1e-4;
+    assert_eq!(info.converged, ok, "{info:?}");
+}
+
+#[test]
+fn global_is_deterministic_for_a_seed_and_stratified() {
+    let chain = panda("panda_hand_tcp");
+    let cfg = GlobalConfig {
+        restarts: 32,
+        seed: 9,
+        ..GlobalConfig::default()
+    };
+    let a = Global::new(chain.clone(), cfg).unwrap();
+    let b = Global::new(chain.clone(), cfg).unwrap();
+    let sa: Vec<Vec<f64>> = a.starts().map(|s| s.to_vec()).collect();
+    let sb: Vec<Vec<f64>> = b.starts().map(|s| s.to_vec()).collect();
+    assert_eq!(sa, sb);
+    assert_eq!(sa.len(), 32);
+    let other: Vec<Vec<f64>> = Global::new(chain.clone(), GlobalConfig { seed: 10, ..cfg })
+        .unwrap()
+        .starts()
+        .map(|s| s.to_vec())
+        .collect();
+    assert_ne!(sa, other);
+    // Latin hypercube: each joint has exactly one start in each of the 32 strata.
+    for i in 0..chain.dof() {
+        let (lo, hi) = chain.limits(i);
+        let mut strata: Vec<usize> = sa
+            .iter()
+            .map(|s| (((s[i] - lo) / (hi - lo)) * 32.0).floor() as usize)
+            .collect();
+        strata.sort();
+        assert_eq!(strata, (0..32).collect::<Vec<_>>(), "joint {i}");
+    }
+}
+
+#[test]
+fn pose_solvers_refuse_non_rotations() {
+    let p = [0.1, 0.2, 0.3];
+    // A target rotation that is no rotation is refused by every pose solver.
+    let chain = six_axis();
+    let skew = Pose::new([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]], p);
+    let mut dls = PoseDls::new(chain.clone(), PoseDlsConfig::default());
+    assert!(matches!(
+        dls.solve_pose(&skew, &[0.0; 6]),
+        Err(IkError::BadRotation { .. })
+    ));
+    let mirror = Pose::new([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], p);
+    let mut global = Global::new(chain, GlobalConfig::default()).unwrap();
+    assert!(matches!(
+        global.solve_pose(&mirror, &[0.0; 6]),
+        Err(IkError::BadRotation { .. })
+    ));
+}
+
+#[test]
+fn position_only_solvers_refuse_pose_targets() {
+    let robot = preset("sim").unwrap();
+    let mut dls = Dls::new(&robot, DlsConfig::default());
+    let t = Pose::from_quaternion([0.1, 0.2, 0.05], [0.0, 0.0, 0.0, 1.0]).unwrap();
+    let err = dls.solve_pose(&t, robot.home()).unwrap_err();
+    assert!(matches!(err, IkError::NotApplicable { .. }), "{err}");
+}
+
+#[test]
+fn pose_config_is_validated() {
+    let chain = six_axis();
+    let t = chain.fk_pose(&[0.1; 6]).unwrap();
+    for (field, cfg) in [
+        (
+            "position_tolerance",
+            PoseDlsConfig {
+                position_tolerance: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "position_tolerance",
+            PoseDlsConfig {
+                position_tolerance: f64::INFINITY,
+                ..Default::default()
+            },
+        ),
+        (
+            "orientation_tolerance",
+            PoseDlsConfig {
+                orientation_tolerance: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "orientation_tolerance",
+            PoseDlsConfig {
+                orientation_tolerance: 4.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "position_weight",
+            PoseDlsConfig {
+                position_weight: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "orientation_weight",
+            PoseDlsConfig {
+                orientation_weight: -1.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_iterations",
+            PoseDlsConfig {
+                max_iterations: 0,
+                ..Default::default()
+            },
+        ),
+        (
+            "damping",
+            PoseDlsConfig {
+                damping: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_step",
+            PoseDlsConfig {
+                max_step: 0.0,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let mut s = PoseDls::new(chain.clone(), cfg);
+        match s.solve_pose(&t, &[0.0; 6]) {
+            Err(IkError::Config { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
+        assert!(
+            Global::new(
+                chain.clone(),
+                GlobalConfig {
+                    local: cfg,
+                    ..Default::default()
+                }
+            )
+            .is_err()
+        );
+    }
+}
