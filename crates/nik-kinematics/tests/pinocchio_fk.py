@@ -10,7 +10,9 @@ IN holds blocks of lines:
   q V...            (one line per joint vector, radians / metres)
 OUT gets one line per q: `x y z r00 r01 r02 r10 r11 r12 r20 r21 r22`, the pose
 of the tip link's frame (Pinocchio's BODY frame of that link, after
-forwardKinematics and updateFramePlacements) in the root link's frame.
+forwardKinematics and updateFramePlacements) in the root link's frame,
+then the 6 x n frame Jacobian row-major (computeFrameJacobian,
+LOCAL_WORLD_ALIGNED: linear rows, then angular; one column per named joint).
 Joints not named stay at Pinocchio's neutral configuration; continuous
 joints (nq = 2) get (cos q, sin q).
 """
@@ -67,7 +69,10 @@ def fk(inp, out):
             pin.forwardKinematics(model, data, q)
             pin.updateFramePlacements(model, data)
             m = data.oMf[fid]
+            jac = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            cols = [model.joints[model.getJointId(n)].idx_v for n in names]
             nums = list(m.translation) + list(np.asarray(m.rotation).reshape(9))
+            nums += list(np.asarray(jac)[:, cols].reshape(6 * len(names)))
             res.append(" ".join(repr(float(v)) for v in nums))
         else:
             sys.exit(f"pinocchio_fk.py: bad line {parts}")
