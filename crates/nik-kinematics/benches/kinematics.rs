@@ -1,5 +1,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
-use nik_kinematics::{ClosedForm, Dls, DlsConfig, Solver, preset};
+use nik_kinematics::{
+    Chain, ClosedForm, Dls, DlsConfig, Global, GlobalConfig, Kinematics, PoseDls, PoseDlsConfig,
+    Solver, preset,
+};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
@@ -23,5 +26,76 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(kinematics, benches);
+/// URDF arms: FK, the 6×n Jacobian, a warm pose solve (start 0.1 rad from
+/// the answer, 1e-9 m / 1e-9 rad) and a cold global one (defaults).
+fn urdf_benches(c: &mut Criterion) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, chain) in [
+        (
+            "panda",
+            Chain::from_urdf_file(
+                &root.join("tests/fixtures/panda.urdf"),
+                None,
+                Some("panda_hand_tcp"),
+            )
+            .unwrap(),
+        ),
+        (
+            "six-axis",
+            Chain::from_urdf_file(&root.join("../../robots/six-axis.urdf"), None, None).unwrap(),
+        ),
+    ] {
+        let n = chain.dof();
+        let q: Vec<f64> = (0..n)
+            .map(|i| {
+                let (lo, hi) = chain.limits(i);
+                lo + (0.3 + 0.05 * i as f64) * (hi - lo)
+            })
+            .collect();
+        c.bench_function(&format!("fk_pose/{name}"), |b| {
+            b.iter(|| chain.fk_pose(black_box(&q)).unwrap())
+        });
+        let mut jac = vec![0.0; 6 * n];
+        c.bench_function(&format!("fk_pose_jacobian/{name}"), |b| {
+            b.iter(|| chain.fk_pose_jacobian(black_box(&q), &mut jac).unwrap())
+        });
+        let target = chain.fk_pose(&q).unwrap();
+        let start: Vec<f64> = q
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + if i % 2 == 0 { 0.1 } else { -0.1 })
+            .collect();
+        let mut out = vec![0.0; n];
+        let mut warm = PoseDls::new(
+            chain.clone(),
+            PoseDlsConfig {
+                position_tolerance: 1e-9,
+                orientation_tolerance: 1e-9,
+                ..PoseDlsConfig::default()
+            },
+        );
+        c.bench_function(&format!("pose-dls/{name} warm 0.1 rad"), |b| {
+            b.iter(|| {
+                warm.solve_pose_into(black_box(&target), &start, &mut out)
+                    .unwrap()
+            })
+        });
+        let mut global = Global::new(chain.clone(), GlobalConfig::default()).unwrap();
+        let mid: Vec<f64> = (0..n)
+            .map(|i| {
+                let (lo, hi) = chain.limits(i);
+                0.5 * (lo + hi)
+            })
+            .collect();
+        c.bench_function(&format!("global/{name} cold from mid-limits"), |b| {
+            b.iter(|| {
+                global
+                    .solve_pose_into(black_box(&target), &mid, &mut out)
+                    .unwrap()
+            })
+        });
+    }
+}
+
+criterion_group!(kinematics, benches, urdf_benches);
 criterion_main!(kinematics);

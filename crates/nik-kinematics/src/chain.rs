@@ -78,6 +78,44 @@ pub struct Chain {
     tip: Pose,
     base_link: String,
     tip_link: String,
+    /// Per joint, what the FK hot loop may skip (derived from `joints`).
+    fast: Vec<Fast>,
+}
+
+/// Shortcuts of one joint for the FK hot loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fast {
+    /// The origin's rotation is exactly the identity (skip the product).
+    identity_origin: bool,
+    /// The axis is exactly ±x, ±y or ±z: the columns `(a, b)` a rotation
+    /// about it mixes, and the sign of the axis.
+    aligned: Option<(usize, usize, f64)>,
+}
+
+impl Fast {
+    fn of(j: &ChainJoint) -> Fast {
+        let aligned = match j.axis {
+            [x, 0.0, 0.0] if x.abs() == 1.0 => Some((1, 2, x)),
+            [0.0, y, 0.0] if y.abs() == 1.0 => Some((2, 0, y)),
+            [0.0, 0.0, z] if z.abs() == 1.0 => Some((0, 1, z)),
+            _ => None,
+        };
+        Fast {
+            identity_origin: j.origin.rotation == crate::transform::IDENTITY,
+            aligned,
+        }
+    }
+}
+
+/// `rot * R_axis(angle)` for an axis-aligned rotation: columns `a` and
+/// `b` of `rot` turn, the third stays.
+#[inline]
+fn turn_columns(rot: &mut Mat3, a: usize, b: usize, c: f64, s: f64) {
+    for row in rot.iter_mut() {
+        let (x, y) = (row[a], row[b]);
+        row[a] = c * x + s * y;
+        row[b] = c * y - s * x;
+    }
 }
 
 fn check_pose(p: &Pose) -> Result<(), String> {
@@ -175,6 +213,7 @@ impl Chain {
         check_pose(&tip).map_err(|m| invalid("tip".into(), m))?;
         Ok(Chain {
             name: name.to_string(),
+            fast: joints.iter().map(Fast::of).collect(),
             joints,
             tip,
             base_link: base_link.to_string(),
@@ -227,17 +266,23 @@ impl Chain {
     fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> Pose {
         let mut rot: Mat3 = crate::transform::IDENTITY;
         let mut p: Vec3 = [0.0; 3];
-        for (i, j) in self.joints.iter().enumerate() {
+        for (i, (j, f)) in self.joints.iter().zip(&self.fast).enumerate() {
             p = add(p, mat_vec(&rot, j.origin.translation));
-            rot = mat_mul(&rot, &j.origin.rotation);
+            if !f.identity_origin {
+                rot = mat_mul(&rot, &j.origin.rotation);
+            }
             let w = mat_vec(&rot, j.axis);
             visit(i, w, p);
-            match j.kind {
-                JointKind::Revolute | JointKind::Continuous => {
-                    rot = mat_mul(&rot, &crate::transform::axis_angle(j.axis, q[i]));
-                }
-                JointKind::Prismatic => {
+            match (j.kind, f.aligned) {
+                (JointKind::Prismatic, _) => {
                     p = [p[0] + w[0] * q[i], p[1] + w[1] * q[i], p[2] + w[2] * q[i]];
+                }
+                (_, Some((a, b, sign))) => {
+                    let (s, c) = (sign * q[i]).sin_cos();
+                    turn_columns(&mut rot, a, b, c, s);
+                }
+                (_, None) => {
+                    rot = mat_mul(&rot, &crate::transform::axis_angle(j.axis, q[i]));
                 }
             }
         }

@@ -22,6 +22,11 @@ fn dh_robots() -> Vec<Robot> {
     ]
 }
 
+fn skew() -> Chain {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/skew.urdf");
+    Chain::from_urdf_file(&path, None, None).unwrap()
+}
+
 fn six_axis() -> Chain {
     Chain::from_urdf_file(&root().join("robots/six-axis.urdf"), None, None).unwrap()
 }
@@ -158,14 +163,22 @@ fn dh_jacobian_matches_central_differences() {
     }
 }
 
-/// A random chain: each joint a random kind with a random (unit) axis
-/// behind a random fixed transform.
+/// A random chain: each joint a random kind with a random unit axis (half
+/// of them ±x, ±y or ±z, FK's fast path) behind a random fixed transform
+/// (an identity rotation now and then, the other fast path).
 fn random_chain() -> impl Strategy<Value = Chain> {
     let joint = (
         0u8..3,
-        prop::array::uniform3(-1.0f64..1.0),
+        prop_oneof![
+            prop::array::uniform3(-1.0f64..1.0),
+            (0usize..3, prop::bool::ANY).prop_map(|(k, neg)| {
+                let mut a = [0.0; 3];
+                a[k] = if neg { -1.0 } else { 1.0 };
+                a
+            }),
+        ],
         prop::array::uniform3(-0.5f64..0.5),
-        prop::array::uniform3(-3.2f64..3.2),
+        prop_oneof![prop::array::uniform3(-3.2f64..3.2), Just([0.0; 3]),],
     );
     (
         prop::collection::vec(joint, 1..9),
@@ -232,7 +245,7 @@ proptest! {
 
     #[test]
     fn urdf_jacobians_match_central_differences(u in prop::collection::vec(0.0f64..1.0, 8)) {
-        for chain in [six_axis(), panda("panda_hand_tcp"), panda("panda_leftfinger")] {
+        for chain in [six_axis(), panda("panda_hand_tcp"), panda("panda_leftfinger"), skew()] {
             let q: Vec<f64> = (0..chain.dof()).map(|i| {
                 let (lo, hi) = chain.limits(i);
                 lo + u[i] * (hi - lo)

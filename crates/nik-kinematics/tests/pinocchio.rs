@@ -1,6 +1,6 @@
 //! URDF arms against an independent oracle: Pinocchio (`pinocchio_fk.py`)
 //! on the URDFs of the pip package example-robot-data (Panda, UR5, UR10,
-//! SO-100, Kinova Jaco, and nik's own six-axis arm). At 40 seeded random
+//! SO-100, Kinova Jaco, nik's own six-axis arm and a skewed test chain). At 40 seeded random
 //! joint vectors per chain, nik's FK (position and rotation) and 6×n
 //! Jacobian equal Pinocchio's to 1e-12; and the answers of nik's global
 //! pose solver to 10 random reachable poses per chain put Pinocchio's tip
@@ -56,7 +56,10 @@ impl Rng {
 #[ignore = "needs python3 with pin and example-robot-data: run scripts/test"]
 fn urdf_fk_jacobian_and_ik_answers_match_pinocchio() {
     let robots = PathBuf::from(run(&["robots-dir"]).trim());
-    let six_axis = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/six-axis.urdf");
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let six_axis = here.join("../../robots/six-axis.urdf");
+    // Skewed, non-unit axes, a skewed prismatic joint, a continuous one.
+    let skew = here.join("tests/fixtures/skew.urdf");
     // (file, tip link; None: nik's default tip).
     let cases: Vec<(PathBuf, Option<&str>)> = vec![
         (
@@ -93,6 +96,7 @@ fn urdf_fk_jacobian_and_ik_answers_match_pinocchio() {
             Some("j2s6s200_link_finger_tip_1"),
         ),
         (six_axis, None),
+        (skew, None),
     ];
     let (per_chain, per_chain_ik) = (40, 10);
     let mut input = String::new();
