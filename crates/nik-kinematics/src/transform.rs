@@ -86,6 +86,18 @@ pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
     ]
 }
 
+/// URDF's `rpy` of a rotation: `(roll, pitch, yaw)` with
+/// `rpy(roll, pitch, yaw) == m` (to rounding); pitch in `[-pi/2, pi/2]`,
+/// and at pitch ±pi/2 (gimbal lock) yaw is 0.
+pub fn to_rpy(m: &Mat3) -> (f64, f64, f64) {
+    let pitch = (-m[2][0]).atan2((m[0][0] * m[0][0] + m[1][0] * m[1][0]).sqrt());
+    if pitch.cos() > 1e-9 {
+        (m[2][1].atan2(m[2][2]), pitch, m[1][0].atan2(m[0][0]))
+    } else {
+        ((-m[1][2]).atan2(m[1][1]), pitch, 0.0)
+    }
+}
+
 /// A rigid transform: `x -> rotation * x + translation`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
@@ -288,6 +300,21 @@ mod tests {
             ),
         );
         assert!(close(&rpy(r, p, y), &want, 1e-15));
+    }
+
+    #[test]
+    fn to_rpy_inverts_rpy_also_at_gimbal_lock() {
+        for (r, p, y) in [
+            (0.3, -0.7, 2.1),
+            (-3.0, 1.5, -0.2),
+            (0.4, std::f64::consts::FRAC_PI_2, 0.9),
+            (0.4, -std::f64::consts::FRAC_PI_2, -1.9),
+            (0.0, 0.0, 0.0),
+        ] {
+            let m = rpy(r, p, y);
+            let (a, b, c) = to_rpy(&m);
+            assert!(close(&rpy(a, b, c), &m, 1e-15), "{r} {p} {y}: {a} {b} {c}");
+        }
     }
 
     #[test]

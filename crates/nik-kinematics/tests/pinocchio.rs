@@ -1,6 +1,7 @@
 //! URDF arms against an independent oracle: Pinocchio (`pinocchio_fk.py`)
 //! on the URDFs of the pip package example-robot-data (Panda, UR5, UR10,
-//! SO-100, Kinova Jaco, nik's own six-axis arm and a skewed test chain). At 40 seeded random
+//! SO-100, Kinova Jaco, nik's own six-axis arm, a skewed test chain, and
+//! the DH robots `sim`, `real` and `desk-arm` as nik writes them in URDF). At 40 seeded random
 //! joint vectors per chain, nik's FK (position and rotation) and 6×n
 //! Jacobian equal Pinocchio's to 1e-12; and the answers of nik's global
 //! pose solver to 10 random reachable poses per chain put Pinocchio's tip
@@ -98,6 +99,21 @@ fn urdf_fk_jacobian_and_ik_answers_match_pinocchio() {
         (six_axis, None),
         (skew, None),
     ];
+    // The DH robots, written as URDF by nik (Robot::to_chain, Chain::to_urdf).
+    let dir = tempfile_dir();
+    let mut cases = cases;
+    for (name, robot) in [
+        ("sim", nik_kinematics::preset("sim").unwrap()),
+        ("real", nik_kinematics::preset("real").unwrap()),
+        (
+            "desk-arm",
+            nik_kinematics::Robot::from_file(&here.join("../../robots/desk-arm.toml")).unwrap(),
+        ),
+    ] {
+        let path = dir.join(format!("{name}.urdf"));
+        std::fs::write(&path, robot.to_chain().to_urdf()).unwrap();
+        cases.push((path, None));
+    }
     let (per_chain, per_chain_ik) = (40, 10);
     let mut input = String::new();
     let mut chains = Vec::new();
@@ -148,7 +164,6 @@ fn urdf_fk_jacobian_and_ik_answers_match_pinocchio() {
         }
         chains.push((file.clone(), chain, qs, targets));
     }
-    let dir = tempfile_dir();
     let (inp, out) = (dir.join("in.txt"), dir.join("out.txt"));
     std::fs::write(&inp, input).unwrap();
     print!(

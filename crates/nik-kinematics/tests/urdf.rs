@@ -1,6 +1,6 @@
 //! URDF robot files: chain selection (base, tip, branching), joint kinds,
-//! and a typed error naming the element and attribute for every malformed
-//! file.
+//! a typed error naming the element and attribute for every malformed
+//! file, and the writer (`Chain::to_urdf`) reading back to the same FK.
 
 use std::path::PathBuf;
 
@@ -254,4 +254,65 @@ fn continuous_joints_get_two_turns_and_axes_are_normalised() {
     let t = nik_kinematics::CONTINUOUS_LIMIT_RAD;
     assert_eq!((c.joints()[0].min, c.joints()[0].max), (-t, t));
     assert_eq!(c.joints()[1].axis, [0.0, 0.6, 0.8]);
+}
+
+#[test]
+fn chains_written_as_urdf_read_back_with_the_same_fk() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut chains = vec![
+        Chain::from_urdf_file(&root.join("../../robots/six-axis.urdf"), None, None).unwrap(),
+        Chain::from_urdf_file(&fixture("skew.urdf"), None, None).unwrap(),
+        Chain::from_urdf_file(&fixture("panda.urdf"), None, Some("panda_leftfinger")).unwrap(),
+    ];
+    for name in nik_kinematics::PRESETS {
+        chains.push(nik_kinematics::preset(name).unwrap().to_chain());
+    }
+    for robot in ["desk-arm.toml", "four-link.toml"] {
+        let r = nik_kinematics::Robot::from_file(&root.join("../../robots").join(robot)).unwrap();
+        chains.push(r.to_chain());
+    }
+    let mut state = 99u64;
+    let mut unit = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for chain in chains {
+        let text = chain.to_urdf();
+        let back = Chain::from_urdf_str(&text, "written.urdf", None, None)
+            .unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back.dof(), chain.dof());
+        assert_eq!(
+            (back.base_link(), back.tip_link()),
+            (chain.base_link(), chain.tip_link())
+        );
+        for (a, b) in back.joints().iter().zip(chain.joints()) {
+            assert_eq!(
+                (&a.name, a.kind, a.min, a.max),
+                (&b.name, b.kind, b.min, b.max)
+            );
+            // The reader normalises the axis again: the last bit may move.
+            let d = (0..3)
+                .map(|k| (a.axis[k] - b.axis[k]).abs())
+                .fold(0.0, f64::max);
+            assert!(d <= 1e-15, "{:?} vs {:?}", a.axis, b.axis);
+        }
+        let mut worst = 0.0f64;
+        for _ in 0..200 {
+            let q: Vec<f64> = chain
+                .joints()
+                .iter()
+                .map(|j| j.min + unit() * (j.max - j.min))
+                .collect();
+            let (p, r) = (chain.fk_pose(&q).unwrap(), back.fk_pose(&q).unwrap());
+            for k in 0..3 {
+                worst = worst.max((p.translation[k] - r.translation[k]).abs());
+                for c in 0..3 {
+                    worst = worst.max((p.rotation[k][c] - r.rotation[k][c]).abs());
+                }
+            }
+        }
+        assert!(worst <= 1e-12, "{}: {worst:e}", chain.name());
+    }
 }
