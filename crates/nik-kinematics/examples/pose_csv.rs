@@ -68,7 +68,8 @@ fn main() {
     if args.len() < 4 {
         panic!("usage: pose_csv ARM.urdf TIP POSES.csv [LABEL]");
     }
-    let chain = Chain::from_urdf_file(std::path::Path::new(&args[1]), None, Some(&args[2])).unwrap();
+    let chain =
+        Chain::from_urdf_file(std::path::Path::new(&args[1]), None, Some(&args[2])).unwrap();
     let label = args.get(4).cloned().unwrap_or_else(|| chain.name().into());
     let rows = read(&args[3], &chain);
     let n = chain.dof();
@@ -96,7 +97,12 @@ fn main() {
     let mut out = vec![0.0; n];
     for (mode, solver, tol, name) in [
         ("cold", &mut cold as &mut dyn Solver, cold_tol, "nik-global"),
-        ("warm", &mut warm as &mut dyn Solver, warm_tol, "nik-pose-dls"),
+        (
+            "warm",
+            &mut warm as &mut dyn Solver,
+            warm_tol,
+            "nik-pose-dls",
+        ),
     ] {
         let mut times = Vec::with_capacity(rows.len());
         let (mut ok, mut iterations) = (0usize, 0usize);

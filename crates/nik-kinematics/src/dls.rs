@@ -172,6 +172,7 @@ impl DlsConfig {
             max_iterations: self.max_iterations,
             damping: self.damping,
             max_step: self.max_step,
+            limit_kicks: 0,
         }
     }
 }
@@ -186,7 +187,18 @@ pub(crate) struct Settings {
     pub max_iterations: usize,
     pub damping: f64,
     pub max_step: f64,
+    /// How often a stalled run may move the joints that sit on a limit
+    /// inward ([`LIMIT_KICK_RAD`]) and go on; 0 for [`Dls`] (its numbers
+    /// stay those of nik's original DLS).
+    pub limit_kicks: usize,
 }
+
+/// How far a stalled run moves a joint that sits on a limit inward, rad
+/// (or m; at most half the joint's range). A joint stopped on its limit
+/// where the arm folds or stretches (a UR elbow at ±pi) has a Jacobian
+/// column that no longer sees the way back, so the run stalls there; a
+/// step off the limit restores it.
+pub const LIMIT_KICK_RAD: f64 = 0.05;
 
 /// The Levenberg–Marquardt core from `start`; writes the best iterate.
 ///
@@ -243,7 +255,43 @@ pub(crate) fn lm<K: Kinematics + ?Sized>(
     let mut trial = [0.0; MAX_JOINTS];
     let mut dq = [0.0; MAX_JOINTS];
     let mut iterations = 0;
-    while unconverged(pos_err, rot_err) && iterations < cfg.max_iterations && mu < MU_MAX {
+    let mut kicks = 0;
+    // The best iterate before a kick: (joints, merit, position, rotation).
+    let mut saved = ([0.0; MAX_JOINTS], f64::INFINITY, 0.0, 0.0);
+    while unconverged(pos_err, rot_err) && iterations < cfg.max_iterations {
+        if mu >= MU_MAX {
+            // Stalled. Joints on a limit step inward, once per kick.
+            if kicks == cfg.limit_kicks {
+                break;
+            }
+            kicks += 1;
+            if err < saved.1 {
+                saved = (q, err, pos_err, rot_err);
+            }
+            let mut moved = false;
+            for (i, qi) in q[..n].iter_mut().enumerate() {
+                let (lo, hi) = kin.limits(i);
+                let d = LIMIT_KICK_RAD.min(0.5 * (hi - lo));
+                if *qi <= lo {
+                    *qi = lo + d;
+                    moved |= d > 0.0;
+                } else if *qi >= hi {
+                    *qi = hi - d;
+                    moved |= d > 0.0;
+                }
+            }
+            if !moved {
+                break;
+            }
+            pose = kin
+                .fk_pose_jacobian(&q[..n], &mut jac[..6 * n])
+                .expect("sizes checked");
+            pos_err = distance(pose.translation, target);
+            er = rot_error(&pose);
+            rot_err = norm3(er);
+            err = merit(pos_err, rot_err);
+            mu = cfg.damping;
+        }
         iterations += 1;
         let p = pose.translation;
         let mut e = [0.0; 6];
@@ -296,6 +344,10 @@ pub(crate) fn lm<K: Kinematics + ?Sized>(
             mu *= 4.0;
         }
     }
+    if saved.1 < err {
+        (q, err, pos_err, rot_err) = saved;
+    }
+    let _ = err;
     out.copy_from_slice(&q[..n]);
     PoseSolveInfo {
         residual_m: pos_err,
@@ -449,6 +501,9 @@ pub struct PoseDlsConfig {
     pub damping: f64,
     /// Largest joint change per iteration (Euclidean norm), rad.
     pub max_step: f64,
+    /// How often a stalled run may step the joints that sit on a limit
+    /// inward by [`LIMIT_KICK_RAD`] and go on (0: never).
+    pub limit_kicks: usize,
 }
 
 impl Default for PoseDlsConfig {
@@ -461,6 +516,7 @@ impl Default for PoseDlsConfig {
             max_iterations: 100,
             damping: 1e-4,
             max_step: 0.5,
+            limit_kicks: 2,
         }
     }
 }
@@ -532,6 +588,7 @@ impl PoseDlsConfig {
             max_iterations: self.max_iterations,
             damping: self.damping,
             max_step: self.max_step,
+            limit_kicks: self.limit_kicks,
         }
     }
 }
@@ -557,13 +614,20 @@ impl<K: Kinematics> PoseDls<K> {
         &self.kin
     }
 
-    /// One run from `start` (no query checks; the caller made them).
-    pub(crate) fn run_pose(&self, target: &Pose, start: &[f64], out: &mut [f64]) -> PoseSolveInfo {
+    /// One run from `start` (no query checks; the caller made them),
+    /// with `max_iterations` replaced by `cap` when given.
+    pub(crate) fn run_pose(
+        &self,
+        target: &Pose,
+        start: &[f64],
+        out: &mut [f64],
+        cap: Option<usize>,
+    ) -> PoseSolveInfo {
         lm(
             &self.kin,
             target.translation,
             Some(&target.rotation),
-            &self.config.settings(),
+            &self.settings(cap),
             start,
             out,
         )
@@ -574,8 +638,17 @@ impl<K: Kinematics> PoseDls<K> {
         target: Vec3,
         start: &[f64],
         out: &mut [f64],
+        cap: Option<usize>,
     ) -> PoseSolveInfo {
-        lm(&self.kin, target, None, &self.config.settings(), start, out)
+        lm(&self.kin, target, None, &self.settings(cap), start, out)
+    }
+
+    fn settings(&self, cap: Option<usize>) -> Settings {
+        let mut s = self.config.settings();
+        if let Some(c) = cap {
+            s.max_iterations = c;
+        }
+        s
     }
 }
 
@@ -594,7 +667,7 @@ impl<K: Kinematics> Solver for PoseDls<K> {
     ) -> Result<SolveInfo, IkError> {
         check_query(self.kin.dof(), target, current, out.len())?;
         self.config.validate()?;
-        let info = self.run_position(target, current, out);
+        let info = self.run_position(target, current, out, None);
         Ok(SolveInfo {
             residual: info.residual_m,
             iterations: info.iterations,
@@ -609,7 +682,7 @@ impl<K: Kinematics> Solver for PoseDls<K> {
     ) -> Result<PoseSolveInfo, IkError> {
         check_pose_query(self.kin.dof(), target, current, out.len())?;
         self.config.validate()?;
-        Ok(self.run_pose(target, current, out))
+        Ok(self.run_pose(target, current, out, None))
     }
 }
 

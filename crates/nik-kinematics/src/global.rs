@@ -18,6 +18,10 @@ pub struct GlobalConfig {
     pub local: PoseDlsConfig,
     /// Starts tried after the current joints.
     pub restarts: usize,
+    /// Iterations of each run from a start (the run from the current
+    /// joints gets `local.max_iterations`): a run that has not converged
+    /// by then is rarely going to, and the next start is cheaper.
+    pub restart_iterations: usize,
     /// Seed of the starts.
     pub seed: u64,
 }
@@ -25,8 +29,17 @@ pub struct GlobalConfig {
 impl Default for GlobalConfig {
     fn default() -> Self {
         GlobalConfig {
-            local: PoseDlsConfig::default(),
+            // Short runs and no limit kicks: from a random start a run
+            // that has not converged in 20 iterations seldom will, and
+            // the next start is cheaper (issue 13's cold benchmark: the
+            // median time fell by about half, success unchanged).
+            local: PoseDlsConfig {
+                max_iterations: 20,
+                limit_kicks: 0,
+                ..PoseDlsConfig::default()
+            },
             restarts: 64,
+            restart_iterations: 20,
             seed: 0,
         }
     }
@@ -40,6 +53,7 @@ impl Default for GlobalConfig {
 pub struct Global<K: Kinematics = crate::Chain> {
     local: PoseDls<K>,
     restarts: usize,
+    restart_iterations: usize,
     /// `restarts` rows of `dof` joint values.
     starts: Vec<f64>,
 }
@@ -69,12 +83,19 @@ impl<K: Kinematics> Global<K> {
         Ok(Global {
             local: PoseDls::new(kin, config.local),
             restarts: r,
+            restart_iterations: config.restart_iterations.max(1),
             starts,
         })
     }
 
     pub fn kinematics(&self) -> &K {
         self.local.kinematics()
+    }
+
+    /// The iteration cap of a run: `None` (the configured one) for the
+    /// run from the current joints.
+    fn cap(&self, restart: bool) -> Option<usize> {
+        restart.then_some(self.restart_iterations)
     }
 
     /// The starts tried after the current joints, one row per restart.
@@ -89,18 +110,18 @@ impl<K: Kinematics> Global<K> {
         &self,
         current: &[f64],
         out: &mut [f64],
-        run: impl Fn(&[f64], &mut [f64]) -> PoseSolveInfo,
+        run: impl Fn(&[f64], &mut [f64], bool) -> PoseSolveInfo,
         better: impl Fn(&PoseSolveInfo, &PoseSolveInfo) -> bool,
     ) -> PoseSolveInfo {
         let n = out.len();
-        let mut best = run(current, out);
+        let mut best = run(current, out, false);
         let mut iterations = best.iterations;
         let mut q = [0.0; MAX_JOINTS];
         for k in 0..self.restarts {
             if best.converged {
                 break;
             }
-            let info = run(&self.starts[k * n..(k + 1) * n], &mut q[..n]);
+            let info = run(&self.starts[k * n..(k + 1) * n], &mut q[..n], true);
             iterations += info.iterations;
             if info.converged || better(&info, &best) {
                 best = info;
@@ -129,7 +150,7 @@ impl<K: Kinematics> Solver for Global<K> {
         let info = self.search(
             current,
             out,
-            |s, o| self.local.run_position(target, s, o),
+            |s, o, r| self.local.run_position(target, s, o, self.cap(r)),
             |a, b| a.residual_m < b.residual_m,
         );
         Ok(SolveInfo {
@@ -153,7 +174,7 @@ impl<K: Kinematics> Solver for Global<K> {
         Ok(self.search(
             current,
             out,
-            |s, o| self.local.run_pose(target, s, o),
+            |s, o, r| self.local.run_pose(target, s, o, self.cap(r)),
             |a, b| merit(a) < merit(b),
         ))
     }

@@ -69,9 +69,8 @@ fn round_trips<K: Kinematics + Clone>(k: &K, seed: u64, n_poses: usize) -> (usiz
     let mut cold = Global::new(
         k.clone(),
         GlobalConfig {
-            local: PoseDlsConfig::default(),
-            restarts: 64,
             seed,
+            ..GlobalConfig::default()
         },
     )
     .unwrap();
@@ -174,6 +173,8 @@ fn the_position_dls_is_the_pose_solver_with_orientation_weight_0() {
                 max_iterations: d.max_iterations,
                 damping: d.damping,
                 max_step: d.max_step,
+                // Dls never steps off a limit it stalled on.
+                limit_kicks: 0,
                 ..PoseDlsConfig::default()
             },
         );
