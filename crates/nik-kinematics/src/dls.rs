@@ -241,6 +241,7 @@ pub(crate) fn lm<K: Kinematics + ?Sized>(
     q[..n].copy_from_slice(start);
     kin.clamp(&mut q[..n]);
     let mut jac = [0.0; 6 * MAX_JOINTS];
+    let mut jac_trial = [0.0; 6 * MAX_JOINTS];
     let mut pose = kin
         .fk_pose_jacobian(&q[..n], &mut jac[..6 * n])
         .expect("sizes checked");
@@ -328,16 +329,29 @@ pub(crate) fn lm<K: Kinematics + ?Sized>(
             trial[i] = q[i] + scale * dq[i];
         }
         kin.clamp(&mut trial[..n]);
-        let pose_trial = kin.fk_pose(&trial[..n]).expect("sizes checked");
+        // Pose runs take the trial's Jacobian with its pose (most trials
+        // are accepted, and then it is the next step's); position runs
+        // keep the order of nik's original DLS.
+        let pose_trial = if full {
+            kin.fk_pose_jacobian(&trial[..n], &mut jac_trial[..6 * n])
+        } else {
+            kin.fk_pose(&trial[..n])
+        }
+        .expect("sizes checked");
         let pos_trial = distance(pose_trial.translation, target);
         let er_trial = rot_error(&pose_trial);
         let rot_trial = norm3(er_trial);
         let err_trial = merit(pos_trial, rot_trial);
         if err_trial < err {
             q[..n].copy_from_slice(&trial[..n]);
-            pose = kin
-                .fk_pose_jacobian(&q[..n], &mut jac[..6 * n])
-                .expect("sizes checked");
+            if full {
+                jac[..6 * n].copy_from_slice(&jac_trial[..6 * n]);
+                pose = pose_trial;
+            } else {
+                pose = kin
+                    .fk_pose_jacobian(&q[..n], &mut jac[..6 * n])
+                    .expect("sizes checked");
+            }
             (pos_err, er, rot_err, err) = (pos_trial, er_trial, rot_trial, err_trial);
             mu = (mu / 3.0).max(MU_MIN);
         } else {

@@ -29,17 +29,22 @@ pub struct GlobalConfig {
 impl Default for GlobalConfig {
     fn default() -> Self {
         GlobalConfig {
-            // Short runs and no limit kicks: from a random start a run
-            // that has not converged in 20 iterations seldom will, and
-            // the next start is cheaper (issue 13's cold benchmark: the
-            // median time fell by about half, success unchanged).
+            // Short, bolder runs and no limit kicks: from a random start
+            // a run that has not converged in 12 iterations seldom will,
+            // and the next start is cheaper. Measured on 3000 random
+            // reachable poses of Panda, UR5 and SO-100 from random starts
+            // (iterations per converged run, restarts included): 25-31
+            // with these settings against 43-57 with PoseDls's (max step
+            // 0.5, damping 1e-4, 20 iterations).
             local: PoseDlsConfig {
-                max_iterations: 20,
+                max_iterations: 12,
+                max_step: 1.0,
+                damping: 1e-2,
                 limit_kicks: 0,
                 ..PoseDlsConfig::default()
             },
             restarts: 64,
-            restart_iterations: 20,
+            restart_iterations: 12,
             seed: 0,
         }
     }

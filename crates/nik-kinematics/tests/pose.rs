@@ -375,3 +375,84 @@ fn pose_config_is_validated() {
         );
     }
 }
+
+/// UR5 (example-robot-data's kinematics) with the elbow folded against its
+/// ±pi limit: the two warm starts (0.1 rad from the answer, clipped) that
+/// the pose-IK benchmark (scripts/bench-pose-ik.sh, seed 1) missed before
+/// the pose solver learnt to step a stalled joint off its limit. Without
+/// the kicks the runs stall short of 1e-9; with them they converge, and
+/// FK agrees.
+#[test]
+#[allow(clippy::approx_constant)] // 3.14159265359 is the URDF's elbow limit, not pi
+fn a_warm_run_stalled_on_a_folded_elbow_limit_steps_off_it() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ur5.urdf");
+    let chain = Chain::from_urdf_file(&path, None, Some("tool0")).unwrap();
+    // (target x, y, z, qx, qy, qz, qw; warm start)
+    let cases: [([f64; 7], [f64; 6]); 2] = [
+        (
+            [
+                0.023922183435020006,
+                -0.0920255144702204,
+                0.13324600593960756,
+                0.7529307417230257,
+                -0.17345480058506108,
+                -0.4833480546103819,
+                0.41156213191542584,
+            ],
+            [
+                4.336873811740775,
+                1.9169995806753404,
+                3.14159265359,
+                4.631966166494636,
+                4.094423433113141,
+                2.6469928978971167,
+            ],
+        ),
+        (
+            [
+                0.12316694485603823,
+                -0.01891537723013758,
+                0.2021003459477267,
+                -0.23453116559535875,
+                0.09708690722556111,
+                0.9073542926574979,
+                0.3350782780274922,
+            ],
+            [
+                -2.5936310780111222,
+                3.910514602093575,
+                -3.123203302605222,
+                1.067571731713004,
+                -2.102524877285891,
+                -5.774851482329496,
+            ],
+        ),
+    ];
+    let cfg = PoseDlsConfig {
+        position_tolerance: 1e-9,
+        orientation_tolerance: 1e-9,
+        ..PoseDlsConfig::default()
+    };
+    for (t, start) in cases {
+        let target = Pose::from_quaternion([t[0], t[1], t[2]], [t[3], t[4], t[5], t[6]]).unwrap();
+        let mut without = PoseDls::new(
+            chain.clone(),
+            PoseDlsConfig {
+                limit_kicks: 0,
+                ..cfg
+            },
+        );
+        let (_, info) = without.solve_pose(&target, &start).unwrap();
+        assert!(!info.converged, "{info:?}");
+        let mut with = PoseDls::new(chain.clone(), cfg);
+        let (q, info) = with.solve_pose(&target, &start).unwrap();
+        assert!(info.converged, "{info:?}");
+        let got = chain.fk_pose(&q).unwrap();
+        assert!(distance(got.translation, target.translation) <= 1e-9);
+        assert!(angle_between(&got.rotation, &target.rotation) <= 1e-9);
+        for (i, v) in q.iter().enumerate() {
+            let (lo, hi) = chain.limits(i);
+            assert!((lo..=hi).contains(v));
+        }
+    }
+}
