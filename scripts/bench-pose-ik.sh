@@ -26,19 +26,19 @@ for arm in panda ur5 so100; do
     read -r urdf tip < <("$PY" scripts/peers/pose_ik_peers.py urdf "$arm")
     taskset -c 0 "$NIK" "$urdf" "$tip" "$OUT/$arm.csv" "$arm" | tee -a "$OUT/results.jsonl" >&2
     taskset -c 0 "$PY" scripts/peers/pose_ik_peers.py solve "$arm" "$OUT/$arm.csv" --ikpy-n "$IKPY_N" \
-        2> >(grep -v "KDL does not support a root link with an inertia" >&2) \
-        | tee -a "$OUT/results.jsonl" >&2
+        | grep --line-buffered '^{' | tee -a "$OUT/results.jsonl" >&2
 done
 "$PY" - "$OUT/results.jsonl" <<'PYEOF'
 import json, sys
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+# (KDL prints a warning about the root link's inertia on stdout: skipped.)
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
 order = ["nik-global", "nik-pose-dls", "trac-ik", "pinocchio-clik", "ikpy"]
 print("| arm | mode | solver | tolerance (m / rad) | n | success | median µs | p99 µs | success at 1e-6 |")
 print("|---|---|---|---|---|---|---|---|---|")
 for arm in ["panda", "ur5", "so100"]:
     for mode in ["cold", "warm"]:
         rs = [r for r in rows if r["arm"] == arm and r["mode"] == mode]
-        rs.sort(key=lambda r: order.index(r["solver"].replace("nik-global", "nik-global")))
+        rs.sort(key=lambda r: order.index(r["solver"]))
         for r in rs:
             extra = r.get("success_1e-06")
             print(f"| {arm} | {mode} | {r['solver']} | {r['tol_m']:g} / {r['tol_rad']:g} | {r['n']} | "
