@@ -386,6 +386,9 @@ fn step(
     mu: f64,
     dq: &mut [f64],
 ) {
+    if m == 6 {
+        return step6(jac, n, weights, frozen, e, mu, dq);
+    }
     let mut a = [[0.0; 6]; 6];
     for r in 0..m {
         for c in 0..m {
@@ -408,7 +411,7 @@ fn step(
         let y3 = solve3_spd(a3, [e[0], e[1], e[2]]);
         y[..3].copy_from_slice(&y3);
     } else {
-        solve_spd(&a, e, m, &mut y);
+        solve_spd::<6>(&a, e, &mut y);
     }
     for i in 0..n {
         dq[i] = if frozen[i] {
@@ -423,9 +426,56 @@ fn step(
     }
 }
 
-/// Solves a symmetric positive-definite `m`×`m` system (m ≤ 6) by Cholesky.
+/// [`step`] for the 6 pose rows, the same numbers bit for bit, quicker:
+/// `A = J_w J_w^T + mu I` accumulated joint by joint (one outer product
+/// of a weighted column per joint, lower triangle only, in the order the
+/// general loop sums), and a 6×6 Cholesky of fixed size.
+#[inline]
+fn step6(
+    jac: &[f64],
+    n: usize,
+    weights: &[f64; 6],
+    frozen: &[bool],
+    e: &[f64; 6],
+    mu: f64,
+    dq: &mut [f64],
+) {
+    let mut a = [[0.0; 6]; 6];
+    for i in 0..n {
+        if frozen[i] {
+            continue;
+        }
+        let v: [f64; 6] = std::array::from_fn(|r| weights[r] * jac[r * n + i]);
+        for r in 0..6 {
+            for c in 0..=r {
+                a[r][c] += v[r] * v[c];
+            }
+        }
+    }
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] += mu;
+    }
+    let mut y = [0.0; 6];
+    solve_spd::<6>(&a, e, &mut y);
+    for i in 0..n {
+        dq[i] = if frozen[i] {
+            0.0
+        } else {
+            let mut s = (weights[0] * jac[i]) * y[0];
+            for r in 1..6 {
+                s += (weights[r] * jac[r * n + i]) * y[r];
+            }
+            s
+        };
+    }
+}
+
+/// Solves a symmetric positive-definite `M`×`M` system (M ≤ 6) by
+/// Cholesky, reading the lower triangle of `a`.
 #[allow(clippy::needless_range_loop)] // index-for-index as the textbook writes it
-fn solve_spd(a: &[[f64; 6]; 6], b: &[f64; 6], m: usize, x: &mut [f64; 6]) {
+#[inline]
+fn solve_spd<const M: usize>(a: &[[f64; 6]; 6], b: &[f64; 6], x: &mut [f64; 6]) {
+    let m = M;
     let mut l = [[0.0; 6]; 6];
     for j in 0..m {
         let mut d = a[j][j];
