@@ -429,7 +429,7 @@ fn step(
 /// [`step`] for the 6 pose rows, the same numbers bit for bit, quicker:
 /// `A = J_w J_w^T + mu I` accumulated joint by joint (one outer product
 /// of a weighted column per joint, lower triangle only, in the order the
-/// general loop sums), and a 6×6 Cholesky of fixed size.
+/// general loop sums), and [`solve6_spd`].
 #[inline]
 fn step6(
     jac: &[f64],
@@ -455,8 +455,7 @@ fn step6(
     for (r, row) in a.iter_mut().enumerate() {
         row[r] += mu;
     }
-    let mut y = [0.0; 6];
-    solve_spd::<6>(&a, e, &mut y);
+    let y = solve6_spd(&a, e);
     for i in 0..n {
         dq[i] = if frozen[i] {
             0.0
@@ -468,6 +467,49 @@ fn step6(
             s
         };
     }
+}
+
+/// Solves a symmetric positive-definite 6×6 system by Cholesky, reading
+/// the lower triangle of `a`: fixed size, each pivot's reciprocal taken
+/// once (6 divisions instead of 27).
+#[allow(clippy::needless_range_loop)] // index-for-index as the textbook writes it
+#[inline]
+fn solve6_spd(a: &[[f64; 6]; 6], b: &[f64; 6]) -> [f64; 6] {
+    let mut l = [[0.0; 6]; 6];
+    let mut inv = [0.0; 6];
+    for j in 0..6 {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        let ljj = d.max(f64::MIN_POSITIVE).sqrt();
+        l[j][j] = ljj;
+        inv[j] = 1.0 / ljj;
+        for i in j + 1..6 {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv[j];
+        }
+    }
+    let mut z = [0.0; 6];
+    for i in 0..6 {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * z[k];
+        }
+        z[i] = s * inv[i];
+    }
+    let mut x = [0.0; 6];
+    for i in (0..6).rev() {
+        let mut s = z[i];
+        for k in i + 1..6 {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s * inv[i];
+    }
+    x
 }
 
 /// Solves a symmetric positive-definite `M`×`M` system (M ≤ 6) by
@@ -762,6 +804,27 @@ mod tests {
         let got = solve3_spd(a, b);
         for i in 0..3 {
             assert!((got[i] - x[i]).abs() < 1e-14, "{got:?}");
+        }
+    }
+
+    #[test]
+    fn the_6x6_cholesky_agrees_with_the_general_one() {
+        // A = B B^T + 0.1 I for a fixed B: symmetric positive definite.
+        let bm: [[f64; 6]; 6] =
+            std::array::from_fn(|r| std::array::from_fn(|c| ((r * 7 + c * 3) % 5) as f64 - 1.7));
+        let a: [[f64; 6]; 6] = std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                (0..6).map(|k| bm[r][k] * bm[c][k]).sum::<f64>() + if r == c { 0.1 } else { 0.0 }
+            })
+        });
+        let x = [1.0, -2.0, 0.5, 3.0, -0.25, 0.75];
+        let b: [f64; 6] = std::array::from_fn(|r| (0..6).map(|c| a[r][c] * x[c]).sum());
+        let got = solve6_spd(&a, &b);
+        let mut general = [0.0; 6];
+        solve_spd::<6>(&a, &b, &mut general);
+        for i in 0..6 {
+            assert!((got[i] - x[i]).abs() < 1e-9, "{got:?}");
+            assert!((got[i] - general[i]).abs() < 1e-11, "{got:?} {general:?}");
         }
     }
 }
