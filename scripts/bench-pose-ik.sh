@@ -32,7 +32,7 @@ done
 import json, sys
 # (KDL prints a warning about the root link's inertia on stdout: skipped.)
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-order = ["nik-global", "nik-pose-dls", "trac-ik", "pinocchio-clik", "ikpy"]
+order = ["nik-global", "nik-pose-dls", "trac-ik", "trac-ik@1e-5", "pinocchio-clik", "ikpy"]
 print("| arm | mode | solver | tolerance (m / rad) | n | success | median µs | p99 µs | success at 1e-6 |")
 print("|---|---|---|---|---|---|---|---|---|")
 for arm in ["panda", "ur5", "so100"]:

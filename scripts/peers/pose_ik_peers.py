@@ -30,7 +30,8 @@ around the call, Python call overhead included):
 
 - TRAC-IK (pytracik, Speed, 5 ms budget): pytracik reads the joint limits
   wrongly, so they are set from the URDF (set_joint_limits). Cold at
-  epsilon 1e-5, warm at 1e-9 (the tightest asked of every peer).
+  epsilon 1e-5, warm at 1e-9 (the tightest asked of every peer) and,
+  for reference, warm at 1e-5 / 1e-4 rad as well ("trac-ik@1e-5").
 - ikpy (scipy least_squares, orientation "all", on a URDF trimmed to the
   chain): cold at its default tolerance, warm with tol 1e-12 (the
   tightest scipy accepts without warnings is ~eps; 1e-12 already hits
@@ -292,6 +293,8 @@ def main():
     poses = read_poses(arm, sys.argv[3])
     run(arm, poses, "trac-ik", "cold", tracik_solver(arm, COLD_TOL[0]), COLD_TOL)
     run(arm, poses, "trac-ik", "warm", tracik_solver(arm, WARM_TOL[0]), WARM_TOL, extra_tol=1e-6)
+    # TRAC-IK warm at the cold tolerance, as issue 13 first measured it.
+    run(arm, poses, "trac-ik@1e-5", "warm", tracik_solver(arm, COLD_TOL[0]), COLD_TOL)
     run(arm, poses, "pinocchio-clik", "cold", clik_solver(arm, *COLD_TOL), COLD_TOL)
     run(arm, poses, "pinocchio-clik", "warm", clik_solver(arm, *WARM_TOL), WARM_TOL, extra_tol=1e-6)
     run(arm, poses[:ikpy_n], "ikpy", "cold", ikpy_solver(arm, None), COLD_TOL)
