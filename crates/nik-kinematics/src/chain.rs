@@ -1,135 +1,349 @@
-//! Forward kinematics and the positional Jacobian of a DH chain.
+//! The general joint model: a serial chain of fixed transforms and joints
+//! (revolute, continuous, prismatic; any unit axis), its full-pose forward
+//! kinematics and its 6×n Jacobian.
+//!
+//! A chain is what a URDF file describes between a base and a tip link
+//! (fixed joints folded into the neighbouring transforms), and a DH robot
+//! is one way to build it ([`crate::Robot::to_chain`]). This module
+//! depends only on [`crate::transform`] and the error types; [`crate::Robot`]
+//! builds on it, never the other way round.
 
 use crate::Vec3;
-use crate::error::IkError;
-use crate::robot::Robot;
+use crate::bounds::{MAX_ANGLE_RAD, MAX_LENGTH_M};
+use crate::error::{IkError, RobotError};
+use crate::transform::{Mat3, Pose, add, cross, mat_mul, mat_vec};
 
 /// The longest chain nik handles; per-query scratch lives on the stack.
 pub const MAX_JOINTS: usize = 16;
 
-type Mat3 = [[f64; 3]; 3];
+/// Longest fixed transform of a chain, m: a DH joint plus a tool, or
+/// several URDF fixed joints folded into one, stay below it, and
+/// `(MAX_JOINTS + 1) * MAX_FIXED_M` stays below [`crate::MAX_POSITION_M`].
+pub const MAX_FIXED_M: f64 = 5.0 * MAX_LENGTH_M;
+const _: () = assert!((MAX_JOINTS as f64 + 1.0) * MAX_FIXED_M < crate::bounds::MAX_POSITION_M);
 
-#[inline]
-fn mat_vec(m: &Mat3, v: Vec3) -> Vec3 {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
+/// Limits given to a continuous joint (it has none), rad: two turns.
+pub const CONTINUOUS_LIMIT_RAD: f64 = 2.0 * std::f64::consts::TAU;
+
+/// How a joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, with limits, rad.
+    Revolute,
+    /// Rotation about the axis without limits (nik gives it
+    /// ±[`CONTINUOUS_LIMIT_RAD`] so solvers stay bounded).
+    Continuous,
+    /// Translation along the axis, m.
+    Prismatic,
 }
 
-#[inline]
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut out = [[0.0; 3]; 3];
-    for (i, row) in out.iter_mut().enumerate() {
-        for (k, cell) in row.iter_mut().enumerate() {
-            *cell = a[i][0] * b[0][k] + a[i][1] * b[1][k] + a[i][2] * b[2][k];
+impl JointKind {
+    /// URDF's name for it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
         }
     }
-    out
+    pub fn is_rotation(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
 }
 
+/// One moving joint of a chain: the fixed transform from the previous
+/// joint's (moved) frame to this joint's frame, then the motion
+/// `q` along or about `axis` (a unit vector in this joint's frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJoint {
+    pub name: String,
+    pub kind: JointKind,
+    pub origin: Pose,
+    pub axis: Vec3,
+    /// Lower limit, rad or m.
+    pub min: f64,
+    /// Upper limit, rad or m.
+    pub max: f64,
+}
+
+/// A validated serial chain: `T(q) = O_1 M_1(q_1) O_2 M_2(q_2) … O_n M_n(q_n) T_tip`.
+///
+/// Built with [`Chain::new`] (or from a robot or a URDF file), so every
+/// chain has 1..=[`MAX_JOINTS`] joints, finite transforms with orthonormal
+/// rotations, unit axes and `min <= max`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    name: String,
+    joints: Vec<ChainJoint>,
+    tip: Pose,
+    base_link: String,
+    tip_link: String,
+    /// Per joint, what the FK hot loop may skip (derived from `joints`).
+    fast: Vec<Fast>,
+}
+
+/// Shortcuts of one joint for the FK hot loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fast {
+    /// The origin's rotation is exactly the identity (skip the product).
+    identity_origin: bool,
+    /// The axis is exactly ±x, ±y or ±z: the columns `(a, b)` a rotation
+    /// about it mixes, and the sign of the axis.
+    aligned: Option<(usize, usize, f64)>,
+}
+
+impl Fast {
+    fn of(j: &ChainJoint) -> Fast {
+        let aligned = match j.axis {
+            [x, 0.0, 0.0] if x.abs() == 1.0 => Some((1, 2, x)),
+            [0.0, y, 0.0] if y.abs() == 1.0 => Some((2, 0, y)),
+            [0.0, 0.0, z] if z.abs() == 1.0 => Some((0, 1, z)),
+            _ => None,
+        };
+        Fast {
+            identity_origin: j.origin.rotation == crate::transform::IDENTITY,
+            aligned,
+        }
+    }
+}
+
+/// `rot * R_axis(angle)` for an axis-aligned rotation: columns `a` and
+/// `b` of `rot` turn, the third stays.
 #[inline]
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+fn turn_columns(rot: &mut Mat3, a: usize, b: usize, c: f64, s: f64) {
+    for row in rot.iter_mut() {
+        let (x, y) = (row[a], row[b]);
+        row[a] = c * x + s * y;
+        row[b] = c * y - s * x;
+    }
 }
 
-#[inline]
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+fn check_pose(p: &Pose) -> Result<(), String> {
+    if p.translation
+        .iter()
+        .chain(p.rotation.iter().flatten())
+        .any(|v| !v.is_finite())
+    {
+        return Err("contains a non-finite number".into());
+    }
+    let t = p.translation;
+    if (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt() > MAX_FIXED_M {
+        return Err(format!(
+            "translation {t:?} m is not plausible: it must be at most {MAX_FIXED_M} m long"
+        ));
+    }
+    let r = &p.rotation;
+    for i in 0..3 {
+        for k in 0..3 {
+            let dot: f64 = (0..3).map(|c| r[i][c] * r[k][c]).sum();
+            let want = if i == k { 1.0 } else { 0.0 };
+            if (dot - want).abs() > 1e-9 {
+                return Err("rotation is not orthonormal".into());
+            }
+        }
+    }
+    Ok(())
 }
 
-impl Robot {
-    /// Walks the chain, calling `visit(i, z_axis, origin)` with the world
-    /// z axis and origin of frame `i - 1` before joint `i` moves it, and
-    /// returns the tool point and the last frame's origin.
+impl Chain {
+    /// Validates a chain. `base_link`/`tip_link` name its ends (URDF link
+    /// names; free text for chains built otherwise).
+    pub fn new(
+        name: &str,
+        joints: Vec<ChainJoint>,
+        tip: Pose,
+        base_link: &str,
+        tip_link: &str,
+    ) -> Result<Chain, RobotError> {
+        let invalid = |field: String, message: String| RobotError::Invalid {
+            path: name.to_string(),
+            field,
+            message,
+        };
+        let n = joints.len();
+        if n == 0 {
+            return Err(invalid(
+                "joint".into(),
+                format!("the chain from `{base_link}` to `{tip_link}` has no moving joint"),
+            ));
+        }
+        if n > MAX_JOINTS {
+            return Err(invalid(
+                "joint".into(),
+                format!("{n} moving joints; nik supports at most {MAX_JOINTS}"),
+            ));
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let at = |f: &str| format!("joint \"{}\".{f}", j.name);
+            check_pose(&j.origin).map_err(|m| invalid(at("origin"), m))?;
+            let len =
+                (j.axis[0] * j.axis[0] + j.axis[1] * j.axis[1] + j.axis[2] * j.axis[2]).sqrt();
+            if !len.is_finite() || (len - 1.0).abs() > 1e-9 {
+                return Err(invalid(
+                    at("axis"),
+                    format!("{:?} is not a unit vector", j.axis),
+                ));
+            }
+            let bound = if j.kind.is_rotation() {
+                MAX_ANGLE_RAD
+            } else {
+                MAX_LENGTH_M
+            };
+            for (f, v) in [("min", j.min), ("max", j.max)] {
+                if !v.is_finite() || v.abs() > bound {
+                    return Err(invalid(
+                        at(f),
+                        format!("{v} is not a finite limit of at most {bound} in magnitude"),
+                    ));
+                }
+            }
+            if j.min > j.max {
+                return Err(invalid(
+                    at("min"),
+                    format!("min ({}) is greater than max ({})", j.min, j.max),
+                ));
+            }
+            if j.name.trim().is_empty() || joints[..i].iter().any(|o| o.name == j.name) {
+                return Err(invalid(
+                    at("name"),
+                    "joint names must be non-empty and unique".into(),
+                ));
+            }
+        }
+        check_pose(&tip).map_err(|m| invalid("tip".into(), m))?;
+        Ok(Chain {
+            name: name.to_string(),
+            fast: joints.iter().map(Fast::of).collect(),
+            joints,
+            tip,
+            base_link: base_link.to_string(),
+            tip_link: tip_link.to_string(),
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+    /// The fixed transform from the last joint's frame to the tip.
+    pub fn tip(&self) -> &Pose {
+        &self.tip
+    }
+    pub fn base_link(&self) -> &str {
+        &self.base_link
+    }
+    pub fn tip_link(&self) -> &str {
+        &self.tip_link
+    }
+
+    /// An upper bound on the tip's distance from the base origin, m: the
+    /// summed lengths of every fixed translation plus the prismatic
+    /// travel.
+    pub fn summed_reach(&self) -> f64 {
+        let len = |v: Vec3| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        self.joints
+            .iter()
+            .map(|j| {
+                len(j.origin.translation)
+                    + if j.kind.is_rotation() {
+                        0.0
+                    } else {
+                        j.min.abs().max(j.max.abs())
+                    }
+            })
+            .sum::<f64>()
+            + len(self.tip.translation)
+    }
+
+    /// Walks the chain, calling `visit(i, axis, origin)` with joint `i`'s
+    /// world axis and frame origin, and returns the tip pose.
     #[inline]
-    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> (Vec3, Vec3) {
-        let mut rot = self.base_rotation;
-        let mut origin = [0.0; 3];
-        for (i, (j, &(ca, sa))) in self.joints.iter().zip(&self.alpha_cs).enumerate() {
-            visit(i, [rot[0][2], rot[1][2], rot[2][2]], origin);
-            let theta = j.sign * q[i] + j.offset;
-            let (st, ct) = theta.sin_cos();
-            let local: Mat3 = [
-                [ct, -st * ca, st * sa],
-                [st, ct * ca, -ct * sa],
-                [0.0, sa, ca],
-            ];
-            origin = add(origin, mat_vec(&rot, [j.a * ct, j.a * st, j.d]));
-            rot = mat_mul(&rot, &local);
+    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> Pose {
+        let mut rot: Mat3 = crate::transform::IDENTITY;
+        let mut p: Vec3 = [0.0; 3];
+        for (i, (j, f)) in self.joints.iter().zip(&self.fast).enumerate() {
+            p = add(p, mat_vec(&rot, j.origin.translation));
+            if !f.identity_origin {
+                rot = mat_mul(&rot, &j.origin.rotation);
+            }
+            let w = mat_vec(&rot, j.axis);
+            visit(i, w, p);
+            match (j.kind, f.aligned) {
+                (JointKind::Prismatic, _) => {
+                    p = [p[0] + w[0] * q[i], p[1] + w[1] * q[i], p[2] + w[2] * q[i]];
+                }
+                (_, Some((a, b, sign))) => {
+                    let (s, c) = (sign * q[i]).sin_cos();
+                    turn_columns(&mut rot, a, b, c, s);
+                }
+                (_, None) => {
+                    rot = mat_mul(&rot, &crate::transform::axis_angle(j.axis, q[i]));
+                }
+            }
         }
-        (add(origin, mat_vec(&rot, self.tool)), origin)
+        Pose {
+            rotation: mat_mul(&rot, &self.tip.rotation),
+            translation: add(p, mat_vec(&rot, self.tip.translation)),
+        }
     }
 
-    /// Tool position for joints `q` (rad).
-    pub fn fk(&self, q: &[f64]) -> Result<Vec3, IkError> {
-        self.check_dof(q)?;
-        Ok(self.walk(q, |_, _, _| {}).0)
-    }
-
-    /// FK for many joint vectors: `qs` holds `dof` values per row, `out` 3 per row.
-    pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) -> Result<(), IkError> {
-        let n = self.dof();
-        if !qs.len().is_multiple_of(n)
-            || qs.len() / n != out.len() / 3
-            || !out.len().is_multiple_of(3)
-        {
+    fn check_dof(&self, q: &[f64]) -> Result<(), IkError> {
+        if q.len() != self.dof() {
             return Err(IkError::WrongJointCount {
-                expected: out.len() / 3 * n,
-                got: qs.len(),
+                expected: self.dof(),
+                got: q.len(),
             });
-        }
-        for (q, p) in qs.chunks_exact(n).zip(out.chunks_exact_mut(3)) {
-            p.copy_from_slice(&self.walk(q, |_, _, _| {}).0);
         }
         Ok(())
     }
 
-    /// Tool position and the positional Jacobian `d p / d q`, written
-    /// row-major (3 rows of `dof` columns) into `jac`.
-    pub fn fk_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Vec3, IkError> {
+    /// The tip pose for joints `q` (rad for rotations, m for prismatic).
+    pub fn fk_pose(&self, q: &[f64]) -> Result<Pose, IkError> {
+        self.check_dof(q)?;
+        Ok(self.walk(q, |_, _, _| {}))
+    }
+
+    /// The tip pose and the 6×n Jacobian in the world frame at the tip
+    /// point, row-major into `jac`: rows 0–2 `d p / d q`, rows 3–5 the
+    /// angular velocity per joint velocity.
+    pub fn fk_pose_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Pose, IkError> {
         self.check_dof(q)?;
         let n = self.dof();
-        if jac.len() != 3 * n {
+        if jac.len() != 6 * n {
             return Err(IkError::WrongJointCount {
-                expected: 3 * n,
+                expected: 6 * n,
                 got: jac.len(),
             });
         }
         let mut axes = [[0.0; 3]; MAX_JOINTS];
         let mut origins = [[0.0; 3]; MAX_JOINTS];
-        let (tool, _) = self.walk(q, |i, z, o| {
-            axes[i] = z;
+        let tip = self.walk(q, |i, w, o| {
+            axes[i] = w;
             origins[i] = o;
         });
+        let t = tip.translation;
         for (i, j) in self.joints.iter().enumerate() {
-            let r = [
-                tool[0] - origins[i][0],
-                tool[1] - origins[i][1],
-                tool[2] - origins[i][2],
-            ];
-            let c = cross(axes[i], r);
-            for row in 0..3 {
-                jac[row * n + i] = j.sign * c[row];
+            let w = axes[i];
+            let (lin, ang) = if j.kind.is_rotation() {
+                let r = [
+                    t[0] - origins[i][0],
+                    t[1] - origins[i][1],
+                    t[2] - origins[i][2],
+                ];
+                (cross(w, r), w)
+            } else {
+                (w, [0.0; 3])
+            };
+            for r in 0..3 {
+                jac[r * n + i] = lin[r];
+                jac[(3 + r) * n + i] = ang[r];
             }
         }
-        Ok(tool)
-    }
-
-    /// World positions for drawing the arm: the base origin, every frame
-    /// origin after each joint, and the tool point (`dof + 2` points; the
-    /// tool point repeats the last origin when the tool offset is zero).
-    pub fn joint_positions(&self, q: &[f64]) -> Result<Vec<Vec3>, IkError> {
-        self.check_dof(q)?;
-        let mut points = Vec::with_capacity(self.dof() + 2);
-        let (tool, last) = self.walk(q, |_, _, o| points.push(o));
-        points.push(last);
-        points.push(tool);
-        Ok(points)
+        Ok(tip)
     }
 }

@@ -66,6 +66,17 @@ pub enum IkError {
     },
     #[error("{solver} solver does not apply to this robot: {reason}")]
     NotApplicable { solver: String, reason: String },
+    /// An orientation that is no rotation (NaN, zero norm).
+    #[error("orientation quaternion {quaternion:?} [qx, qy, qz, qw] {reason}")]
+    BadQuaternion {
+        quaternion: [f64; 4],
+        reason: String,
+    },
+    /// A target rotation matrix that is not orthonormal and right-handed.
+    #[error(
+        "target rotation {rotation:?} is not a rotation matrix (orthonormal rows, determinant +1)"
+    )]
+    BadRotation { rotation: [[f64; 3]; 3] },
 }
 
 /// A length for messages: 4 decimals, or scientific notation when huge.
