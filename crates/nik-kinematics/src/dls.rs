@@ -601,7 +601,10 @@ pub struct PoseDlsConfig {
     /// Weight of the orientation rows, 1/rad (≥ 0; 0 solves for the
     /// position alone and ignores the orientation in convergence).
     pub orientation_weight: f64,
-    /// Give up after this many iterations.
+    /// Give up after this many iterations. Most warm solves take 3–6; a
+    /// start near a singular pose (a UR wrist at ±pi, an elbow
+    /// stretched) can crawl for hundreds before it meets 1e-9, and a run
+    /// that is really stuck stops earlier anyway (its damping runs away).
     pub max_iterations: usize,
     /// Initial damping `mu` of `(J J^T + mu I)`.
     pub damping: f64,
@@ -619,7 +622,7 @@ impl Default for PoseDlsConfig {
             orientation_tolerance: 1e-4,
             position_weight: 1.0,
             orientation_weight: 1.0,
-            max_iterations: 100,
+            max_iterations: 1000,
             damping: 1e-4,
             max_step: 0.5,
             limit_kicks: 2,
