@@ -18,7 +18,7 @@ IKPY_N=${3:-200}
 PY=${PEERS_PY:-/root/.cache/nik-peers/ik/bin/python}
 OUT=target/bench-pose-ik
 mkdir -p "$OUT"
-cargo build --release -q -p nik-kinematics --example pose_csv
+nice -n 10 cargo build --release -q -p nik-kinematics --example pose_csv   # the build is not timed
 NIK=target/release/examples/pose_csv
 : > "$OUT/results.jsonl"
 for arm in panda ur5 so100; do

@@ -33,21 +33,21 @@ around the call, Python call overhead included):
   epsilon 1e-5, warm at 1e-9 (the tightest asked of every peer) and,
   for reference, warm at 1e-5 / 1e-4 rad as well ("trac-ik@1e-5").
 - ikpy (scipy least_squares, orientation "all", on a URDF trimmed to the
-  chain): cold at its default tolerance, warm with tol 1e-12 (the
-  tightest scipy accepts without warnings is ~eps; 1e-12 already hits
-  its floor); at most --ikpy-n poses (it is slow).
+  chain; finite-difference Jacobian): cold at its default tolerance,
+  warm with tol 1e-12 (asked far below what finite differences reach);
+  at most --ikpy-n poses (it is slow).
 - Pinocchio CLIK: the damped-least-squares loop of Pinocchio's
   inverse-kinematics example (log6 error, -Jlog6 * J, damping 1e-12,
   step DT 0.1, at most 1000 iterations), on the chain's columns of the
-  whole model's frame Jacobian, each iterate clipped to the URDF limits; it stops when the
-  position error and the rotation angle are within tolerance. Cold
-  1e-5 m / 1e-4 rad, warm 1e-9 m / 1e-9 rad.
+  whole model's frame Jacobian, each iterate clipped to the URDF
+  limits; it stops when the position error and the rotation angle are
+  within tolerance. Cold 1e-5 m / 1e-4 rad, warm 1e-9 m / 1e-9 rad.
 
 Every answer is checked with Pinocchio's FK (never a peer's own flag):
 success = position error <= tol_m and rotation angle <= tol_rad, the
-tolerances of the run (cold 1e-5 m / 1e-4 rad; warm 1e-9 m / 1e-9 rad,
-), and inside the
-URDF limits (1e-9 slack). Warm runs also print success_1e-06 (1e-6 m / 1e-6 rad).
+tolerances of the run (cold 1e-5 m / 1e-4 rad; warm 1e-9 m / 1e-9 rad),
+and the joints inside the URDF limits (1e-9 slack). Warm runs at 1e-9
+also print success_1e-06 (the share within 1e-6 m / 1e-6 rad).
 """
 
 import csv
