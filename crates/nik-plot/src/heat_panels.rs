@@ -4,6 +4,9 @@
 //! carry several lines of text and can be hatched (incomplete or failed)
 //! or outlined (the best, a reference). Laid out in pixels, like
 //! [`crate::Heatmap`]: the figure grows with the measured text.
+//!
+//! Layout and drawing stay in one file (about 600 lines): both read the
+//! same measured sizes, which would otherwise cross a module boundary.
 
 use std::path::Path;
 

@@ -83,7 +83,9 @@ mod net;
 mod position;
 mod rows;
 mod schedule;
+mod stopping;
 mod train;
+mod validation;
 
 pub use config::{
     DEFAULT_BATCH, DEFAULT_EPOCHS, DEFAULT_HIDDEN, DEFAULT_MIN_DELTA, DEFAULT_PATIENCE,

@@ -5,20 +5,22 @@
 use std::time::Instant;
 
 use nik_data::Dataset;
-use nik_infer::{FORMAT_VERSION, Model, ModelMeta, OutputMode, TrainingMetrics};
+use nik_infer::{FORMAT_VERSION, Model, ModelMeta, TrainingMetrics};
 use nik_kinematics::Robot;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::config::{Protocol, TrainConfig, TrainRows};
-use crate::cpu::{CpuMlp, MatKernel, Workspace, loss_gradient};
+use crate::cpu::{CpuMlp, MatKernel, Workspace};
 use crate::engine::Engine;
 use crate::error::TrainError;
 use crate::net::Init;
 use crate::position::PositionLoss;
-use crate::rows::{Prepared, STREAM_INIT, STREAM_SHUFFLE, derive_seed, prepare, shuffle};
+use crate::rows::{STREAM_INIT, STREAM_SHUFFLE, derive_seed, prepare, shuffle};
 use crate::schedule::LrSchedule;
+use crate::stopping::EarlyStopping;
+use crate::validation::{EVAL_CHUNK, evaluate};
 
 /// One epoch of training, as reported to the callback and in the history.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -53,9 +55,6 @@ pub struct TrainOutcome {
     pub seconds: f64,
 }
 
-/// Rows of the validation set in which errors are computed at once.
-const EVAL_CHUNK: usize = 4096;
-
 fn check_config(robot: &Robot, data: &Dataset, cfg: &TrainConfig) -> Result<(), TrainError> {
     cfg.validate()?;
     if data.dof() != robot.dof() {
@@ -76,112 +75,12 @@ fn check_config(robot: &Robot, data: &Dataset, cfg: &TrainConfig) -> Result<(), 
     Ok(())
 }
 
-/// SPEC 3 early stopping on the validation joint MAE: an epoch counts as
-/// an improvement only if it beats the last counted value by at least
-/// `min_delta` (as Keras does); `patience` epochs in a row without one stop
-/// the run. (Which weights are kept — those of the lowest value — is the
-/// caller's business, unlike Keras's `restore_best_weights`.)
-#[derive(Debug, Clone)]
-pub(crate) struct EarlyStopping {
-    patience: usize,
-    min_delta: f64,
-    reference: f64,
-    wait: usize,
-}
-
-impl EarlyStopping {
-    pub(crate) fn new(patience: usize, min_delta: f64) -> EarlyStopping {
-        EarlyStopping {
-            patience,
-            min_delta,
-            reference: f64::INFINITY,
-            wait: 0,
-        }
-    }
-
-    /// Feeds one epoch's value; true when training should stop.
-    pub(crate) fn update(&mut self, value: f64) -> bool {
-        if value < self.reference - self.min_delta {
-            self.reference = value;
-            self.wait = 0;
-            false
-        } else {
-            self.wait += 1;
-            self.wait >= self.patience
-        }
-    }
-
-    /// Epochs since the last counted improvement.
-    pub(crate) fn wait(&self) -> usize {
-        self.wait
-    }
-}
-
 /// The threads a config asks for (0 = all available cores).
 pub(crate) fn resolve_threads(threads: usize) -> usize {
     if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         threads
-    }
-}
-
-/// Validation: loss (standardised), joint MAE (rad) and, for the final
-/// model, the predicted joints (de-normalised, f64, row-major).
-struct Evaluation {
-    loss: f64,
-    mae_rad: f64,
-    joints: Option<Vec<f64>>,
-}
-
-fn evaluate(
-    model: &CpuMlp,
-    ws: &mut Workspace,
-    prep: &Prepared,
-    data: &Dataset,
-    cfg: &TrainConfig,
-    keep_joints: bool,
-) -> Evaluation {
-    let (inputs, dof) = (prep.inputs, prep.dof);
-    let n = prep.val_rows.len();
-    let mut loss_total = 0.0;
-    let mut abs_total = 0.0;
-    let mut joints = keep_joints.then(|| Vec::with_capacity(n * dof));
-    let mut scratch = vec![0.0f32; ws.max_rows() * dof];
-    let norm = &prep.norm;
-    let mut start = 0;
-    while start < n {
-        let end = (start + ws.max_rows()).min(n);
-        let rows = end - start;
-        let pred = model.forward(
-            ws,
-            cfg.activation,
-            &prep.val_x[start * inputs..end * inputs],
-            rows,
-        );
-        let y = &prep.val_y[start * dof..end * dof];
-        loss_total += loss_gradient(cfg.loss, pred, y, 1.0, &mut scratch[..rows * dof]);
-        for (k, &row) in prep.val_rows[start..end].iter().enumerate() {
-            let r = data.row(row);
-            for j in 0..dof {
-                let mut q = pred[k * dof + j] as f64 * norm.output_std[j] as f64
-                    + norm.output_mean[j] as f64;
-                if cfg.output_mode == OutputMode::Residual {
-                    q += r[3 + j];
-                }
-                abs_total += (q - r[3 + dof + j]).abs();
-                if let Some(js) = joints.as_mut() {
-                    js.push(q);
-                }
-            }
-        }
-        start = end;
-    }
-    let elements = (n * dof) as f64;
-    Evaluation {
-        loss: loss_total / elements,
-        mae_rad: abs_total / elements,
-        joints,
     }
 }
 
@@ -386,30 +285,8 @@ mod tests {
     use crate::net::{Mlp, to_vec};
     use burn::tensor::{Device, Tensor, TensorData};
     use nik_data::{DatasetConfig, Sampling, generate};
-    use nik_infer::Activation;
+    use nik_infer::{Activation, OutputMode};
     use rand::Rng;
-
-    #[test]
-    fn early_stopping_follows_spec_3() {
-        // Improvements smaller than min_delta do not reset the count, even
-        // though each is a new lowest value.
-        let mut s = EarlyStopping::new(3, 0.01);
-        assert!(!s.update(1.0)); // first value always counts
-        assert!(!s.update(0.995));
-        assert!(!s.update(0.991));
-        assert_eq!(s.wait(), 2);
-        assert!(s.update(0.9905)); // third epoch without a 0.01 improvement
-        let mut s = EarlyStopping::new(3, 0.01);
-        for v in [1.0, 0.995, 0.989, 0.985, 0.984] {
-            assert!(!s.update(v), "{v}"); // 0.989 < 1.0 - 0.01 resets the count
-        }
-        assert!(s.update(0.980)); // 0.980 is not below 0.989 - 0.01
-        let mut s = EarlyStopping::new(2, 0.0);
-        assert!(
-            !s.update(f64::NAN) && s.update(f64::NAN),
-            "NaN never improves"
-        );
-    }
 
     #[test]
     fn split_is_seeded_random_and_disjoint() {

@@ -1,5 +1,8 @@
 //! The engine against burn's autodiff (`part_gradients`), f64 finite
 //! differences and the Keras optimizers of `crate::keras`.
+//!
+//! One file over 600 lines on purpose: every test shares the references
+//! and fixtures at its top, and splitting would only scatter them.
 
 use burn::tensor::{Device, Tensor, TensorData};
 use nik_infer::{Activation, Dense};

@@ -1,0 +1,221 @@
+//! The pose solver [`PoseDls`] of any [`Kinematics`] and its settings.
+
+use super::lm::{Settings, lm};
+use super::position::DlsConfig;
+use crate::Vec3;
+use crate::error::IkError;
+use crate::kinematics::Kinematics;
+use crate::solver::{PoseSolveInfo, SolveInfo, Solver, check_pose_query, check_query};
+use crate::transform::Pose;
+
+/// Settings of the pose solver [`PoseDls`] (and of each run of
+/// [`crate::Global`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseDlsConfig {
+    /// Converged when the position error is at most this, m.
+    pub position_tolerance: f64,
+    /// … and the orientation error at most this, rad.
+    pub orientation_tolerance: f64,
+    /// Weight of the position rows, 1/m (> 0).
+    pub position_weight: f64,
+    /// Weight of the orientation rows, 1/rad (≥ 0; 0 solves for the
+    /// position alone and ignores the orientation in convergence).
+    pub orientation_weight: f64,
+    /// Give up after this many iterations. Most warm solves take 3–6; a
+    /// start near a singular pose (a UR wrist at ±pi, an elbow
+    /// stretched) can crawl for hundreds before it meets 1e-9, and a run
+    /// that is really stuck stops earlier anyway (its damping runs away).
+    pub max_iterations: usize,
+    /// Initial damping `mu` of `(J J^T + mu I)`.
+    pub damping: f64,
+    /// Largest joint change per iteration (Euclidean norm), rad.
+    pub max_step: f64,
+    /// How often a stalled run may step the joints that sit on a limit
+    /// inward by [`LIMIT_KICK_RAD`] and go on (0: never).
+    ///
+    /// [`LIMIT_KICK_RAD`]: super::lm::LIMIT_KICK_RAD
+    pub limit_kicks: usize,
+}
+
+impl Default for PoseDlsConfig {
+    fn default() -> Self {
+        PoseDlsConfig {
+            position_tolerance: 1e-5,
+            orientation_tolerance: 1e-4,
+            position_weight: 1.0,
+            orientation_weight: 1.0,
+            max_iterations: 1000,
+            damping: 1e-4,
+            max_step: 0.5,
+            limit_kicks: 2,
+        }
+    }
+}
+
+impl PoseDlsConfig {
+    /// Checks that the settings can work: tolerances finite and > 0
+    /// (position at most 1 m, orientation at most pi rad), weights finite
+    /// (position > 0, orientation ≥ 0), `max_iterations` ≥ 1, `damping`
+    /// finite and ≥ 0, `max_step` finite and > 0.
+    pub fn validate(&self) -> Result<(), IkError> {
+        let bad = |field: &'static str, value: f64, message: &str| {
+            Err(IkError::Config {
+                solver: "pose-dls".into(),
+                field,
+                value,
+                message: message.into(),
+            })
+        };
+        let t = self.position_tolerance;
+        if !(t.is_finite() && t > 0.0 && t <= DlsConfig::MAX_TOLERANCE_M) {
+            return bad(
+                "position_tolerance",
+                t,
+                "must be a finite number > 0 and at most 1 m",
+            );
+        }
+        let t = self.orientation_tolerance;
+        if !(t.is_finite() && t > 0.0 && t <= std::f64::consts::PI) {
+            return bad(
+                "orientation_tolerance",
+                t,
+                "must be a finite number > 0 and at most pi rad",
+            );
+        }
+        let w = self.position_weight;
+        if !(w.is_finite() && w > 0.0) {
+            return bad("position_weight", w, "must be a finite number > 0 (1/m)");
+        }
+        let w = self.orientation_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            return bad(
+                "orientation_weight",
+                w,
+                "must be a finite number >= 0 (1/rad)",
+            );
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations", 0.0, "at least one iteration is needed");
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return bad("damping", self.damping, "must be a finite number >= 0");
+        }
+        if !(self.max_step.is_finite() && self.max_step > 0.0) {
+            return bad(
+                "max_step",
+                self.max_step,
+                "must be a finite number > 0 (rad)",
+            );
+        }
+        Ok(())
+    }
+
+    pub(crate) fn settings(&self) -> Settings {
+        Settings {
+            position_tolerance: self.position_tolerance,
+            orientation_tolerance: self.orientation_tolerance,
+            position_weight: self.position_weight,
+            orientation_weight: self.orientation_weight,
+            max_iterations: self.max_iterations,
+            damping: self.damping,
+            max_step: self.max_step,
+            limit_kicks: self.limit_kicks,
+        }
+    }
+}
+
+/// The pose solver: Levenberg–Marquardt on the weighted 6-D error from the
+/// current joints, limit-aware like [`Dls`] (every iterate inside the
+/// limits), with an honest `converged`: both tolerances met, measured by
+/// the arm's own FK. Works on any [`Kinematics`]: a URDF [`crate::Chain`]
+/// or a DH [`Robot`]. Position targets ([`Solver::solve_into`]) are solved
+/// with the position rows alone.
+///
+/// [`Dls`]: super::Dls
+/// [`Robot`]: crate::Robot
+#[derive(Debug, Clone)]
+pub struct PoseDls<K: Kinematics = crate::Chain> {
+    kin: K,
+    pub config: PoseDlsConfig,
+}
+
+impl<K: Kinematics> PoseDls<K> {
+    pub fn new(kin: K, config: PoseDlsConfig) -> PoseDls<K> {
+        PoseDls { kin, config }
+    }
+
+    pub fn kinematics(&self) -> &K {
+        &self.kin
+    }
+
+    /// One run from `start` (no query checks; the caller made them),
+    /// with `max_iterations` replaced by `cap` when given.
+    pub(crate) fn run_pose(
+        &self,
+        target: &Pose,
+        start: &[f64],
+        out: &mut [f64],
+        cap: Option<usize>,
+    ) -> PoseSolveInfo {
+        lm(
+            &self.kin,
+            target.translation,
+            Some(&target.rotation),
+            &self.settings(cap),
+            start,
+            out,
+        )
+    }
+
+    pub(crate) fn run_position(
+        &self,
+        target: Vec3,
+        start: &[f64],
+        out: &mut [f64],
+        cap: Option<usize>,
+    ) -> PoseSolveInfo {
+        lm(&self.kin, target, None, &self.settings(cap), start, out)
+    }
+
+    fn settings(&self, cap: Option<usize>) -> Settings {
+        let mut s = self.config.settings();
+        if let Some(c) = cap {
+            s.max_iterations = c;
+        }
+        s
+    }
+}
+
+impl<K: Kinematics> Solver for PoseDls<K> {
+    fn name(&self) -> &str {
+        "pose-dls"
+    }
+    fn dof(&self) -> usize {
+        self.kin.dof()
+    }
+    fn solve_into(
+        &mut self,
+        target: Vec3,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<SolveInfo, IkError> {
+        check_query(self.kin.dof(), target, current, out.len())?;
+        self.config.validate()?;
+        let info = self.run_position(target, current, out, None);
+        Ok(SolveInfo {
+            residual: info.residual_m,
+            iterations: info.iterations,
+            converged: info.converged,
+        })
+    }
+    fn solve_pose_into(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<PoseSolveInfo, IkError> {
+        check_pose_query(self.kin.dof(), target, current, out.len())?;
+        self.config.validate()?;
+        Ok(self.run_pose(target, current, out, None))
+    }
+}
