@@ -2,51 +2,19 @@
 //! 1000 network forwards and 1000 NetSolver solves (with and without
 //! refinement), on every kernel this CPU has.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nik_infer::{Activation, Kernel, NetSolver, Network, OutputMode, Scratch};
+use nik_kinematics::testing::{CountingAlloc, allocations, assert_counting};
 use nik_kinematics::{Solver, preset};
 
-struct Counting;
-
-thread_local! {
-    // Per thread, so the test harness's own threads do not count.
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-// SAFETY: defers to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
+// The counting allocator is shared with the other crate's zero-allocation
+// test through `nik_kinematics::testing` (one definition); each test binary
+// installs it itself.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(|c| c.get())
-}
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 #[test]
 fn the_counter_sees_allocations() {
-    let before = allocations();
-    let v = std::hint::black_box(vec![1u8; 10]);
-    assert_eq!(allocations(), before + 1);
-    drop(v);
+    assert_counting();
 }
 
 #[test]

@@ -60,32 +60,7 @@ impl Robot {
     /// Tool position and the positional Jacobian `d p / d q`, written
     /// row-major (3 rows of `dof` columns) into `jac`.
     pub fn fk_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Vec3, IkError> {
-        self.check_dof(q)?;
-        let n = self.dof();
-        if jac.len() != 3 * n {
-            return Err(IkError::WrongJointCount {
-                expected: 3 * n,
-                got: jac.len(),
-            });
-        }
-        let mut axes = [[0.0; 3]; MAX_JOINTS];
-        let mut origins = [[0.0; 3]; MAX_JOINTS];
-        let (tool, _, _) = self.walk(q, |i, z, o| {
-            axes[i] = z;
-            origins[i] = o;
-        });
-        for (i, j) in self.joints.iter().enumerate() {
-            let r = [
-                tool[0] - origins[i][0],
-                tool[1] - origins[i][1],
-                tool[2] - origins[i][2],
-            ];
-            let c = cross(axes[i], r);
-            for row in 0..3 {
-                jac[row * n + i] = j.sign * c[row];
-            }
-        }
-        Ok(tool)
+        Ok(self.jacobian::<false>(q, jac)?.0)
     }
 
     /// The tool pose for joints `q`: the tool point (exactly [`Robot::fk`])
@@ -101,11 +76,27 @@ impl Robot {
     /// exactly those of [`Robot::fk_jacobian`], rows 3–5 the world angular
     /// velocity per joint velocity.
     pub fn fk_pose_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Pose, IkError> {
+        let (tool, rot) = self.jacobian::<true>(q, jac)?;
+        Ok(Pose::new(rot, tool))
+    }
+
+    /// The one Jacobian walk behind [`Robot::fk_jacobian`] (`ANGULAR`
+    /// false: 3 rows) and [`Robot::fk_pose_jacobian`] (true: 6 rows, the
+    /// first 3 the same numbers): returns the tool point and the last
+    /// frame's rotation. `ANGULAR` is a constant, so each caller compiles
+    /// to its own loop with no branch in it.
+    #[inline]
+    fn jacobian<const ANGULAR: bool>(
+        &self,
+        q: &[f64],
+        jac: &mut [f64],
+    ) -> Result<(Vec3, Mat3), IkError> {
         self.check_dof(q)?;
         let n = self.dof();
-        if jac.len() != 6 * n {
+        let rows = if ANGULAR { 6 } else { 3 };
+        if jac.len() != rows * n {
             return Err(IkError::WrongJointCount {
-                expected: 6 * n,
+                expected: rows * n,
                 got: jac.len(),
             });
         }
@@ -124,10 +115,12 @@ impl Robot {
             let c = cross(axes[i], r);
             for row in 0..3 {
                 jac[row * n + i] = j.sign * c[row];
-                jac[(3 + row) * n + i] = j.sign * axes[i][row];
+                if ANGULAR {
+                    jac[(3 + row) * n + i] = j.sign * axes[i][row];
+                }
             }
         }
-        Ok(Pose::new(rot, tool))
+        Ok((tool, rot))
     }
 
     /// World positions for drawing the arm: the base origin, every frame

@@ -158,11 +158,7 @@ impl<K: Kinematics> Solver for Global<K> {
             |s, o, r| self.local.run_position(target, s, o, self.cap(r)),
             |a, b| a.residual_m < b.residual_m,
         );
-        Ok(SolveInfo {
-            residual: info.residual_m,
-            iterations: info.iterations,
-            converged: info.converged,
-        })
+        Ok(info.position())
     }
     fn solve_pose_into(
         &mut self,

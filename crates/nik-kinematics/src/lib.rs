@@ -46,6 +46,8 @@ mod presets;
 mod robot;
 mod sanity;
 mod solver;
+#[doc(hidden)]
+pub mod testing;
 pub mod transform;
 mod urdf;
 

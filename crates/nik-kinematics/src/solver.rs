@@ -29,6 +29,19 @@ pub struct PoseSolveInfo {
     pub converged: bool,
 }
 
+impl PoseSolveInfo {
+    /// The report of a position solve: the position residual, the
+    /// iterations and `converged` as they are (what the pose solvers give
+    /// for a position target).
+    pub(crate) fn position(self) -> SolveInfo {
+        SolveInfo {
+            residual: self.residual_m,
+            iterations: self.iterations,
+            converged: self.converged,
+        }
+    }
+}
+
 /// An answer with its joints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
@@ -117,7 +130,6 @@ pub fn check_pose_query(
     Ok(())
 }
 
-/// Checks the common preconditions of a query.
 /// Checks the preconditions every solver shares: a finite target, finite
 /// current joints and the right lengths.
 pub fn check_query(

@@ -3,59 +3,12 @@
 //! finite differences of the full pose, a drawing of the six-axis arm,
 //! and the quaternion checks. (Pinocchio: tests/pinocchio.rs.)
 
-use std::path::PathBuf;
-
 use nik_kinematics::transform::{orientation_error, quat_to_mat};
-use nik_kinematics::{Chain, IkError, Kinematics, Pose, Robot, distance, preset};
+use nik_kinematics::{Chain, IkError, Kinematics, Pose, distance, preset};
 use proptest::prelude::*;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn dh_robots() -> Vec<Robot> {
-    vec![
-        preset("sim").unwrap(),
-        preset("real").unwrap(),
-        Robot::from_file(&root().join("robots/desk-arm.toml")).unwrap(),
-        Robot::from_file(&root().join("robots/four-link.toml")).unwrap(),
-    ]
-}
-
-fn skew() -> Chain {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/skew.urdf");
-    Chain::from_urdf_file(&path, None, None).unwrap()
-}
-
-fn six_axis() -> Chain {
-    Chain::from_urdf_file(&root().join("robots/six-axis.urdf"), None, None).unwrap()
-}
-
-fn panda(tip: &str) -> Chain {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/panda.urdf");
-    Chain::from_urdf_file(&path, None, Some(tip)).unwrap()
-}
-
-/// SplitMix64 in [0, 1): every random step here is seeded.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    fn within<K: Kinematics>(&mut self, k: &K) -> Vec<f64> {
-        (0..k.dof())
-            .map(|i| {
-                let (lo, hi) = k.limits(i);
-                lo + self.unit() * (hi - lo)
-            })
-            .collect()
-    }
-}
+mod common;
+use common::{Rng, dh_robots, panda, six_axis, skew};
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()

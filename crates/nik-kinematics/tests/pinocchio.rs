@@ -15,6 +15,9 @@ use std::process::Command;
 use nik_kinematics::transform::angle_between;
 use nik_kinematics::{Chain, Global, GlobalConfig, Kinematics, Pose, Solver, distance};
 
+mod common;
+use common::Rng;
+
 fn python() -> String {
     std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
 }
@@ -39,18 +42,6 @@ fn run(args: &[&str]) -> String {
         "pinocchio_fk.py {args:?} failed:\n{text}"
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
 }
 
 #[test]

@@ -4,56 +4,14 @@
 //! orientation weight 0, bit for bit; unreachable poses as failures; the
 //! seeded stratified starts; the checks of targets and settings.
 
-use std::path::PathBuf;
-
 use nik_kinematics::transform::angle_between;
 use nik_kinematics::{
     Chain, Dls, DlsConfig, Global, GlobalConfig, IkError, Kinematics, Pose, PoseDls, PoseDlsConfig,
-    Robot, Solver, distance, preset,
+    Solver, distance, preset,
 };
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn dh_robots() -> Vec<Robot> {
-    vec![
-        preset("sim").unwrap(),
-        preset("real").unwrap(),
-        Robot::from_file(&root().join("robots/desk-arm.toml")).unwrap(),
-        Robot::from_file(&root().join("robots/four-link.toml")).unwrap(),
-    ]
-}
-
-fn six_axis() -> Chain {
-    Chain::from_urdf_file(&root().join("robots/six-axis.urdf"), None, None).unwrap()
-}
-
-fn panda(tip: &str) -> Chain {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/panda.urdf");
-    Chain::from_urdf_file(&path, None, Some(tip)).unwrap()
-}
-
-/// SplitMix64 in [0, 1): every random step here is seeded.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    fn within<K: Kinematics>(&mut self, k: &K) -> Vec<f64> {
-        (0..k.dof())
-            .map(|i| {
-                let (lo, hi) = k.limits(i);
-                lo + self.unit() * (hi - lo)
-            })
-            .collect()
-    }
-}
+mod common;
+use common::{Rng, dh_robots, fixture, panda, six_axis};
 
 /// Round trips: a random pose FK reached, solved from a start near the
 /// answer (warm) or by the global solver (cold); every answer is checked
@@ -385,7 +343,7 @@ fn pose_config_is_validated() {
 #[test]
 #[allow(clippy::approx_constant)] // 3.14159265359 is the URDF's elbow limit, not pi
 fn a_warm_run_stalled_on_a_folded_elbow_limit_steps_off_it() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ur5.urdf");
+    let path = fixture("ur5.urdf");
     let chain = Chain::from_urdf_file(&path, None, Some("tool0")).unwrap();
     // (target x, y, z, qx, qy, qz, qw; warm start)
     let cases: [([f64; 7], [f64; 6]); 2] = [

@@ -1,8 +1,11 @@
 //! The Levenberg–Marquardt core shared by [`Dls`](super::Dls) and
-//! [`PoseDls`](super::PoseDls): its settings, limit kicks and iteration.
+//! [`PoseDls`](super::PoseDls) (both run on a [`PoseDlsConfig`]): limit
+//! kicks and iteration.
 
+use super::pose::PoseDlsConfig;
 use super::step::step;
 use crate::chain::MAX_JOINTS;
+use crate::error::IkError;
 use crate::kinematics::Kinematics;
 use crate::solver::PoseSolveInfo;
 use crate::transform::{Mat3, Pose, orientation_error};
@@ -11,22 +14,47 @@ use crate::{Vec3, distance};
 const MU_MIN: f64 = 1e-12;
 const MU_MAX: f64 = 1e3;
 
-/// What the core needs; both configs map onto it.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Settings {
-    pub position_tolerance: f64,
-    pub orientation_tolerance: f64,
-    pub position_weight: f64,
-    pub orientation_weight: f64,
-    pub max_iterations: usize,
-    pub damping: f64,
-    pub max_step: f64,
-    /// How often a stalled run may move the joints that sit on a limit
-    /// inward ([`LIMIT_KICK_RAD`]) and go on; 0 for [`Dls`] (its numbers
-    /// stay those of nik's original DLS).
-    ///
-    /// [`Dls`]: super::Dls
-    pub limit_kicks: usize,
+/// The error for a setting of `solver`'s config that cannot work.
+pub(super) fn bad_config(solver: &str, field: &'static str, value: f64, message: &str) -> IkError {
+    IkError::Config {
+        solver: solver.into(),
+        field,
+        value,
+        message: message.into(),
+    }
+}
+
+/// The checks both configs make last, on the settings of the run itself:
+/// `max_iterations` ≥ 1, `damping` finite and ≥ 0 (`damping_message` is
+/// the complaint, which names the unit where there is one), `max_step`
+/// finite and > 0.
+pub(super) fn check_run(
+    solver: &str,
+    max_iterations: usize,
+    damping: f64,
+    damping_message: &str,
+    max_step: f64,
+) -> Result<(), IkError> {
+    if max_iterations == 0 {
+        return Err(bad_config(
+            solver,
+            "max_iterations",
+            0.0,
+            "at least one iteration is needed",
+        ));
+    }
+    if !(damping.is_finite() && damping >= 0.0) {
+        return Err(bad_config(solver, "damping", damping, damping_message));
+    }
+    if !(max_step.is_finite() && max_step > 0.0) {
+        return Err(bad_config(
+            solver,
+            "max_step",
+            max_step,
+            "must be a finite number > 0 (rad)",
+        ));
+    }
+    Ok(())
 }
 
 /// How far a stalled run moves a joint that sits on a limit inward, rad
@@ -50,7 +78,7 @@ pub(crate) fn lm<K: Kinematics + ?Sized>(
     kin: &K,
     target: Vec3,
     orientation: Option<&Mat3>,
-    cfg: &Settings,
+    cfg: &PoseDlsConfig,
     start: &[f64],
     out: &mut [f64],
 ) -> PoseSolveInfo {

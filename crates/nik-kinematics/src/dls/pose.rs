@@ -1,6 +1,6 @@
 //! The pose solver [`PoseDls`] of any [`Kinematics`] and its settings.
 
-use super::lm::{Settings, lm};
+use super::lm::{bad_config, check_run, lm};
 use super::position::DlsConfig;
 use crate::Vec3;
 use crate::error::IkError;
@@ -58,14 +58,7 @@ impl PoseDlsConfig {
     /// (position > 0, orientation ≥ 0), `max_iterations` ≥ 1, `damping`
     /// finite and ≥ 0, `max_step` finite and > 0.
     pub fn validate(&self) -> Result<(), IkError> {
-        let bad = |field: &'static str, value: f64, message: &str| {
-            Err(IkError::Config {
-                solver: "pose-dls".into(),
-                field,
-                value,
-                message: message.into(),
-            })
-        };
+        let bad = |field, value, message: &str| Err(bad_config("pose-dls", field, value, message));
         let t = self.position_tolerance;
         if !(t.is_finite() && t > 0.0 && t <= DlsConfig::MAX_TOLERANCE_M) {
             return bad(
@@ -94,33 +87,13 @@ impl PoseDlsConfig {
                 "must be a finite number >= 0 (1/rad)",
             );
         }
-        if self.max_iterations == 0 {
-            return bad("max_iterations", 0.0, "at least one iteration is needed");
-        }
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return bad("damping", self.damping, "must be a finite number >= 0");
-        }
-        if !(self.max_step.is_finite() && self.max_step > 0.0) {
-            return bad(
-                "max_step",
-                self.max_step,
-                "must be a finite number > 0 (rad)",
-            );
-        }
-        Ok(())
-    }
-
-    pub(crate) fn settings(&self) -> Settings {
-        Settings {
-            position_tolerance: self.position_tolerance,
-            orientation_tolerance: self.orientation_tolerance,
-            position_weight: self.position_weight,
-            orientation_weight: self.orientation_weight,
-            max_iterations: self.max_iterations,
-            damping: self.damping,
-            max_step: self.max_step,
-            limit_kicks: self.limit_kicks,
-        }
+        check_run(
+            "pose-dls",
+            self.max_iterations,
+            self.damping,
+            "must be a finite number >= 0",
+            self.max_step,
+        )
     }
 }
 
@@ -177,8 +150,9 @@ impl<K: Kinematics> PoseDls<K> {
         lm(&self.kin, target, None, &self.settings(cap), start, out)
     }
 
-    fn settings(&self, cap: Option<usize>) -> Settings {
-        let mut s = self.config.settings();
+    /// The core takes this config itself (no copy into other settings).
+    fn settings(&self, cap: Option<usize>) -> PoseDlsConfig {
+        let mut s = self.config;
         if let Some(c) = cap {
             s.max_iterations = c;
         }
@@ -201,12 +175,7 @@ impl<K: Kinematics> Solver for PoseDls<K> {
     ) -> Result<SolveInfo, IkError> {
         check_query(self.kin.dof(), target, current, out.len())?;
         self.config.validate()?;
-        let info = self.run_position(target, current, out, None);
-        Ok(SolveInfo {
-            residual: info.residual_m,
-            iterations: info.iterations,
-            converged: info.converged,
-        })
+        Ok(self.run_position(target, current, out, None).position())
     }
     fn solve_pose_into(
         &mut self,

@@ -1,6 +1,7 @@
 //! The position solver [`Dls`] of a DH [`Robot`] and its settings.
 
-use super::lm::{Settings, lm};
+use super::lm::{bad_config, check_run, lm};
+use super::pose::PoseDlsConfig;
 use crate::Vec3;
 use crate::chain::MAX_JOINTS;
 use crate::error::IkError;
@@ -40,14 +41,7 @@ impl DlsConfig {
     /// the answer), `max_iterations` ≥ 1, `damping` finite and ≥ 0,
     /// `max_step` finite and > 0. Every solve checks this first.
     pub fn validate(&self) -> Result<(), IkError> {
-        let bad = |field: &'static str, value: f64, message: &str| {
-            Err(IkError::Config {
-                solver: "dls".into(),
-                field,
-                value,
-                message: message.into(),
-            })
-        };
+        let bad = |field, value, message: &str| Err(bad_config("dls", field, value, message));
         let t = self.tolerance;
         if !(t.is_finite() && t > 0.0 && t <= Self::MAX_TOLERANCE_M) {
             return bad(
@@ -56,20 +50,13 @@ impl DlsConfig {
                 "the position tolerance must be a finite number > 0 and at most 1 m",
             );
         }
-        if self.max_iterations == 0 {
-            return bad("max_iterations", 0.0, "at least one iteration is needed");
-        }
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return bad("damping", self.damping, "must be a finite number >= 0 (m²)");
-        }
-        if !(self.max_step.is_finite() && self.max_step > 0.0) {
-            return bad(
-                "max_step",
-                self.max_step,
-                "must be a finite number > 0 (rad)",
-            );
-        }
-        Ok(())
+        check_run(
+            "dls",
+            self.max_iterations,
+            self.damping,
+            "must be a finite number >= 0 (m²)",
+            self.max_step,
+        )
     }
 }
 
@@ -135,25 +122,24 @@ impl Dls {
 
     /// One Levenberg–Marquardt run from `start`; writes the best iterate.
     fn run(&self, target: Vec3, start: &[f64], out: &mut [f64]) -> SolveInfo {
-        let info = lm(
+        lm(
             &self.robot,
             target,
             None,
             &self.config.settings(),
             start,
             out,
-        );
-        SolveInfo {
-            residual: info.residual_m,
-            iterations: info.iterations,
-            converged: info.converged,
-        }
+        )
+        .position()
     }
 }
 
 impl DlsConfig {
-    fn settings(&self) -> Settings {
-        Settings {
+    /// The same run as a pose config of the core: orientation weight 0,
+    /// and no limit kicks (so the numbers stay those of nik's original
+    /// DLS, tests/dh_golden.rs).
+    fn settings(&self) -> PoseDlsConfig {
+        PoseDlsConfig {
             position_tolerance: self.tolerance,
             orientation_tolerance: f64::INFINITY,
             position_weight: 1.0,
