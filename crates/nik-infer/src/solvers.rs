@@ -1,7 +1,9 @@
 //! Every IK solver nik has, by name: the one registry the CLI (`nik ik`,
 //! `nik eval`) and the ROS 2 node build their solvers from.
 
-use nik_kinematics::{CASCADE_MAX_ERROR_M, Cascade, ClosedForm, Dls, DlsConfig, Robot, Solver};
+use nik_kinematics::{
+    CASCADE_MAX_ERROR_M, Cascade, ClosedForm, Dls, DlsConfig, Global, GlobalConfig, Robot, Solver,
+};
 
 use crate::model::{Model, ModelError};
 use crate::solver::NetSolver;
@@ -17,6 +19,10 @@ pub enum SolverKind {
     Analytic,
     /// Damped least squares, any chain.
     Dls,
+    /// Damped least squares from the current joints, then from a seeded,
+    /// stratified set of starts until one converges ([`Global`]): for
+    /// targets with no good start. Solves full poses too.
+    Global,
     /// The network alone.
     Net,
     /// The network, then damped Gauss–Newton steps.
@@ -29,6 +35,7 @@ pub enum SolverKind {
 nik_names::named!(SolverKind, "solver" {
     Analytic => "analytic",
     Dls => "dls",
+    Global => "global",
     Net => "net",
     NetRefine => "net+refine",
     Cascade => "cascade",
@@ -41,6 +48,12 @@ impl SolverKind {
             self,
             SolverKind::Net | SolverKind::NetRefine | SolverKind::Cascade
         )
+    }
+
+    /// Whether `nik ik --orientation` can use it: the pose solvers
+    /// ([`nik_kinematics::PoseDls`] for `dls`, [`Global`]).
+    pub fn solves_poses(self) -> bool {
+        matches!(self, SolverKind::Dls | SolverKind::Global)
     }
 
     /// The exact solver for `robot`: the closed form where it applies,
@@ -72,6 +85,9 @@ pub struct SolverSettings {
     pub refine: usize,
     /// Damped least squares (`dls`).
     pub dls: DlsConfig,
+    /// The restarted solver (`global`). Position targets use its position
+    /// rows alone, whatever the orientation weight.
+    pub global: GlobalConfig,
     /// The cascade accepts an answer this close to the target, m.
     pub cascade_max_error: f64,
 }
@@ -81,6 +97,7 @@ impl Default for SolverSettings {
         SolverSettings {
             refine: DEFAULT_REFINE,
             dls: DlsConfig::default(),
+            global: GlobalConfig::default(),
             cascade_max_error: CASCADE_MAX_ERROR_M,
         }
     }
@@ -105,6 +122,7 @@ pub fn build(
             settings.dls.validate()?;
             Box::new(Dls::new(robot, settings.dls))
         }
+        SolverKind::Global => Box::new(Global::new(robot.clone(), settings.global)?),
         SolverKind::Net => Box::new(net(0)?),
         SolverKind::NetRefine => Box::new(net(settings.refine.max(1))?),
         SolverKind::Cascade => Box::new(Cascade::new(

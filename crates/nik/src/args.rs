@@ -97,3 +97,73 @@ impl GridDataArgs {
         }
     }
 }
+
+/// The command line with `--flag -0.2,0.7,0.9` written `--flag=-0.2,0.7,0.9`.
+///
+/// clap reads a token after a flag as a value when it starts with `-` only
+/// if the whole token is a number; a comma-separated list of numbers that
+/// starts negative (`--current -0.2,0.7,0.9`, what users type) would be
+/// taken for short flags. Joining it to its flag makes it the flag's value
+/// whatever the flag's settings. Tokens after `--` are left alone.
+pub fn join_negative_lists(
+    args: impl IntoIterator<Item = std::ffi::OsString>,
+) -> Vec<std::ffi::OsString> {
+    fn is_negative_list(s: &str) -> bool {
+        s.starts_with('-')
+            && s.contains(',')
+            && s.split(',').all(|v| v.trim().parse::<f64>().is_ok())
+    }
+    fn is_bare_long_flag(s: &str) -> bool {
+        s.len() > 2 && s.starts_with("--") && !s.contains('=')
+    }
+    let mut out: Vec<std::ffi::OsString> = Vec::new();
+    let mut escaped = false;
+    for arg in args {
+        escaped |= arg == "--";
+        let joined = match (arg.to_str(), out.last().and_then(|p| p.to_str())) {
+            (Some(value), Some(flag))
+                if !escaped && is_negative_list(value) && is_bare_long_flag(flag) =>
+            {
+                Some(format!("{flag}={value}"))
+            }
+            _ => None,
+        };
+        match joined {
+            Some(j) => *out.last_mut().expect("a flag precedes") = j.into(),
+            None => out.push(arg),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::join_negative_lists;
+
+    fn joined(args: &[&str]) -> Vec<String> {
+        join_negative_lists(args.iter().map(Into::into))
+            .into_iter()
+            .map(|a| a.into_string().unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn a_negative_list_joins_its_flag_and_nothing_else_changes() {
+        assert_eq!(
+            joined(&["nik", "ik", "sim", "--current", "-0.2,0.7,0.9", "--json"]),
+            ["nik", "ik", "sim", "--current=-0.2,0.7,0.9", "--json"]
+        );
+        // A single negative number, a list not after a flag, a short flag,
+        // a flag that already has its value, and anything after `--`.
+        for args in [
+            &["nik", "ik", "--current", "-0.2", "0.7"][..],
+            &["nik", "fk", "sim", "-0.2,0.7,0.9"],
+            &["nik", "ik", "-q", "-0.2,0.7"],
+            &["nik", "ik", "--target=1,2,3", "-0.2,0.7"],
+            &["nik", "fk", "--", "--x", "-0.2,0.7"],
+            &["nik", "ik", "--current", "-a,0.7"],
+        ] {
+            assert_eq!(joined(args), args, "{args:?}");
+        }
+    }
+}

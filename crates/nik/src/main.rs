@@ -74,7 +74,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = Cli::parse_from(args::join_negative_lists(std::env::args_os()));
     let level = if cli.quiet { "error" } else { "info" };
     // The DDS stack (RustDDS, ros2-client) logs protocol chatter at info
     // and warn; only its errors reach the user unless NIK_LOG says more.

@@ -64,7 +64,7 @@ fn examples() -> Vec<Example> {
             in_bash = !in_bash && trimmed == "```bash";
             continue;
         }
-        if !in_bash || trimmed.is_empty() {
+        if !in_bash || trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
         }
         // A comment starts at " #" (no nik line quotes a '#').

@@ -1,7 +1,10 @@
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
-use nik_kinematics::{ClosedForm, DlsConfig, Solution, Solver, distance};
+use nik_kinematics::{
+    ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig, PoseSolveInfo,
+    Robot, Solution, Solver, distance,
+};
 use serde_json::json;
 
 use super::print_json;
@@ -18,7 +21,7 @@ pub struct FkArgs {
     /// Joint values are in degrees.
     #[arg(long)]
     deg: bool,
-    /// Print `{"position": [x, y, z]}`.
+    /// Print `{"position": [x, y, z], "orientation": [qx, qy, qz, qw]}`.
     #[arg(long)]
     json: bool,
 }
@@ -27,10 +30,15 @@ pub fn fk(args: FkArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
     let p = robot.fk(&q)?;
+    let o = robot.fk_pose(&q)?.quaternion();
     if args.json {
-        print_json(&json!({ "position": p }));
+        print_json(&json!({ "position": p, "orientation": o }));
     } else {
         println!("position [{:.6}, {:.6}, {:.6}] m", p[0], p[1], p[2]);
+        println!(
+            "orientation [{:.6}, {:.6}, {:.6}, {:.6}] (qx, qy, qz, qw)",
+            o[0], o[1], o[2], o[3]
+        );
         if let Some((i, v)) = robot.limit_violation(&q, 0.0) {
             eprintln!(
                 "note: joint {} ({}) = {} is outside its limits",
@@ -50,14 +58,20 @@ pub struct IkArgs {
     /// Target tool position x,y,z in metres.
     #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     target: String,
+    /// Target tool orientation as a quaternion qx,qy,qz,qw (normalised;
+    /// what `nik fk --json` prints): solve for the full pose with
+    /// --solver dls (the default then) or global.
+    #[arg(long, allow_hyphen_values = true, value_name = "QX,QY,QZ,QW")]
+    orientation: Option<String>,
     /// Current joints (start / branch choice); default the robot's home.
     /// Space- or comma-separated.
     #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true, value_name = "Q")]
     current: Option<Vec<f64>>,
-    /// Solver: analytic, dls, net, net+refine or cascade (what the ROS 2
-    /// node runs: net+refine, stepped to far targets, DLS last). Default:
-    /// net with --model (net+refine with --refine), else analytic where it
-    /// applies, else dls.
+    /// Solver: analytic, dls, global (dls from the current joints, then
+    /// from seeded, stratified restarts), net, net+refine or cascade (what
+    /// the ROS 2 node runs: net+refine, stepped to far targets, DLS last).
+    /// Default: net with --model (net+refine with --refine), else dls with
+    /// --orientation, else analytic where it applies, else dls.
     #[arg(long)]
     solver: Option<SolverKind>,
     /// Print every closed-form branch inside the limits.
@@ -66,8 +80,9 @@ pub struct IkArgs {
     /// Joints (input and output) in degrees.
     #[arg(long)]
     deg: bool,
-    /// Print one JSON object: `{"joints": [...], "residual_m": r}`, or
-    /// `{"solutions": [[...], ...]}` with --all.
+    /// Print one JSON object: `{"joints": [...], "residual_m": r}` (and
+    /// `"residual_rad": a` with --orientation), or `{"solutions": [[...],
+    /// ...]}` with --all.
     #[arg(long)]
     json: bool,
     #[command(flatten)]
@@ -76,17 +91,49 @@ pub struct IkArgs {
     /// steps (`--refine` alone means 2; also the cascade's network).
     #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "2", requires = "model")]
     refine: Option<usize>,
-    /// DLS: stop below this position error, m (finite, > 0, at most 1).
+    /// DLS / global: stop below this position error, m (finite, > 0, at
+    /// most 1).
     #[arg(long, default_value_t = DlsConfig::default().tolerance)]
     tolerance: f64,
+    /// With --orientation: stop below this orientation error, rad
+    /// (finite, > 0, at most pi).
+    #[arg(long, default_value_t = ORIENTATION_TOLERANCE_RAD, requires = "orientation")]
+    orientation_tolerance: f64,
     /// DLS: most iterations.
     #[arg(long, default_value_t = DlsConfig::default().max_iterations)]
     max_iterations: usize,
 }
 
+/// `nik ik --orientation`'s default orientation tolerance, rad.
+const ORIENTATION_TOLERANCE_RAD: f64 = 1e-10;
+
+/// Parses `--orientation qx,qy,qz,qw` into a pose at `position`: the
+/// quaternion normalised; non-numbers, NaN, infinities and zero norm
+/// refused with the flag and the value in the message.
+fn parse_pose(position: [f64; 3], text: &str) -> Result<Pose> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 4 {
+        bail!(
+            "--orientation `{text}` must be four comma-separated numbers qx,qy,qz,qw              (a quaternion)"
+        );
+    }
+    let mut q = [0.0; 4];
+    for (v, s) in q.iter_mut().zip(&parts) {
+        *v = s
+            .parse::<f64>()
+            .with_context(|| format!("--orientation `{text}`: `{s}` is not a number"))?;
+    }
+    Pose::from_quaternion(position, q).with_context(|| format!("--orientation `{text}`"))
+}
+
 pub fn ik(args: IkArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let target = parse_point(&args.target, "--target")?;
+    let pose = args
+        .orientation
+        .as_deref()
+        .map(|text| parse_pose(target, text))
+        .transpose()?;
     let current = match &args.current {
         Some(values) => {
             let mut q = joints_from_user(&robot, values, args.deg, "--current")?;
@@ -113,8 +160,22 @@ pub fn ik(args: IkArgs) -> Result<()> {
         (Some(kind), _) => kind,
         (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
         (None, Some(_)) => SolverKind::Net,
+        (None, None) if pose.is_some() => SolverKind::Dls,
         (None, None) => SolverKind::exact_for(&robot),
     };
+    if let Some(pose) = &pose {
+        if !kind.solves_poses() {
+            bail!(
+                "--orientation needs a pose solver (--solver dls or global); \
+                 {kind} solves for tool positions only"
+            );
+        }
+        if args.model.model.is_some() {
+            bail!("--model is used by net, net+refine and cascade, not by {kind}");
+        }
+        reach?;
+        return ik_pose(&args, robot, kind, pose, &current);
+    }
     if args.all {
         if kind != SolverKind::Analytic {
             bail!("--all lists closed-form branches; it needs --solver analytic");
@@ -149,10 +210,20 @@ pub fn ik(args: IkArgs) -> Result<()> {
         (None, true) => bail!("--solver {kind} needs --model"),
         (None, false) => None,
     };
+    let defaults = SolverSettings::default();
     let settings = SolverSettings {
         refine: args.refine.unwrap_or(DEFAULT_REFINE),
         dls: dls_config,
-        ..SolverSettings::default()
+        // A position target: the position rows alone, to --tolerance.
+        global: GlobalConfig {
+            local: PoseDlsConfig {
+                position_tolerance: args.tolerance,
+                orientation_weight: 0.0,
+                ..defaults.global.local
+            },
+            ..defaults.global
+        },
+        ..defaults
     };
     let mut solver = nik_infer::build(kind, &robot, model.as_ref(), &settings)?;
     if matches!(kind, SolverKind::Net | SolverKind::NetRefine) {
@@ -200,6 +271,80 @@ pub fn ik(args: IkArgs) -> Result<()> {
         );
     }
     report(&args, solver.name(), &sol)
+}
+
+/// `nik ik --orientation`: the full pose by [`PoseDls`] (`dls`) or
+/// [`Global`] (`global`) on the DH robot; a miss is an error that gives
+/// both residuals.
+fn ik_pose(
+    args: &IkArgs,
+    robot: Robot,
+    kind: SolverKind,
+    pose: &Pose,
+    current: &[f64],
+) -> Result<()> {
+    let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
+        position_tolerance: args.tolerance,
+        orientation_tolerance: args.orientation_tolerance,
+        ..local
+    };
+    let mut solver: Box<dyn Solver> = if kind == SolverKind::Global {
+        let defaults = GlobalConfig::default();
+        let config = GlobalConfig {
+            local: tolerances(defaults.local),
+            ..defaults
+        };
+        config
+            .local
+            .validate()
+            .context("--tolerance / --orientation-tolerance")?;
+        Box::new(Global::new(robot, config)?)
+    } else {
+        let config = tolerances(PoseDlsConfig {
+            max_iterations: args.max_iterations,
+            ..PoseDlsConfig::default()
+        });
+        config
+            .validate()
+            .context("--tolerance / --orientation-tolerance / --max-iterations")?;
+        Box::new(PoseDls::new(robot, config))
+    };
+    let (joints, info): (Vec<f64>, PoseSolveInfo) = solver.solve_pose(pose, current)?;
+    if !info.converged {
+        bail!(
+            "{} did not converge: best position error residual_m = {:.3e} m and orientation \
+             error residual_rad = {:.3e} rad after {} iterations (tolerances {:.1e} m, {:.1e} \
+             rad); the pose is probably unreachable{}",
+            solver.name(),
+            info.residual_m,
+            info.residual_rad,
+            info.iterations,
+            args.tolerance,
+            args.orientation_tolerance,
+            if kind == SolverKind::Global {
+                ""
+            } else {
+                " from this start (--solver global tries restarts)"
+            }
+        );
+    }
+    if args.json {
+        print_json(&json!({
+            "joints": joints_to_user(&joints, args.deg),
+            "residual_m": info.residual_m,
+            "residual_rad": info.residual_rad,
+        }));
+    } else {
+        println!(
+            "joints {}  residual {:.2e} m, {:.2e} rad  ({}, {} iterations)",
+            format_joints(&joints, args.deg),
+            info.residual_m,
+            info.residual_rad,
+            solver.name(),
+            info.iterations
+        );
+    }
+    Ok(())
 }
 
 fn report(args: &IkArgs, solver: &str, sol: &Solution) -> Result<()> {
