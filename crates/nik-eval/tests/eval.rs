@@ -1,6 +1,9 @@
 //! Behaviour of the evaluation crate against independent oracles: hand
 //! computed metrics, the SPEC 4 definitions, the closed-form solver and
 //! round trips.
+//!
+//! Over 600 lines on purpose: one oracle per metric and solver, kept together
+//! so that every SPEC 4 definition is checked in one place.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 

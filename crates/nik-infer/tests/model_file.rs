@@ -1,5 +1,8 @@
 //! The model file: round trips, and clean errors (never panics) for every
 //! kind of damage, each naming the file and the tensor or field.
+//!
+//! Over 600 lines on purpose: one case per kind of file damage, each short;
+//! splitting them would only scatter the fixtures they share.
 
 mod common;
 

@@ -2,6 +2,9 @@
 //! promised size and shows what was drawn (colours of known elements,
 //! geometry of a known shape), SVG carries its text as `<text>` (so the
 //! bundled font path worked), bad input is an error that leaves no file.
+//!
+//! Over 600 lines on purpose: one end-to-end check per figure, all sharing
+//! the PNG/SVG readers at the top.
 
 use std::f64::consts::PI;
 use std::fs;

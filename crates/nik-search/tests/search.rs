@@ -1,4 +1,7 @@
 //! Behaviour of the orchestration with the deterministic fake runner.
+//!
+//! Over 600 lines on purpose: every orchestration behaviour (resume,
+//! shards, merge, refusals) against the one wrapped fake runner defined here.
 
 use std::collections::{BTreeSet, HashSet};
 use std::path::Path;

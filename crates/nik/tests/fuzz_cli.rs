@@ -27,6 +27,9 @@
 //! The summary line and every finding (the exact command line, with
 //! `$FIX` for the fixture folder and `$CASE` for the case's own folder)
 //! are printed.
+//!
+//! Over 600 lines on purpose: the generator and its oracle are one unit; the
+//! cases are data, not code paths.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

@@ -1,6 +1,9 @@
 //! Issue 11's findings through the `nik` command: no user file lost or
 //! damaged, no absurd input accepted, no misleading message. Each test is
 //! named after its finding.
+//!
+//! Over 600 lines on purpose: one test per hardening finding, named after it,
+//! so the list reads as the issue's checklist.
 
 use std::fs;
 use std::path::{Path, PathBuf};
