@@ -24,8 +24,10 @@ use clap::{Parser, Subcommand};
 /// Neural inverse kinematics for serial robot arms.
 ///
 /// ROBOT is a built-in preset (`sim`, `real`; see `nik robot list`) or the
-/// path of a TOML robot file. Joint values are radians unless `--deg` is
-/// given; positions are metres.
+/// path of a TOML robot file; `robot show`, `fk` and `ik` also take a URDF
+/// file (`.urdf`, with `--base`/`--tip`). Joint values are radians unless
+/// `--deg` is given; positions are metres; orientations are quaternions
+/// qx,qy,qz,qw.
 #[derive(Debug, Parser)]
 #[command(name = "nik", version, about, long_about)]
 struct Cli {

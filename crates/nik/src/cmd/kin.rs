@@ -2,20 +2,24 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use nik_kinematics::{
-    ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig, PoseSolveInfo,
-    Robot, Solution, Solver, distance,
+    Chain, ClosedForm, DlsConfig, Global, GlobalConfig, IkError, Kinematics, Pose, PoseDls,
+    PoseDlsConfig, PoseSolveInfo, Robot, Solution, Solver, Vec3, distance,
 };
 use serde_json::json;
 
 use super::print_json;
-use crate::args::{ModelArgs, RobotArg};
-use crate::joints::{format_joints, joints_from_user, joints_to_user, parse_point};
+use crate::args::{AnyRobot, AnyRobotArg, ModelArgs};
+use crate::joints::{
+    Arm, arm_joints_to_user, check_current, format_arm_joints, format_joints, joints_from_user,
+    joints_to_user, limit_violation, parse_point, rest,
+};
 
 #[derive(Debug, Args)]
 pub struct FkArgs {
     #[command(flatten)]
-    robot: RobotArg,
-    /// Joint values, one per joint (radians, or degrees with --deg).
+    robot: AnyRobotArg,
+    /// Joint values, one per joint (radians, or degrees with --deg; metres
+    /// for prismatic joints).
     #[arg(required = true, num_args = 1.., allow_negative_numbers = true, value_name = "Q")]
     joints: Vec<f64>,
     /// Joint values are in degrees.
@@ -27,10 +31,24 @@ pub struct FkArgs {
 }
 
 pub fn fk(args: FkArgs) -> Result<()> {
-    let robot = args.robot.load()?;
-    let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
-    let p = robot.fk(&q)?;
-    let o = robot.fk_pose(&q)?.quaternion();
+    match args.robot.load()? {
+        AnyRobot::Dh(robot) => {
+            let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
+            // The position from the DH fast path (what datasets are made with).
+            let p = robot.fk(&q)?;
+            let o = robot.fk_pose(&q)?.quaternion();
+            print_fk(&args, &robot, &q, p, o);
+        }
+        AnyRobot::Urdf(chain) => {
+            let q = joints_from_user(&chain, &args.joints, args.deg, "joints")?;
+            let pose = chain.fk_pose(&q)?;
+            print_fk(&args, &chain, &q, pose.translation, pose.quaternion());
+        }
+    }
+    Ok(())
+}
+
+fn print_fk<A: Arm>(args: &FkArgs, arm: &A, q: &[f64], p: Vec3, o: [f64; 4]) {
     if args.json {
         print_json(&json!({ "position": p, "orientation": o }));
     } else {
@@ -39,22 +57,25 @@ pub fn fk(args: FkArgs) -> Result<()> {
             "orientation [{:.6}, {:.6}, {:.6}, {:.6}] (qx, qy, qz, qw)",
             o[0], o[1], o[2], o[3]
         );
-        if let Some((i, v)) = robot.limit_violation(&q, 0.0) {
+        if let Some((i, v)) = limit_violation(arm, q, 0.0) {
             eprintln!(
                 "note: joint {} ({}) = {} is outside its limits",
                 i + 1,
-                robot.joint_names()[i],
-                format_joints(&[v], args.deg)
+                arm.joint_name(i),
+                if arm.turns(i) {
+                    format_joints(&[v], args.deg)
+                } else {
+                    format!("{v:.6} m")
+                }
             );
         }
     }
-    Ok(())
 }
 
 #[derive(Debug, Args)]
 pub struct IkArgs {
     #[command(flatten)]
-    robot: RobotArg,
+    robot: AnyRobotArg,
     /// Target tool position x,y,z in metres.
     #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     target: String,
@@ -63,7 +84,8 @@ pub struct IkArgs {
     /// --solver dls (the default then) or global.
     #[arg(long, allow_hyphen_values = true, value_name = "QX,QY,QZ,QW")]
     orientation: Option<String>,
-    /// Current joints (start / branch choice); default the robot's home.
+    /// Current joints (start / branch choice); default the robot's home
+    /// (a URDF robot's: zero clamped into the limits).
     /// Space- or comma-separated.
     #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true, value_name = "Q")]
     current: Option<Vec<f64>>,
@@ -71,7 +93,8 @@ pub struct IkArgs {
     /// from seeded, stratified restarts), net, net+refine or cascade (what
     /// the ROS 2 node runs: net+refine, stepped to far targets, DLS last).
     /// Default: net with --model (net+refine with --refine), else dls with
-    /// --orientation, else analytic where it applies, else dls.
+    /// --orientation, else analytic where it applies, else dls. A URDF
+    /// robot takes dls (the default) and global only, for now.
     #[arg(long)]
     solver: Option<SolverKind>,
     /// Print every closed-form branch inside the limits.
@@ -127,7 +150,72 @@ fn parse_pose(position: [f64; 3], text: &str) -> Result<Pose> {
 }
 
 pub fn ik(args: IkArgs) -> Result<()> {
-    let robot = args.robot.load()?;
+    match args.robot.load()? {
+        AnyRobot::Dh(robot) => ik_dh(&args, robot),
+        AnyRobot::Urdf(chain) => ik_chain(&args, chain),
+    }
+}
+
+/// `nik ik` on a URDF chain: the pose solvers, for a full pose or (without
+/// --orientation) the position alone.
+fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
+    let dh_only = |what: String| {
+        anyhow!(
+            "{what} works on DH robots only for now (a preset or a TOML robot file); `{}` is a \
+             URDF robot: use --solver dls (the default) or --solver global",
+            args.robot.robot
+        )
+    };
+    if args.model.model.is_some() || args.refine.is_some() {
+        return Err(dh_only("--model (the network solvers)".into()));
+    }
+    if args.all {
+        return Err(dh_only("--all (the closed-form branches)".into()));
+    }
+    let kind = match args.solver {
+        None => SolverKind::Dls,
+        Some(kind) if kind.solves_poses() => kind,
+        Some(kind) => return Err(dh_only(format!("--solver {kind}"))),
+    };
+    let target = parse_point(&args.target, "--target")?;
+    let pose = args
+        .orientation
+        .as_deref()
+        .map(|text| parse_pose(target, text))
+        .transpose()?;
+    let current = match &args.current {
+        Some(values) => {
+            let mut q = joints_from_user(&chain, values, args.deg, "--current")?;
+            // Refused outside the limits, clamped within rounding (as for
+            // DH robots).
+            check_current(&chain, &q).context("--current")?;
+            chain.clamp(&mut q);
+            q
+        }
+        None => rest(&chain),
+    };
+    check_chain_target(&chain, target)?;
+    ik_pose(args, &chain, kind, target, pose.as_ref(), &current)
+}
+
+/// A target farther from the base than the chain's summed reach is
+/// unreachable whatever a solver answers (what [`Robot::check_target`]
+/// says for DH robots).
+fn check_chain_target(chain: &Chain, target: Vec3) -> Result<(), IkError> {
+    let distance_m = distance(target, [0.0; 3]);
+    let reach_m = chain.summed_reach();
+    if distance_m > reach_m * (1.0 + 1e-12) + 1e-12 {
+        return Err(IkError::OutOfReach {
+            target,
+            distance_m,
+            reach_m,
+        });
+    }
+    Ok(())
+}
+
+/// `nik ik` on a DH robot: every solver.
+fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
     let target = parse_point(&args.target, "--target")?;
     let pose = args
         .orientation
@@ -174,7 +262,7 @@ pub fn ik(args: IkArgs) -> Result<()> {
             bail!("--model is used by net, net+refine and cascade, not by {kind}");
         }
         reach?;
-        return ik_pose(&args, robot, kind, pose, &current);
+        return ik_pose(args, &robot, kind, target, Some(pose), &current);
     }
     if args.all {
         if kind != SolverKind::Analytic {
@@ -237,7 +325,7 @@ pub fn ik(args: IkArgs) -> Result<()> {
                 sol.info.residual * 1e3
             );
         }
-        return report(&args, solver.name(), &sol);
+        return report(args, &robot, solver.name(), &sol);
     }
     let result = solver.solve(target, &current);
     let tolerance = if kind == SolverKind::Cascade {
@@ -270,17 +358,19 @@ pub fn ik(args: IkArgs) -> Result<()> {
             sol.info.residual
         );
     }
-    report(&args, solver.name(), &sol)
+    report(args, &robot, solver.name(), &sol)
 }
 
-/// `nik ik --orientation`: the full pose by [`PoseDls`] (`dls`) or
-/// [`Global`] (`global`) on the DH robot; a miss is an error that gives
-/// both residuals.
-fn ik_pose(
+/// The pose solvers [`PoseDls`] (`dls`) and [`Global`] (`global`) on any
+/// arm (a DH robot or a URDF chain): the full `pose` (`nik ik
+/// --orientation`), or the position `target` alone without one. A miss is
+/// an error that gives the residuals.
+fn ik_pose<K: Arm + Clone + 'static>(
     args: &IkArgs,
-    robot: Robot,
+    kin: &K,
     kind: SolverKind,
-    pose: &Pose,
+    target: Vec3,
+    pose: Option<&Pose>,
     current: &[f64],
 ) -> Result<()> {
     let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
@@ -298,7 +388,7 @@ fn ik_pose(
             .local
             .validate()
             .context("--tolerance / --orientation-tolerance")?;
-        Box::new(Global::new(robot, config)?)
+        Box::new(Global::new(kin.clone(), config)?)
     } else {
         let config = tolerances(PoseDlsConfig {
             max_iterations: args.max_iterations,
@@ -307,7 +397,27 @@ fn ik_pose(
         config
             .validate()
             .context("--tolerance / --orientation-tolerance / --max-iterations")?;
-        Box::new(PoseDls::new(robot, config))
+        Box::new(PoseDls::new(kin.clone(), config))
+    };
+    let Some(pose) = pose else {
+        // A position target: the position rows alone, to --tolerance.
+        let sol = solver.solve(target, current)?;
+        if !sol.info.converged {
+            bail!(
+                "{} did not converge: best position error residual_m = {:.3e} m after {} \
+                 iterations (tolerance {:.1e} m); the target is probably unreachable{}",
+                solver.name(),
+                sol.info.residual,
+                sol.info.iterations,
+                args.tolerance,
+                if kind == SolverKind::Global {
+                    ""
+                } else {
+                    " from this start (--solver global tries restarts)"
+                }
+            );
+        }
+        return report(args, kin, solver.name(), &sol);
     };
     let (joints, info): (Vec<f64>, PoseSolveInfo) = solver.solve_pose(pose, current)?;
     if !info.converged {
@@ -330,14 +440,14 @@ fn ik_pose(
     }
     if args.json {
         print_json(&json!({
-            "joints": joints_to_user(&joints, args.deg),
+            "joints": arm_joints_to_user(kin, &joints, args.deg),
             "residual_m": info.residual_m,
             "residual_rad": info.residual_rad,
         }));
     } else {
         println!(
             "joints {}  residual {:.2e} m, {:.2e} rad  ({}, {} iterations)",
-            format_joints(&joints, args.deg),
+            format_arm_joints(kin, &joints, args.deg),
             info.residual_m,
             info.residual_rad,
             solver.name(),
@@ -347,16 +457,16 @@ fn ik_pose(
     Ok(())
 }
 
-fn report(args: &IkArgs, solver: &str, sol: &Solution) -> Result<()> {
+fn report<A: Arm>(args: &IkArgs, arm: &A, solver: &str, sol: &Solution) -> Result<()> {
     if args.json {
         print_json(&json!({
-            "joints": joints_to_user(&sol.joints, args.deg),
+            "joints": arm_joints_to_user(arm, &sol.joints, args.deg),
             "residual_m": sol.info.residual,
         }));
     } else {
         println!(
             "joints {}  residual {:.2e} m  ({}{})",
-            format_joints(&sol.joints, args.deg),
+            format_arm_joints(arm, &sol.joints, args.deg),
             sol.info.residual,
             solver,
             if sol.info.iterations > 0 {

@@ -1,26 +1,33 @@
-use crate::args::RobotArg;
-use anyhow::Result;
+use crate::args::{AnyRobot, AnyRobotArg};
+use crate::joints::{Arm, format_arm_joints, rest};
+use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
-use nik_kinematics::{ClosedForm, PRESETS};
+use nik_kinematics::transform::to_rpy;
+use nik_kinematics::{Chain, ClosedForm, PRESETS, Pose};
+use serde_json::json;
 
 #[derive(Debug, Subcommand)]
 pub enum RobotCommand {
     /// List the built-in robots.
     List,
-    /// Show a robot's DH table, limits, home pose and available solvers.
+    /// Show a robot's DH table (a URDF robot's joints), limits, home pose
+    /// and available solvers.
     Show(ShowArgs),
 }
 
 #[derive(Debug, Args)]
 pub struct ShowArgs {
     #[command(flatten)]
-    robot: RobotArg,
-    /// Print the robot file (TOML) instead of the summary.
+    robot: AnyRobotArg,
+    /// Print the robot file (TOML) instead of the summary (DH robots).
     #[arg(long, conflicts_with = "json")]
     toml: bool,
     /// Print the robot definition as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Print the robot as a URDF file (its chain, DH robots too).
+    #[arg(long, conflicts_with_all = ["toml", "json"])]
+    urdf: bool,
 }
 
 pub fn run(cmd: RobotCommand) -> Result<()> {
@@ -43,7 +50,9 @@ pub fn run(cmd: RobotCommand) -> Result<()> {
                         .join(" ")
                 );
             }
-            println!("Any other arm: pass the path of a TOML robot file (see README).");
+            println!(
+                "Any other arm: pass the path of a TOML robot file or a URDF file (see README)."
+            );
             Ok(())
         }
         RobotCommand::Show(args) => show(args),
@@ -51,7 +60,14 @@ pub fn run(cmd: RobotCommand) -> Result<()> {
 }
 
 fn show(args: ShowArgs) -> Result<()> {
-    let robot = args.robot.load()?;
+    let robot = match args.robot.load()? {
+        AnyRobot::Dh(robot) => robot,
+        AnyRobot::Urdf(chain) => return show_chain(&args, &chain),
+    };
+    if args.urdf {
+        print!("{}", robot.to_chain().to_urdf());
+        return Ok(());
+    }
     if args.toml {
         print!("{}", robot.to_toml());
         return Ok(());
@@ -101,5 +117,103 @@ fn show(args: ShowArgs) -> Result<()> {
         Ok(_) => println!("solvers: analytic (closed form, every branch), dls"),
         Err(e) => println!("solvers: dls ({e})"),
     }
+    Ok(())
+}
+
+/// `nik robot show` of a URDF chain.
+fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
+    if args.toml {
+        bail!(
+            "--toml: `{}` is a URDF robot; a URDF chain has no DH table to write as a TOML robot \
+             file; use --urdf",
+            args.robot.robot
+        );
+    }
+    if args.urdf {
+        print!("{}", chain.to_urdf());
+        return Ok(());
+    }
+    let home = rest(chain);
+    let tool = chain.fk_pose(&home)?;
+    if args.json {
+        let pose = |p: &Pose| {
+            let (r, pi, y) = to_rpy(&p.rotation);
+            json!({ "xyz": p.translation, "rpy": [r, pi, y] })
+        };
+        let joints: Vec<_> = chain
+            .joints()
+            .iter()
+            .map(|j| {
+                json!({
+                    "name": j.name,
+                    "type": j.kind.as_str(),
+                    "origin": pose(&j.origin),
+                    "axis": j.axis,
+                    "min": j.min,
+                    "max": j.max,
+                })
+            })
+            .collect();
+        super::print_json(&json!({
+            "name": chain.name(),
+            "base_link": chain.base_link(),
+            "tip_link": chain.tip_link(),
+            "joints": joints,
+            "tip": pose(chain.tip()),
+            "home": home,
+            "home_tool": { "position": tool.translation, "orientation": tool.quaternion() },
+            "solvers": ["dls", "global"],
+        }));
+        return Ok(());
+    }
+    println!(
+        "robot {} ({} joints, URDF chain from link `{}` to link `{}`)",
+        chain.name(),
+        chain.dof(),
+        chain.base_link(),
+        chain.tip_link()
+    );
+    let w = chain
+        .joints()
+        .iter()
+        .map(|j| j.name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    println!(
+        "{:>3} {:w$} {:10} {:>26} {:>9} {:>9} unit",
+        "#", "name", "type", "axis", "min", "max"
+    );
+    for (i, j) in chain.joints().iter().enumerate() {
+        let (min, max, unit) = if chain.turns(i) {
+            (j.min.to_degrees(), j.max.to_degrees(), "deg")
+        } else {
+            (j.min, j.max, "m")
+        };
+        let axis = format!("[{:.4}, {:.4}, {:.4}]", j.axis[0], j.axis[1], j.axis[2]);
+        println!(
+            "{:>3} {:w$} {:10} {axis:>26} {min:>9.2} {max:>9.2} {unit}",
+            i + 1,
+            j.name,
+            j.kind.as_str(),
+        );
+    }
+    let (p, o) = (tool.translation, tool.quaternion());
+    println!(
+        "home {} (zero clamped into the limits) -> tool at [{:.4}, {:.4}, {:.4}] m, \
+         orientation [{:.6}, {:.6}, {:.6}, {:.6}] (qx, qy, qz, qw)",
+        format_arm_joints(chain, &home, false),
+        p[0],
+        p[1],
+        p[2],
+        o[0],
+        o[1],
+        o[2],
+        o[3]
+    );
+    println!(
+        "solvers: dls, global (pose and position targets); analytic, net, net+refine and \
+         cascade work on DH robots only for now"
+    );
     Ok(())
 }
