@@ -19,6 +19,24 @@ pub enum EvalError {
         line: Option<u64>,
         message: String,
     },
+    /// A malformed targets file (`nik ik --targets`): `line` is 1-based
+    /// (the header is line 1), `column` 1-based with its header `name`
+    /// where the problem lies in one column.
+    #[error(
+        "targets file {path}, line {line}{}: {message}",
+        match (.column, .name) {
+            (Some(c), Some(n)) => format!(", column {c} (`{n}`)"),
+            (Some(c), None) => format!(", column {c}"),
+            _ => String::new(),
+        }
+    )]
+    TargetsCsv {
+        path: PathBuf,
+        line: u64,
+        column: Option<usize>,
+        name: Option<String>,
+        message: String,
+    },
     /// A name that is no [`Shape`](crate::Shape) (from `str::parse`, so
     /// that `?` works where an `EvalError` is returned).
     #[error(transparent)]

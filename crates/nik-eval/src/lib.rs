@@ -5,13 +5,16 @@
 //! and user paths from CSV files), tracks a path closed-loop with any
 //! [`nik_kinematics::Solver`] — closed form, DLS, the network — and turns
 //! the run into the SPEC 4 metrics (ISE, RMSE, mean and max error, success
-//! rates, smoothness, time per solve) and Markdown/JSON tables.
+//! rates, smoothness, time per solve) and Markdown/JSON tables. It also
+//! solves batches of targets read from CSV files (`nik ik --targets`:
+//! [`read_targets`], [`solve_batch`], [`BatchSummary`], [`write_answers`]).
 //!
 //! This crate must not depend on machine learning (burn, nik-infer), on
 //! plotting or on ROS: it takes `&mut dyn Solver` and only provides the
 //! data that the plotting crate draws.
 
 mod auto;
+mod batch;
 mod error;
 mod metrics;
 mod path;
@@ -20,6 +23,10 @@ mod track;
 pub use auto::{
     AUTO_MAX_STEP, AUTO_SHRINK, AUTO_SIZE_FRACTION, AUTO_TOLERANCE, auto_path, check_reachable,
     matches_preset, path_for,
+};
+pub use batch::{
+    Answer, BatchSummary, Target, answers_csv, median, percentile, read_targets, solve_batch,
+    write_answers, write_answers_into,
 };
 pub use error::EvalError;
 pub use metrics::{

@@ -3,6 +3,7 @@
 //! out of every solver. The bounds themselves live in `bounds`.
 
 use crate::bounds::{LIMIT_SLACK_RAD, MAX_LENGTH_M, MAX_POSITION_M, norm};
+use crate::chain::Chain;
 use crate::error::IkError;
 use crate::robot::Robot;
 use crate::{MAX_JOINTS, Vec3};
@@ -11,25 +12,37 @@ use crate::{MAX_JOINTS, Vec3};
 const _: () =
     assert!((MAX_JOINTS as f64) * 2.0 * MAX_LENGTH_M + 2.0 * MAX_LENGTH_M < MAX_POSITION_M);
 
+/// A target is finite and no farther from the base than `reach_m`.
+fn check_reach(target: Vec3, reach_m: f64) -> Result<(), IkError> {
+    if target.iter().any(|v| !v.is_finite()) {
+        return Err(IkError::NonFiniteTarget { target });
+    }
+    let distance_m = norm(target);
+    if distance_m > reach_m * (1.0 + 1e-12) + 1e-12 {
+        return Err(IkError::OutOfReach {
+            target,
+            distance_m,
+            reach_m,
+        });
+    }
+    Ok(())
+}
+
+impl Chain {
+    /// [`Robot::check_target`] for a chain: finite, and no farther from
+    /// the base link than [`Chain::summed_reach`].
+    pub fn check_target(&self, target: Vec3) -> Result<(), IkError> {
+        check_reach(target, self.summed_reach())
+    }
+}
+
 impl Robot {
     /// Checks an IK target: finite, and no farther from the base (the world
     /// origin) than the arm's [`Robot::summed_reach`]. A target beyond
     /// that is [`IkError::OutOfReach`], an error: no joint values put the
     /// tool there, whatever a solver answers.
     pub fn check_target(&self, target: Vec3) -> Result<(), IkError> {
-        if target.iter().any(|v| !v.is_finite()) {
-            return Err(IkError::NonFiniteTarget { target });
-        }
-        let distance_m = norm(target);
-        let reach_m = self.summed_reach();
-        if distance_m > reach_m * (1.0 + 1e-12) + 1e-12 {
-            return Err(IkError::OutOfReach {
-                target,
-                distance_m,
-                reach_m,
-            });
-        }
-        Ok(())
+        check_reach(target, self.summed_reach())
     }
 
     /// Checks current joints given by a user or a joint state: the right

@@ -4,34 +4,9 @@
 //! flag and the value in the message and a non-zero exit.
 
 use predicates::prelude::*;
-use serde_json::Value;
 
 mod common;
-use common::{json_of, nik, repo_file};
-
-fn vec_of(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("not an array: {v}"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
-
-fn csv(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:.17}"))
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-/// `nik fk ROBOT q… --json`: (position, orientation quaternion).
-fn fk(robot: &str, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let mut cmd = nik();
-    cmd.args(["fk", robot, "--json", "--"]);
-    cmd.args(q.iter().map(|v| format!("{v:.17}")));
-    let v = json_of(&mut cmd);
-    (vec_of(&v["position"]), vec_of(&v["orientation"]))
-}
+use common::{csv, fk_pose as fk, json_of, nik, repo_file, vec_of};
 
 /// The rotation angle between two unit quaternions (either sign).
 fn angle_between(a: &[f64], b: &[f64]) -> f64 {

@@ -1,13 +1,17 @@
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
+use std::path::PathBuf;
+
+use clap::{ArgGroup, Args};
 use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use nik_kinematics::{
-    Chain, ClosedForm, DlsConfig, Global, GlobalConfig, IkError, Kinematics, Pose, PoseDls,
-    PoseDlsConfig, PoseSolveInfo, Robot, Solution, Solver, Vec3, distance,
+    Chain, ClosedForm, DlsConfig, Global, GlobalConfig, Kinematics, Pose, PoseDls, PoseDlsConfig,
+    PoseSolveInfo, Robot, Solution, Solver, Vec3, distance,
 };
 use serde_json::json;
 
 use super::print_json;
+
+mod batch;
 use crate::args::{AnyRobot, AnyRobotArg, ModelArgs};
 use crate::joints::{
     Arm, arm_joints_to_user, check_current, format_arm_joints, format_joints, joints_from_user,
@@ -73,12 +77,39 @@ fn print_fk<A: Arm>(args: &FkArgs, arm: &A, q: &[f64], p: Vec3, o: [f64; 4]) {
 }
 
 #[derive(Debug, Args)]
+#[command(group(ArgGroup::new("pose_input").args(["orientation", "targets"]).multiple(true)))]
 pub struct IkArgs {
     #[command(flatten)]
     robot: AnyRobotArg,
     /// Target tool position x,y,z in metres.
-    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
-    target: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "X,Y,Z",
+        required_unless_present = "targets"
+    )]
+    target: Option<String>,
+    /// Solve a batch: a CSV file of targets with header `x,y,z`, then
+    /// optionally `qx,qy,qz,qw` (pose targets), then optionally `q1_in` …
+    /// `qn_in` (each target's current joints, rad / m; default the home
+    /// joints). Needs --out; prints a summary.
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "out",
+        conflicts_with_all = ["target", "orientation", "current", "all", "deg"]
+    )]
+    targets: Option<PathBuf>,
+    /// With --targets: the answers CSV, a row per target in order
+    /// (`q1…qn,residual_m,residual_rad,converged,us`), written all or
+    /// nothing.
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "targets",
+        conflicts_with_all = ["target", "orientation", "current", "all"]
+    )]
+    out: Option<PathBuf>,
     /// Target tool orientation as a quaternion qx,qy,qz,qw (normalised;
     /// what `nik fk --json` prints): solve for the full pose with
     /// --solver dls (the default then) or global.
@@ -105,7 +136,8 @@ pub struct IkArgs {
     deg: bool,
     /// Print one JSON object: `{"joints": [...], "residual_m": r}` (and
     /// `"residual_rad": a` with --orientation), or `{"solutions": [[...],
-    /// ...]}` with --all.
+    /// ...]}` with --all, or with --targets `{"n", "solved",
+    /// "success_rate", "median_us", "p99_us"}`.
     #[arg(long)]
     json: bool,
     #[command(flatten)]
@@ -118,9 +150,9 @@ pub struct IkArgs {
     /// most 1).
     #[arg(long, default_value_t = DlsConfig::default().tolerance)]
     tolerance: f64,
-    /// With --orientation: stop below this orientation error, rad
-    /// (finite, > 0, at most pi).
-    #[arg(long, default_value_t = ORIENTATION_TOLERANCE_RAD, requires = "orientation")]
+    /// With --orientation (or pose rows in --targets): stop below this
+    /// orientation error, rad (finite, > 0, at most pi).
+    #[arg(long, default_value_t = ORIENTATION_TOLERANCE_RAD, requires = "pose_input")]
     orientation_tolerance: f64,
     /// DLS: most iterations.
     #[arg(long, default_value_t = DlsConfig::default().max_iterations)]
@@ -150,15 +182,30 @@ fn parse_pose(position: [f64; 3], text: &str) -> Result<Pose> {
 }
 
 pub fn ik(args: IkArgs) -> Result<()> {
+    match (&args.targets, &args.out) {
+        (Some(targets), Some(out)) => return batch::ik_batch(&args, targets, out),
+        (Some(_), None) => bail!("--targets needs --out FILE (the answers CSV)"),
+        (None, Some(_)) => bail!("--out is for the answers of --targets FILE"),
+        (None, None) => {}
+    }
     match args.robot.load()? {
         AnyRobot::Dh(robot) => ik_dh(&args, robot),
         AnyRobot::Urdf(chain) => ik_chain(&args, chain),
     }
 }
 
-/// `nik ik` on a URDF chain: the pose solvers, for a full pose or (without
-/// --orientation) the position alone.
-fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
+/// The single form's `--target` (clap makes it present without --targets).
+fn target_arg(args: &IkArgs) -> Result<Vec3> {
+    let text = args
+        .target
+        .as_deref()
+        .ok_or_else(|| anyhow!("--target X,Y,Z (or --targets FILE) is required"))?;
+    parse_point(text, "--target")
+}
+
+/// The solver on a URDF chain: dls (the default) or global; the network
+/// solvers, --all and the position-only solvers are refused.
+fn chain_kind(args: &IkArgs) -> Result<SolverKind> {
     let dh_only = |what: String| {
         anyhow!(
             "{what} works on DH robots only for now (a preset or a TOML robot file); `{}` is a \
@@ -172,12 +219,112 @@ fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
     if args.all {
         return Err(dh_only("--all (the closed-form branches)".into()));
     }
-    let kind = match args.solver {
-        None => SolverKind::Dls,
-        Some(kind) if kind.solves_poses() => kind,
-        Some(kind) => return Err(dh_only(format!("--solver {kind}"))),
+    match args.solver {
+        None => Ok(SolverKind::Dls),
+        Some(kind) if kind.solves_poses() => Ok(kind),
+        Some(kind) => Err(dh_only(format!("--solver {kind}"))),
+    }
+}
+
+/// The solver on a DH robot when none is named: net with --model
+/// (net+refine with --refine), else dls for pose targets, else the exact
+/// one (the closed form where it applies).
+fn dh_kind(args: &IkArgs, robot: &Robot, pose: bool) -> SolverKind {
+    match (args.solver, &args.model.model) {
+        (Some(kind), _) => kind,
+        (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
+        (None, Some(_)) => SolverKind::Net,
+        (None, None) if pose => SolverKind::Dls,
+        (None, None) => SolverKind::exact_for(robot),
+    }
+}
+
+/// --tolerance and --max-iterations as a DLS configuration, checked.
+fn dls_config(args: &IkArgs) -> Result<DlsConfig> {
+    let config = DlsConfig {
+        tolerance: args.tolerance,
+        max_iterations: args.max_iterations,
+        ..DlsConfig::default()
     };
-    let target = parse_point(&args.target, "--target")?;
+    config
+        .validate()
+        .context("--tolerance / --max-iterations")?;
+    Ok(config)
+}
+
+/// The solver `kind` for position targets on a DH robot, with the
+/// command's settings (--model, --refine, --tolerance, --max-iterations).
+fn dh_position_solver(
+    args: &IkArgs,
+    robot: &Robot,
+    kind: SolverKind,
+) -> Result<Box<dyn Solver + Send>> {
+    let dls = dls_config(args)?;
+    let model = match (&args.model.model, kind.needs_model()) {
+        (Some(_), true) => args.model.load(robot)?,
+        (Some(_), false) => bail!("--model is used by net, net+refine and cascade, not by {kind}"),
+        (None, true) => bail!("--solver {kind} needs --model"),
+        (None, false) => None,
+    };
+    let defaults = SolverSettings::default();
+    let settings = SolverSettings {
+        refine: args.refine.unwrap_or(DEFAULT_REFINE),
+        dls,
+        // A position target: the position rows alone, to --tolerance.
+        global: GlobalConfig {
+            local: PoseDlsConfig {
+                position_tolerance: args.tolerance,
+                orientation_weight: 0.0,
+                ..defaults.global.local
+            },
+            ..defaults.global
+        },
+        ..defaults
+    };
+    Ok(nik_infer::build(kind, robot, model.as_ref(), &settings)?)
+}
+
+/// The pose solvers [`PoseDls`] (`dls`) and [`Global`] (`global`) on any
+/// arm, to --tolerance and --orientation-tolerance (dls: at most
+/// --max-iterations).
+fn pose_solver<K: Arm + Clone + 'static>(
+    args: &IkArgs,
+    kin: &K,
+    kind: SolverKind,
+) -> Result<Box<dyn Solver>> {
+    let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
+        position_tolerance: args.tolerance,
+        orientation_tolerance: args.orientation_tolerance,
+        ..local
+    };
+    Ok(if kind == SolverKind::Global {
+        let defaults = GlobalConfig::default();
+        let config = GlobalConfig {
+            local: tolerances(defaults.local),
+            ..defaults
+        };
+        config
+            .local
+            .validate()
+            .context("--tolerance / --orientation-tolerance")?;
+        Box::new(Global::new(kin.clone(), config)?)
+    } else {
+        let config = tolerances(PoseDlsConfig {
+            max_iterations: args.max_iterations,
+            ..PoseDlsConfig::default()
+        });
+        config
+            .validate()
+            .context("--tolerance / --orientation-tolerance / --max-iterations")?;
+        Box::new(PoseDls::new(kin.clone(), config))
+    })
+}
+
+/// `nik ik` on a URDF chain: the pose solvers, for a full pose or (without
+/// --orientation) the position alone.
+fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
+    let kind = chain_kind(args)?;
+    let target = target_arg(args)?;
     let pose = args
         .orientation
         .as_deref()
@@ -194,29 +341,13 @@ fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
         }
         None => rest(&chain),
     };
-    check_chain_target(&chain, target)?;
+    chain.check_target(target)?;
     ik_pose(args, &chain, kind, target, pose.as_ref(), &current)
-}
-
-/// A target farther from the base than the chain's summed reach is
-/// unreachable whatever a solver answers (what [`Robot::check_target`]
-/// says for DH robots).
-fn check_chain_target(chain: &Chain, target: Vec3) -> Result<(), IkError> {
-    let distance_m = distance(target, [0.0; 3]);
-    let reach_m = chain.summed_reach();
-    if distance_m > reach_m * (1.0 + 1e-12) + 1e-12 {
-        return Err(IkError::OutOfReach {
-            target,
-            distance_m,
-            reach_m,
-        });
-    }
-    Ok(())
 }
 
 /// `nik ik` on a DH robot: every solver.
 fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
-    let target = parse_point(&args.target, "--target")?;
+    let target = target_arg(args)?;
     let pose = args
         .orientation
         .as_deref()
@@ -233,24 +364,11 @@ fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
         }
         None => robot.home().to_vec(),
     };
-    let dls_config = DlsConfig {
-        tolerance: args.tolerance,
-        max_iterations: args.max_iterations,
-        ..DlsConfig::default()
-    };
-    dls_config
-        .validate()
-        .context("--tolerance / --max-iterations")?;
+    dls_config(args)?;
     // Beyond the summed reach no joints put the tool at the target: that
     // is an error whatever a solver answers.
     let reach = robot.check_target(target);
-    let kind = match (args.solver, &args.model.model) {
-        (Some(kind), _) => kind,
-        (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
-        (None, Some(_)) => SolverKind::Net,
-        (None, None) if pose.is_some() => SolverKind::Dls,
-        (None, None) => SolverKind::exact_for(&robot),
-    };
+    let kind = dh_kind(args, &robot, pose.is_some());
     if let Some(pose) = &pose {
         if !kind.solves_poses() {
             bail!(
@@ -292,28 +410,7 @@ fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
         }
         return Ok(());
     }
-    let model = match (&args.model.model, kind.needs_model()) {
-        (Some(_), true) => args.model.load(&robot)?,
-        (Some(_), false) => bail!("--model is used by net, net+refine and cascade, not by {kind}"),
-        (None, true) => bail!("--solver {kind} needs --model"),
-        (None, false) => None,
-    };
-    let defaults = SolverSettings::default();
-    let settings = SolverSettings {
-        refine: args.refine.unwrap_or(DEFAULT_REFINE),
-        dls: dls_config,
-        // A position target: the position rows alone, to --tolerance.
-        global: GlobalConfig {
-            local: PoseDlsConfig {
-                position_tolerance: args.tolerance,
-                orientation_weight: 0.0,
-                ..defaults.global.local
-            },
-            ..defaults.global
-        },
-        ..defaults
-    };
-    let mut solver = nik_infer::build(kind, &robot, model.as_ref(), &settings)?;
+    let mut solver = dh_position_solver(args, &robot, kind)?;
     if matches!(kind, SolverKind::Net | SolverKind::NetRefine) {
         reach?;
         let sol = solver.solve(target, &current)?;
@@ -329,7 +426,7 @@ fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
     }
     let result = solver.solve(target, &current);
     let tolerance = if kind == SolverKind::Cascade {
-        settings.cascade_max_error
+        SolverSettings::default().cascade_max_error
     } else {
         args.tolerance
     };
@@ -373,32 +470,7 @@ fn ik_pose<K: Arm + Clone + 'static>(
     pose: Option<&Pose>,
     current: &[f64],
 ) -> Result<()> {
-    let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
-        position_tolerance: args.tolerance,
-        orientation_tolerance: args.orientation_tolerance,
-        ..local
-    };
-    let mut solver: Box<dyn Solver> = if kind == SolverKind::Global {
-        let defaults = GlobalConfig::default();
-        let config = GlobalConfig {
-            local: tolerances(defaults.local),
-            ..defaults
-        };
-        config
-            .local
-            .validate()
-            .context("--tolerance / --orientation-tolerance")?;
-        Box::new(Global::new(kin.clone(), config)?)
-    } else {
-        let config = tolerances(PoseDlsConfig {
-            max_iterations: args.max_iterations,
-            ..PoseDlsConfig::default()
-        });
-        config
-            .validate()
-            .context("--tolerance / --orientation-tolerance / --max-iterations")?;
-        Box::new(PoseDls::new(kin.clone(), config))
-    };
+    let mut solver = pose_solver(args, kin, kind)?;
     let Some(pose) = pose else {
         // A position target: the position rows alone, to --tolerance.
         let sol = solver.solve(target, current)?;

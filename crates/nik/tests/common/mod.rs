@@ -65,3 +65,29 @@ pub fn mkfifo(path: &Path) {
         .unwrap();
     assert!(ok.success(), "mkfifo {}", path.display());
 }
+
+/// A JSON array of numbers.
+pub fn vec_of(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// Numbers as one comma-separated command-line value, every digit kept.
+pub fn csv(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.17}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// `nik fk ROBOT q… --json`: (position, orientation quaternion).
+pub fn fk_pose(robot: &str, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut cmd = nik();
+    cmd.args(["fk", robot, "--json", "--"]);
+    cmd.args(q.iter().map(|v| format!("{v:.17}")));
+    let v = json_of(&mut cmd);
+    (vec_of(&v["position"]), vec_of(&v["orientation"]))
+}

@@ -20,6 +20,7 @@ loopback-only config beside it (cyclone_lo.xml) and passes --loopback-only to ni
 """
 
 import argparse
+import json
 import math
 import os
 import re
@@ -868,11 +869,11 @@ def cross_check_nik_cli(ctx):
     for _ in range(5):
         q = random_joints(rng, 0.0)
         o = subprocess.run([ctx.args.nik, "fk", "sim", "--json"] + [repr(float(v)) for v in q], capture_output=True, text=True, timeout=30)
-        m = re.search(r"\[([^\]]+)\]", o.stdout)
-        if not m:
+        try:
+            p = np.array(json.loads(o.stdout)["position"], dtype=float)
+        except (ValueError, KeyError, TypeError):
             worst = float("inf")
             break
-        p = np.array([float(v) for v in m.group(1).split(",")])
         worst = max(worst, float(np.linalg.norm(p - fk(q))))
     rep.check("`nik fk sim` == peer's FK oracle", worst < 1e-9, f"max diff {worst:.2e} m")
 
