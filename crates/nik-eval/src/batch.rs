@@ -156,15 +156,7 @@ pub fn read_targets(file: &Path, arm: &dyn Kinematics) -> Result<Vec<Target>, Ev
         name: column.map(|(_, n)| n.to_string()).filter(|n| !n.is_empty()),
         message,
     };
-    let handle = std::fs::File::open(file).map_err(|source| EvalError::Io {
-        action: "read targets file",
-        path: file.to_path_buf(),
-        source,
-    })?;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(handle));
+    let mut reader = crate::path::open_csv(file, "read targets file")?;
     let header: Vec<String> = reader
         .headers()
         .map_err(|e| bad(1, None, e.to_string()))?

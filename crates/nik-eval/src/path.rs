@@ -145,6 +145,23 @@ pub fn spec_path(robot_name: &str, shape: Shape) -> Option<Path> {
     })
 }
 
+/// A CSV file with a header, its rows allowed ragged (the readers say
+/// which row is short, naming its line).
+pub(crate) fn open_csv(
+    file: &std::path::Path,
+    action: &'static str,
+) -> Result<csv::Reader<std::io::BufReader<std::fs::File>>, EvalError> {
+    let handle = std::fs::File::open(file).map_err(|source| EvalError::Io {
+        action,
+        path: file.to_path_buf(),
+        source,
+    })?;
+    Ok(csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(std::io::BufReader::new(handle)))
+}
+
 /// Reads a user path: header exactly `x,y,z`, metres, one point a row.
 /// The path is named after the file stem and is not closed.
 pub fn read_csv(file: &std::path::Path) -> Result<Path, EvalError> {
@@ -153,15 +170,7 @@ pub fn read_csv(file: &std::path::Path) -> Result<Path, EvalError> {
         line,
         message,
     };
-    let handle = std::fs::File::open(file).map_err(|source| EvalError::Io {
-        action: "read path file",
-        path: file.to_path_buf(),
-        source,
-    })?;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(handle));
+    let mut reader = open_csv(file, "read path file")?;
     let header = reader
         .headers()
         .map_err(|e| bad(Some(1), e.to_string()))?

@@ -11,7 +11,7 @@ use predicates::prelude::*;
 use serde_json::Value;
 
 mod common;
-use common::{fk_pose as fk, json_of, nik, repo_file};
+use common::{fk_pose as fk, json_of, nik, repo_file, trained};
 
 fn six_axis() -> String {
     repo_file("robots/six-axis.urdf")
@@ -439,22 +439,7 @@ fn flags_and_outputs_are_checked_before_solving() {
 #[test]
 fn network_solvers_answer_batches_and_their_model_is_an_input() {
     let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("d.parquet");
-    let model = dir.path().join("m.nikm");
-    nik()
-        .args(["dataset", "sim", "--grid", "8", "--samples", "2", "--out"])
-        .arg(&data)
-        .assert()
-        .success();
-    nik()
-        .args([
-            "train", "sim", "--epochs", "3", "--hidden", "32,32", "-q", "--data",
-        ])
-        .arg(&data)
-        .arg("--out")
-        .arg(&model)
-        .assert()
-        .success();
+    let model = trained().2.as_path();
     let joints = vec![
         vec![0.4, 0.9, 1.3],
         vec![-0.3, 0.6, 0.8],
@@ -466,7 +451,7 @@ fn network_solvers_answer_batches_and_their_model_is_an_input() {
         let v = json_of(
             nik()
                 .args(["ik", "sim", "--model"])
-                .arg(&model)
+                .arg(model)
                 .args(["--solver", solver, "--json", "--targets"])
                 .arg(&file)
                 .arg("--out")
@@ -490,23 +475,23 @@ fn network_solvers_answer_batches_and_their_model_is_an_input() {
         }
     }
     // The model is an input: never an output.
-    let before = std::fs::read(&model).unwrap();
+    let before = std::fs::read(model).unwrap();
     nik()
         .args(["ik", "sim", "--model"])
-        .arg(&model)
+        .arg(model)
         .arg("--targets")
         .arg(&file)
         .arg("--out")
-        .arg(&model)
+        .arg(model)
         .assert()
         .failure()
         .stderr(predicate::str::contains("input"));
-    assert_eq!(std::fs::read(&model).unwrap(), before);
+    assert_eq!(std::fs::read(model).unwrap(), before);
     // Pose rows and a network solver: refused, naming it.
     let (poses_file, _) = targets_file(dir.path(), "sim", &joints, true, false);
     nik()
         .args(["ik", "sim", "--model"])
-        .arg(&model)
+        .arg(model)
         .arg("--targets")
         .arg(&poses_file)
         .arg("--out")

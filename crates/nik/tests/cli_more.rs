@@ -10,39 +10,13 @@ use predicates::prelude::*;
 use serde_json::Value;
 
 mod common;
-use common::{json_lines, nik, stdout_of};
+use common::{json_lines, nik, stdout_of, trained};
 
 fn big_file(p: &Path) {
     let len = std::fs::metadata(p)
         .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
         .len();
     assert!(len > 500, "{} has {len} bytes", p.display());
-}
-
-/// A small sim dataset and a model trained on it, once per test binary.
-fn trained() -> &'static (tempfile::TempDir, std::path::PathBuf, std::path::PathBuf) {
-    static T: std::sync::OnceLock<(tempfile::TempDir, std::path::PathBuf, std::path::PathBuf)> =
-        std::sync::OnceLock::new();
-    T.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let data = dir.path().join("d.parquet");
-        let model = dir.path().join("m.nikm");
-        nik()
-            .args(["dataset", "sim", "--grid", "8", "--samples", "2", "--out"])
-            .arg(&data)
-            .assert()
-            .success();
-        nik()
-            .args([
-                "train", "sim", "--epochs", "5", "--hidden", "32,32", "-q", "--data",
-            ])
-            .arg(&data)
-            .arg("--out")
-            .arg(&model)
-            .assert()
-            .success();
-        (dir, data, model)
-    })
 }
 
 /// Every number in a metrics row is finite, and the rates are rates.

@@ -91,3 +91,29 @@ pub fn fk_pose(robot: &str, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let v = json_of(&mut cmd);
     (vec_of(&v["position"]), vec_of(&v["orientation"]))
 }
+
+/// A small sim dataset and a model trained on it, once per test binary.
+pub fn trained() -> &'static (tempfile::TempDir, std::path::PathBuf, std::path::PathBuf) {
+    static T: std::sync::OnceLock<(tempfile::TempDir, std::path::PathBuf, std::path::PathBuf)> =
+        std::sync::OnceLock::new();
+    T.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let data = dir.path().join("d.parquet");
+        let model = dir.path().join("m.nikm");
+        nik()
+            .args(["dataset", "sim", "--grid", "8", "--samples", "2", "--out"])
+            .arg(&data)
+            .assert()
+            .success();
+        nik()
+            .args([
+                "train", "sim", "--epochs", "5", "--hidden", "32,32", "-q", "--data",
+            ])
+            .arg(&data)
+            .arg("--out")
+            .arg(&model)
+            .assert()
+            .success();
+        (dir, data, model)
+    })
+}
