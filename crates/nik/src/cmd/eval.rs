@@ -47,9 +47,10 @@ pub struct EvalArgs {
     #[arg(long, default_value = "all")]
     path: String,
     /// Solvers to compare, comma-separated: net, net+refine, cascade, dls,
-    /// analytic. Default: net,net+refine with --model, else the exact
-    /// solver. `cascade` is what the ROS 2 node runs (net+refine, stepped
-    /// to far targets, DLS last).
+    /// global, analytic. Default: net,net+refine with --model, else the
+    /// exact solver. `cascade` is what the ROS 2 node runs (net+refine,
+    /// stepped to far targets, DLS last); `global` stops at its cold-start
+    /// tolerance (1e-5 m).
     #[arg(long, value_delimiter = ',')]
     solver: Vec<SolverKind>,
     /// Refinement steps of net+refine (and of the cascade's network).
