@@ -18,6 +18,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use nik_kinematics::transform::normalize_quaternion;
 use nik_kinematics::{Kinematics, LIMIT_SLACK_RAD, MAX_POSITION_M, Pose, Solver, Vec3};
 
 use crate::error::EvalError;
@@ -309,15 +310,14 @@ pub fn read_targets(file: &Path, arm: &dyn Kinematics) -> Result<Vec<Target>, Ev
         let position = [values[0], values[1], values[2]];
         let orientation = if pose {
             let q = [values[3], values[4], values[5], values[6]];
-            Pose::from_quaternion(position, q).map_err(|e| {
+            let unit = normalize_quaternion(q).map_err(|e| {
                 bad(
                     line,
                     Some((4, "qx,qy,qz,qw")),
                     format!("quaternion {q:?}: {e}"),
                 )
             })?;
-            let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            Some(q.map(|v| v / norm))
+            Some(unit)
         } else {
             None
         };

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use clap::{ArgGroup, Args};
 use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use nik_kinematics::{
-    Chain, ClosedForm, DlsConfig, Global, GlobalConfig, Kinematics, Pose, PoseDls, PoseDlsConfig,
+    Chain, ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig,
     PoseSolveInfo, Robot, Solution, Solver, Vec3, distance,
 };
 use serde_json::json;
@@ -203,6 +203,27 @@ fn target_arg(args: &IkArgs) -> Result<Vec3> {
     parse_point(text, "--target")
 }
 
+/// The full pose of `--orientation` at `target`, if one is given.
+fn pose_arg(args: &IkArgs, target: Vec3) -> Result<Option<Pose>> {
+    args.orientation
+        .as_deref()
+        .map(|text| parse_pose(target, text))
+        .transpose()
+}
+
+/// `--current`, or `home` without it. Outside the limits is refused, not
+/// clamped (README: "Current joints"); within LIMIT_SLACK_RAD it is
+/// rounding, clamped in.
+fn current_arg<A: Arm>(args: &IkArgs, arm: &A, home: Vec<f64>) -> Result<Vec<f64>> {
+    let Some(values) = &args.current else {
+        return Ok(home);
+    };
+    let mut q = joints_from_user(arm, values, args.deg, "--current")?;
+    check_current(arm, &q).context("--current")?;
+    arm.clamp(&mut q);
+    Ok(q)
+}
+
 /// The solver on a URDF chain: dls (the default) or global; the network
 /// solvers, --all and the position-only solvers are refused.
 fn chain_kind(args: &IkArgs) -> Result<SolverKind> {
@@ -325,22 +346,8 @@ fn pose_solver<K: Arm + Clone + 'static>(
 fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
     let kind = chain_kind(args)?;
     let target = target_arg(args)?;
-    let pose = args
-        .orientation
-        .as_deref()
-        .map(|text| parse_pose(target, text))
-        .transpose()?;
-    let current = match &args.current {
-        Some(values) => {
-            let mut q = joints_from_user(&chain, values, args.deg, "--current")?;
-            // Refused outside the limits, clamped within rounding (as for
-            // DH robots).
-            check_current(&chain, &q).context("--current")?;
-            chain.clamp(&mut q);
-            q
-        }
-        None => rest(&chain),
-    };
+    let pose = pose_arg(args, target)?;
+    let current = current_arg(args, &chain, rest(&chain))?;
     chain.check_target(target)?;
     ik_pose(args, &chain, kind, target, pose.as_ref(), &current)
 }
@@ -348,22 +355,8 @@ fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
 /// `nik ik` on a DH robot: every solver.
 fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
     let target = target_arg(args)?;
-    let pose = args
-        .orientation
-        .as_deref()
-        .map(|text| parse_pose(target, text))
-        .transpose()?;
-    let current = match &args.current {
-        Some(values) => {
-            let mut q = joints_from_user(&robot, values, args.deg, "--current")?;
-            // Outside the limits is refused, not clamped (README: "Current
-            // joints"); within LIMIT_SLACK_RAD it is rounding, clamped in.
-            robot.check_joints(&q).context("--current")?;
-            robot.clamp(&mut q);
-            q
-        }
-        None => robot.home().to_vec(),
-    };
+    let pose = pose_arg(args, target)?;
+    let current = current_arg(args, &robot, robot.home().to_vec())?;
     dls_config(args)?;
     // Beyond the summed reach no joints put the tool at the target: that
     // is an error whatever a solver answers.
