@@ -323,20 +323,18 @@ pub fn read_targets(file: &Path, arm: &dyn Kinematics) -> Result<Vec<Target>, Ev
         };
         let current = if currents {
             let mut q = values[first_joint..].to_vec();
-            for (i, v) in q.iter().enumerate() {
+            if let Some((i, v)) = arm.limit_violation(&q, LIMIT_SLACK_RAD) {
                 let (lo, hi) = arm.limits(i);
-                if *v < lo - LIMIT_SLACK_RAD || *v > hi + LIMIT_SLACK_RAD {
-                    let col = first_joint + i;
-                    return Err(bad(
-                        line,
-                        Some((col + 1, &names[col])),
-                        format!(
-                            "current joint {} = {v:?} is outside its limits [{lo}, {hi}]: \
-                             refused, not clamped (a wrong unit, robot or encoder?)",
-                            i + 1
-                        ),
-                    ));
-                }
+                let col = first_joint + i;
+                return Err(bad(
+                    line,
+                    Some((col + 1, &names[col])),
+                    format!(
+                        "current joint {} = {v:?} is outside its limits [{lo}, {hi}]: \
+                         refused, not clamped (a wrong unit, robot or encoder?)",
+                        i + 1
+                    ),
+                ));
             }
             arm.clamp(&mut q);
             Some(q)

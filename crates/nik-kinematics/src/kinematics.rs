@@ -18,6 +18,15 @@ pub trait Kinematics {
     /// The tip pose and the 6×n world Jacobian at the tip, row-major
     /// (rows 0–2 linear, 3–5 angular).
     fn fk_pose_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Pose, IkError>;
+    /// The first joint of `q` outside its limits by more than `tol` (or
+    /// NaN), as `(index, value)`.
+    fn limit_violation(&self, q: &[f64], tol: f64) -> Option<(usize, f64)> {
+        (0..self.dof().min(q.len())).find_map(|i| {
+            let (lo, hi) = self.limits(i);
+            let v = q[i];
+            (v.is_nan() || v < lo - tol || v > hi + tol).then_some((i, v))
+        })
+    }
     /// Clamps each joint into its limits in place.
     fn clamp(&self, q: &mut [f64]) {
         for (i, v) in q.iter_mut().enumerate() {

@@ -6,6 +6,7 @@ use crate::Vec3;
 use crate::bounds::{MAX_LENGTH_M, check_angle, check_length, norm};
 use crate::chain::{Chain, ChainJoint, JointKind, MAX_JOINTS};
 use crate::error::{IkError, RobotError};
+use crate::kinematics::Kinematics;
 use crate::transform::{Pose, axis_angle};
 
 /// One joint as written in a robot file (SPEC 1.4).
@@ -353,10 +354,7 @@ impl Robot {
 
     /// The first joint outside its limits, as `(index, value)`.
     pub fn limit_violation(&self, q: &[f64], tol: f64) -> Option<(usize, f64)> {
-        q.iter()
-            .zip(&self.joints)
-            .position(|(&v, j)| v.is_nan() || v < j.min - tol || v > j.max + tol)
-            .map(|i| (i, q[i]))
+        Kinematics::limit_violation(self, q, tol)
     }
 
     /// Clamps each joint into its limits in place.

@@ -118,20 +118,11 @@ pub fn joints_from_user<A: Arm + ?Sized>(
     Ok(q)
 }
 
-/// The first joint outside its limits by more than `tol`, as `(index,
-/// value)`.
-pub fn limit_violation<A: Arm + ?Sized>(arm: &A, q: &[f64], tol: f64) -> Option<(usize, f64)> {
-    (0..arm.dof().min(q.len())).find_map(|i| {
-        let (lo, hi) = arm.limits(i);
-        (q[i].is_nan() || q[i] < lo - tol || q[i] > hi + tol).then_some((i, q[i]))
-    })
-}
-
 /// Checks current joints against the limits (up to [`LIMIT_SLACK_RAD`],
 /// rounding): outside them they are refused, not clamped, as
 /// [`Robot::check_joints`] refuses them for DH robots.
 pub fn check_current<A: Arm + ?Sized>(arm: &A, q: &[f64]) -> Result<()> {
-    let Some((i, value)) = limit_violation(arm, q, LIMIT_SLACK_RAD) else {
+    let Some((i, value)) = arm.limit_violation(q, LIMIT_SLACK_RAD) else {
         return Ok(());
     };
     let (min, max) = arm.limits(i);

@@ -15,7 +15,7 @@ mod batch;
 use crate::args::{AnyRobot, AnyRobotArg, ModelArgs};
 use crate::joints::{
     Arm, arm_joints_to_user, check_current, format_arm_joints, format_joints, joints_from_user,
-    joints_to_user, limit_violation, parse_point, rest,
+    joints_to_user, parse_point, rest,
 };
 
 #[derive(Debug, Args)]
@@ -61,7 +61,7 @@ fn print_fk<A: Arm>(args: &FkArgs, arm: &A, q: &[f64], p: Vec3, o: [f64; 4]) {
             "orientation [{:.6}, {:.6}, {:.6}, {:.6}] (qx, qy, qz, qw)",
             o[0], o[1], o[2], o[3]
         );
-        if let Some((i, v)) = limit_violation(arm, q, 0.0) {
+        if let Some((i, v)) = arm.limit_violation(q, 0.0) {
             eprintln!(
                 "note: joint {} ({}) = {} is outside its limits",
                 i + 1,
