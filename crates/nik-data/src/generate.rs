@@ -228,13 +228,13 @@ pub fn generate(robot: &Robot, cfg: &DatasetConfig) -> Result<Dataset, DataError
         })?;
     values.resize(rows * width, 0.0);
 
-    let joints = robot.joints();
+    let limits: Vec<(f64, f64)> = robot.limits().collect();
     let grids: Vec<Vec<f64>> = match cfg.sampling {
         Sampling::Grid {
             points_per_joint, ..
-        } => joints
+        } => limits
             .iter()
-            .map(|j| linspace(j.min, j.max, points_per_joint))
+            .map(|&(lo, hi)| linspace(lo, hi, points_per_joint))
             .collect(),
         Sampling::Random { .. } => Vec::new(),
     };
@@ -253,8 +253,8 @@ pub fn generate(robot: &Robot, cfg: &DatasetConfig) -> Result<Dataset, DataError
                 let mut rng = base.clone();
                 rng.set_stream(k as u64);
                 if grids.is_empty() {
-                    for (t, j) in target.iter_mut().zip(joints) {
-                        *t = (j.min + (j.max - j.min) * unit(&mut rng)).clamp(j.min, j.max);
+                    for (t, &(lo, hi)) in target.iter_mut().zip(&limits) {
+                        *t = (lo + (hi - lo) * unit(&mut rng)).clamp(lo, hi);
                     }
                 } else {
                     // Row-major "ij" order: the last joint varies fastest.

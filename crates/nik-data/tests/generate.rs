@@ -107,7 +107,7 @@ fn check_grid_dataset(robot: &Robot, ds: &Dataset, m: usize, samples: usize, eps
     assert_eq!(ds.width(), 3 + 2 * n);
     assert_eq!(ds.rows(), m.pow(n as u32) * samples);
     assert_eq!(ds.column_names(), column_names(n));
-    let joints = robot.joints();
+    let joints: Vec<(f64, f64)> = robot.limits().collect();
     for r in 0..ds.rows() {
         let row = ds.row(r);
         let (p, q_in, q) = (&row[..3], &row[3..3 + n], &row[3 + n..]);
@@ -120,18 +120,18 @@ fn check_grid_dataset(robot: &Robot, ds: &Dataset, m: usize, samples: usize, eps
             g /= m;
         }
         for i in 0..n {
-            let j = &joints[i];
-            let want = j.min + (j.max - j.min) * idx[i] as f64 / (m - 1) as f64;
+            let (min, max) = joints[i];
+            let want = min + (max - min) * idx[i] as f64 / (m - 1) as f64;
             assert!(
                 (q[i] - want).abs() <= 1e-12,
                 "row {r} joint {i}: {} vs {want}",
                 q[i]
             );
             if idx[i] == 0 {
-                assert_eq!(q[i], j.min, "row {r}: grid must start at the limit");
+                assert_eq!(q[i], min, "row {r}: grid must start at the limit");
             }
             if idx[i] == m - 1 {
-                assert_eq!(q[i], j.max, "row {r}: grid must end at the limit");
+                assert_eq!(q[i], max, "row {r}: grid must end at the limit");
             }
             assert!(
                 (q_in[i] - q[i]).abs() <= eps / 2.0,
@@ -300,7 +300,7 @@ fn random_sampling_respects_limits_and_row_count() {
     };
     let ds = generate(&robot, &cfg).unwrap();
     assert_eq!(ds.rows(), 3000);
-    let joints = robot.joints();
+    let joints: Vec<(f64, f64)> = robot.limits().collect();
     let mut distinct = std::collections::HashSet::new();
     for t in 0..1000 {
         let q = ds.targets(3 * t);
@@ -318,11 +318,11 @@ fn random_sampling_respects_limits_and_row_count() {
     assert_eq!(distinct.len(), 1000);
     // Uniform over the limits: 1000 draws reach the outer 5% at both ends
     // (missing one has probability 0.95^1000).
-    for (i, j) in joints.iter().enumerate().filter(|(_, j)| j.max > j.min) {
+    for (i, &(min, max)) in joints.iter().enumerate().filter(|(_, j)| j.1 > j.0) {
         let vals: Vec<f64> = (0..1000).map(|t| ds.targets(3 * t)[i]).collect();
-        let span = j.max - j.min;
-        assert!(vals.iter().any(|&v| v < j.min + 0.05 * span), "joint {i}");
-        assert!(vals.iter().any(|&v| v > j.max - 0.05 * span), "joint {i}");
+        let span = max - min;
+        assert!(vals.iter().any(|&v| v < min + 0.05 * span), "joint {i}");
+        assert!(vals.iter().any(|&v| v > max - 0.05 * span), "joint {i}");
     }
     // Deterministic, and a different seed moves the targets.
     assert_eq!(generate(&robot, &cfg).unwrap(), ds);

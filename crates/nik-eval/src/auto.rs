@@ -38,7 +38,10 @@ pub fn matches_preset(robot: &Robot) -> bool {
         return false;
     };
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12;
-    robot.dof() == p.dof()
+    let (Some(robot), Some(p)) = (robot.dh(), p.dh()) else {
+        return false;
+    };
+    robot.joints().len() == p.joints().len()
         && robot.joints().iter().zip(p.joints()).all(|(a, b)| {
             close(a.a, b.a)
                 && close(a.alpha, b.alpha)

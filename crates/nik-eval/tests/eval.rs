@@ -344,8 +344,8 @@ fn closed_form_tracks_every_spec_path_exactly_and_smoothly_away_from_limits() {
         // SPEC 4: the continuous exact solution keeps 3 degrees from every limit.
         let mut closest = f64::INFINITY;
         for q in &t.joints {
-            for (v, j) in q.iter().zip(robot.joints()) {
-                closest = closest.min(v - j.min).min(j.max - v);
+            for (v, (min, max)) in q.iter().zip(robot.limits()) {
+                closest = closest.min(v - min).min(max - v);
             }
         }
         assert!(
@@ -727,7 +727,7 @@ fn the_yaw_pitch_pitch_arm_agrees_with_its_closed_form() {
 #[test]
 fn renamed_or_altered_presets_get_automatic_paths() {
     // Same geometry under another name: not the SPEC path.
-    let mut spec = preset("sim").unwrap().to_spec();
+    let mut spec = preset("sim").unwrap().to_spec().unwrap();
     spec.name = "sim-copy".into();
     let copy = Robot::from_spec(spec.clone(), "copy").unwrap();
     assert!(!matches_preset(&copy));

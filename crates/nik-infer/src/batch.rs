@@ -138,9 +138,8 @@ mod tests {
         let mut out = Vec::new();
         for k in 0..count {
             let q: Vec<f64> = robot
-                .joints()
-                .iter()
-                .map(|j| j.min + (j.max - j.min) * (k as f64 + 0.5) / count as f64)
+                .limits()
+                .map(|(lo, hi)| lo + (hi - lo) * (k as f64 + 0.5) / count as f64)
                 .collect();
             out.extend(robot.fk(&q).unwrap());
             out.extend(q.iter().map(|v| v + 0.01));

@@ -44,24 +44,19 @@ pub fn random_model(
             }
         })
         .collect();
-    let reach: f64 = robot
-        .joints()
-        .iter()
-        .map(|j| j.a.abs() + j.d.abs())
-        .sum::<f64>()
-        .max(0.05);
-    let mid = |j: &nik_kinematics::Joint| 0.5 * (j.min + j.max);
-    let half = |j: &nik_kinematics::Joint| (0.5 * (j.max - j.min)).max(0.1);
+    let reach: f64 = robot.summed_reach().max(0.05);
+    let mid = |(lo, hi): (f64, f64)| 0.5 * (lo + hi);
+    let half = |(lo, hi): (f64, f64)| (0.5 * (hi - lo)).max(0.1);
     let mut input_mean = vec![0.0f32; 3];
     let mut input_std = vec![(0.5 * reach) as f32; 3];
-    for j in robot.joints() {
-        input_mean.push(mid(j) as f32);
-        input_std.push(half(j) as f32);
+    for lim in robot.limits() {
+        input_mean.push(mid(lim) as f32);
+        input_std.push(half(lim) as f32);
     }
     let (output_mean, output_std) = match output_mode {
         OutputMode::Absolute => (
-            robot.joints().iter().map(|j| mid(j) as f32).collect(),
-            robot.joints().iter().map(|j| half(j) as f32).collect(),
+            robot.limits().map(|l| mid(l) as f32).collect(),
+            robot.limits().map(|l| half(l) as f32).collect(),
         ),
         OutputMode::Residual => (vec![0.0; dof], vec![0.05; dof]),
     };

@@ -5,7 +5,7 @@ use nik_infer::{Activation, ModelError, NetSolver, OutputMode, export_onnx};
 use nik_kinematics::{Robot, Solver, distance, preset};
 
 fn longer_sim() -> Robot {
-    let mut spec = preset("sim").unwrap().to_spec();
+    let mut spec = preset("sim").unwrap().to_spec().unwrap();
     spec.name = "long-sim".into();
     spec.joint[1].a = 0.5;
     Robot::from_spec(spec, "long-sim.toml").unwrap()
@@ -25,7 +25,7 @@ fn a_model_for_another_arm_with_the_same_joint_count_is_refused() {
         "{msg}"
     );
     // Only the name differs: the same arm.
-    let mut spec = sim.to_spec();
+    let mut spec = sim.to_spec().unwrap();
     spec.name = "renamed".into();
     model
         .check_robot(&Robot::from_spec(spec, "x").unwrap())

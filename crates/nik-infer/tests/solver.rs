@@ -25,9 +25,8 @@ fn offset_model(robot: &Robot, delta: &[f32]) -> Model {
 /// Joints inside the limits, `margin` rad away from them.
 fn random_joints(robot: &Robot, rng: &mut SplitMix64, margin: f64) -> Vec<f64> {
     robot
-        .joints()
-        .iter()
-        .map(|j| rng.uniform(j.min + margin, j.max - margin))
+        .limits()
+        .map(|(min, max)| rng.uniform(min + margin, max - margin))
         .collect()
 }
 
@@ -246,8 +245,7 @@ fn answers_beyond_the_limits_are_clamped() {
     let mut out = [0.0; 3];
     s.solve_into([0.1, 0.0, 0.2], &[0.0, 0.0, 0.0], &mut out)
         .unwrap();
-    let j = robot.joints();
-    assert_eq!(out, [j[0].max, j[1].min, 0.0]);
+    assert_eq!(out, [robot.limit(0).1, robot.limit(1).0, 0.0]);
 }
 
 #[test]

@@ -1,7 +1,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use nik_kinematics::{
     Chain, ClosedForm, Dls, DlsConfig, Global, GlobalConfig, Kinematics, PoseDls, PoseDlsConfig,
-    Solver, preset,
+    Robot, Solver, preset,
 };
 use std::hint::black_box;
 
@@ -54,6 +54,12 @@ fn urdf_benches(c: &mut Criterion) {
             .collect();
         c.bench_function(&format!("fk_pose/{name}"), |b| {
             b.iter(|| chain.fk_pose(black_box(&q)).unwrap())
+        });
+        // The same chain behind `Robot` (what the commands and the
+        // pipeline call): the dispatch on the robot's form.
+        let robot = Robot::from_chain(chain.clone(), None).unwrap();
+        c.bench_function(&format!("robot fk_pose/{name}"), |b| {
+            b.iter(|| robot.fk_pose(black_box(&q)).unwrap())
         });
         let mut jac = vec![0.0; 6 * n];
         c.bench_function(&format!("fk_pose_jacobian/{name}"), |b| {

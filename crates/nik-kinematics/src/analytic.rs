@@ -43,12 +43,18 @@ impl ClosedForm {
             solver: "analytic".into(),
             reason: reason.into(),
         };
+        let Some(dh) = robot.dh() else {
+            return Err(not(
+                "closed-form IK needs a DH robot (a preset or TOML robot file); damped least \
+                 squares handles any chain",
+            ));
+        };
         if robot.dof() != 3 {
             return Err(not(
                 "closed-form IK needs exactly 3 joints; damped least squares handles any chain",
             ));
         }
-        let j = robot.joints();
+        let j = dh.joints();
         let (c1, s1) = (j[0].alpha.cos(), j[0].alpha.sin());
         let (c2, s2) = (j[1].alpha.cos(), j[1].alpha.sin());
         if c1.abs() > STRUCTURE_TOL || s2.abs() > STRUCTURE_TOL {
@@ -59,7 +65,7 @@ impl ClosedForm {
         }
         let kappa = c2.signum();
         // The tool in frame 2 coordinates before joint 3 turns: w = (a3,0,d3) + Rx(alpha3) t.
-        let t = robot.tool();
+        let t = dh.tool();
         let (c3, s3) = (j[2].alpha.cos(), j[2].alpha.sin());
         let w = [
             j[2].a + t[0],
@@ -72,7 +78,7 @@ impl ClosedForm {
                 "closed-form IK needs two links of non-zero length; damped least squares handles any chain",
             ));
         }
-        let b = robot.base_rotation();
+        let b = dh.base_rotation();
         let mut base_inv = [[0.0; 3]; 3];
         for (r, row) in base_inv.iter_mut().enumerate() {
             for (c, cell) in row.iter_mut().enumerate() {
@@ -109,7 +115,7 @@ impl ClosedForm {
         let p: Vec3 = std::array::from_fn(|r| {
             m[r][0] * target[0] + m[r][1] * target[1] + m[r][2] * target[2]
         });
-        let joints = self.robot.joints();
+        let joints = self.robot.dh().expect("ClosedForm::new checked").joints();
         let rho2 = p[0] * p[0] + p[1] * p[1];
         let u_mag2 = rho2 - self.h * self.h;
         if u_mag2 < -1e-12 {

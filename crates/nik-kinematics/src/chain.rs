@@ -346,4 +346,15 @@ impl Chain {
         }
         Ok(tip)
     }
+
+    /// The base origin, every joint's world origin and the tip point
+    /// (`dof + 2` points, for drawing the arm).
+    pub fn joint_positions(&self, q: &[f64]) -> Result<Vec<Vec3>, IkError> {
+        self.check_dof(q)?;
+        let mut points = Vec::with_capacity(self.dof() + 2);
+        points.push([0.0; 3]);
+        let tip = self.walk(q, |_, _, o| points.push(o));
+        points.push(tip.translation);
+        Ok(points)
+    }
 }

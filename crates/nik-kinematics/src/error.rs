@@ -47,14 +47,18 @@ pub enum IkError {
         distance_m: f64,
         reach_m: f64,
     },
-    /// A joint value (1-based `joint`) outside the limits.
-    #[error("joint {joint} ({name}) = {value:?} rad is outside its limits [{min}, {max}] rad")]
+    /// A joint value (1-based `joint`) outside the limits; `unit` is
+    /// `rad`, or `m` for a prismatic joint.
+    #[error(
+        "joint {joint} ({name}) = {value:?} {unit} is outside its limits [{min}, {max}] {unit}"
+    )]
     OutsideLimits {
         joint: usize,
         name: String,
         value: f64,
         min: f64,
         max: f64,
+        unit: &'static str,
     },
     /// A solver setting that cannot work (a tolerance of inf or 0, ...).
     #[error("{solver} setting `{field}` = {value:?}: {message}")]

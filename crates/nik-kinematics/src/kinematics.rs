@@ -1,6 +1,7 @@
 //! The one interface the pose solvers need from an arm: joint count,
-//! limits, the full-pose FK and the 6×n Jacobian. [`Robot`] answers it on
-//! its DH fast path, [`Chain`] on the general joint model.
+//! limits, the full-pose FK and the 6×n Jacobian. [`Robot`] answers it
+//! (on its DH fast path or its chain), [`Chain`] on the general joint
+//! model.
 
 use crate::chain::Chain;
 use crate::error::IkError;
@@ -41,8 +42,7 @@ impl Kinematics for Robot {
         Robot::dof(self)
     }
     fn limits(&self, i: usize) -> (f64, f64) {
-        let j = &self.joints()[i];
-        (j.min, j.max)
+        Robot::limit(self, i)
     }
     fn fk_pose(&self, q: &[f64]) -> Result<Pose, IkError> {
         Robot::fk_pose(self, q)

@@ -1,19 +1,25 @@
 //! Kinematics of serial arms: the foundation every other nik crate builds
 //! on.
 //!
-//! Two ways to describe an arm, one joint model:
+//! Two ways to describe an arm, one [`Robot`]:
 //!
-//! - A [`Robot`] is a chain of revolute joints in standard (distal)
-//!   Denavit–Hartenberg form behind a fixed base rotation, loaded from a
-//!   TOML robot file or taken from the built-in presets (`sim`, `real`;
-//!   SPEC 1). Its FK, positional Jacobian and limits run on the DH table
+//! - A DH robot: revolute joints in standard (distal) Denavit–Hartenberg
+//!   form behind a fixed base rotation ([`DhTable`]), loaded from a TOML
+//!   robot file or taken from the built-in presets (`sim`, `real`; SPEC
+//!   1). Its FK, positional Jacobian and limits run on the DH table
 //!   directly (the numbers every dataset and model was made with).
-//! - A [`Chain`] is the general joint model: fixed transforms (URDF
-//!   `origin` xyz + rpy) and revolute, continuous or prismatic joints about
-//!   any unit axis, with limits. It is read from URDF files ([`Urdf`],
-//!   [`Chain::from_urdf_file`]: base and tip links chosen by name, fixed
-//!   joints folded in, mimic joints refused), and every DH robot converts
-//!   to one ([`Robot::to_chain`], equal to the DH path to 1e-12).
+//! - A chain robot: the general joint model [`Chain`] — fixed transforms
+//!   (URDF `origin` xyz + rpy) and revolute, continuous or prismatic
+//!   joints about any unit axis, with limits — read from URDF files
+//!   ([`Robot::from_urdf_file`], [`Urdf`]: base and tip links chosen by
+//!   name, fixed joints folded in, mimic joints refused). Every DH robot
+//!   converts to one ([`Robot::to_chain`], equal to the DH path to 1e-12).
+//!
+//! Everything downstream (datasets, training, models, evaluation, ROS 2)
+//! takes a [`Robot`] and never asks which kind it is, except where the
+//! form itself matters: the closed form needs a DH table, and a robot
+//! file is written only for DH robots (a model file stores either,
+//! [`RobotFile`]).
 //!
 //! Both give the full tool pose ([`Pose`]: rotation + translation) and the
 //! 6×n Jacobian through the [`Kinematics`] trait. Inverse kinematics is
@@ -30,8 +36,9 @@
 //! formats other than TOML and URDF (read with `roxmltree`, a small
 //! dependency-free XML parser); it is pure f64 geometry, allocation-free
 //! on the per-query paths. Its modules depend in one direction: `bounds`
-//! and `transform` are leaves, `chain` builds on them, `robot` on `chain`,
-//! and the FK paths, solvers and presets on `robot` and `chain`.
+//! and `transform` are leaves, `chain` builds on them, `urdf` on `chain`,
+//! `robot` on `chain` and `urdf`, and the FK paths, solvers and presets on
+//! `robot` and `chain`.
 
 mod analytic;
 mod bounds;
@@ -62,7 +69,9 @@ pub use error::{IkError, RobotError};
 pub use global::{Global, GlobalConfig};
 pub use kinematics::Kinematics;
 pub use presets::{PRESETS, preset};
-pub use robot::{Joint, JointSpec, Robot, RobotSpec};
+pub use robot::{
+    ChainJointSpec, ChainSpec, DhTable, Joint, JointSpec, Robot, RobotFile, RobotSpec,
+};
 pub use solver::{PoseSolveInfo, Solution, SolveInfo, Solver, check_pose_query, check_query};
 pub use transform::{Mat3, Pose};
 pub use urdf::{BadAttribute, Urdf, UrdfError};

@@ -8,6 +8,7 @@ use crate::chain::{Chain, ChainJoint, JointKind, MAX_JOINTS};
 use crate::error::{IkError, RobotError};
 use crate::kinematics::Kinematics;
 use crate::transform::{Pose, axis_angle};
+use crate::urdf::UrdfError;
 
 /// One joint as written in a robot file (SPEC 1.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,34 +62,129 @@ pub struct Joint {
     pub max: f64,
 }
 
-/// A validated serial arm of revolute joints in standard DH form.
+/// A validated serial arm: a DH table (TOML robot files and the presets)
+/// or a general [`Chain`] (URDF files), behind one interface.
 ///
-/// Built only through [`Robot::from_spec`] (or a preset or file), so every
-/// robot in nik has finite parameters, `min <= max`, an orthonormal base
-/// rotation and a home pose inside the limits.
+/// Built only through [`Robot::from_spec`], [`Robot::from_chain`] (or a
+/// preset or file), so every robot in nik has finite parameters,
+/// `min <= max`, orthonormal rotations and a home pose inside the limits.
+/// A DH robot runs FK on its DH table (the numbers every dataset and
+/// model was made with); a chain robot on [`Chain`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RobotSpec", into = "RobotSpec")]
+#[serde(try_from = "RobotFile", into = "RobotFile")]
 pub struct Robot {
     pub(crate) name: String,
     pub(crate) joint_names: Vec<String>,
-    pub(crate) joints: Vec<Joint>,
     pub(crate) home: Vec<f64>,
+    pub(crate) form: Form,
+}
+
+/// How a [`Robot`] is described.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Form {
+    Dh(DhTable),
+    Chain(Chain),
+}
+
+/// The DH description of a [`Robot`]: revolute joints in standard DH form
+/// behind a fixed base rotation, and a tool point in the last frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DhTable {
+    pub(crate) joints: Vec<Joint>,
     pub(crate) base_rotation: [[f64; 3]; 3],
     pub(crate) tool: Vec3,
     /// `(cos alpha, sin alpha)` per joint, cached for the FK hot loop.
     pub(crate) alpha_cs: Vec<(f64, f64)>,
 }
 
-impl TryFrom<RobotSpec> for Robot {
-    type Error = RobotError;
-    fn try_from(spec: RobotSpec) -> Result<Self, RobotError> {
-        Robot::from_spec(spec, "<inline>")
+impl DhTable {
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// Rows of the rotation from DH frame 0 to the world.
+    pub fn base_rotation(&self) -> &[[f64; 3]; 3] {
+        &self.base_rotation
+    }
+    /// Tool point in the last DH frame, m.
+    pub fn tool(&self) -> Vec3 {
+        self.tool
     }
 }
 
-impl From<Robot> for RobotSpec {
+/// How a robot is written inside other files (a model's metadata): the
+/// DH robot file's fields, or a chain with its transforms as rotation
+/// matrices (exact, unlike URDF's rpy).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RobotFile {
+    Dh(RobotSpec),
+    Chain(ChainSpec),
+}
+
+/// A chain robot as written inside other files (see [`RobotFile`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainSpec {
+    pub name: String,
+    pub home: Vec<f64>,
+    pub base_link: String,
+    pub tip_link: String,
+    pub chain: Vec<ChainJointSpec>,
+    /// Rows of the tip's fixed rotation in the last joint's frame.
+    pub tip_rotation: [[f64; 3]; 3],
+    pub tip_translation: Vec3,
+}
+
+/// One joint of a [`ChainSpec`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainJointSpec {
+    pub name: String,
+    /// `revolute`, `continuous` or `prismatic`.
+    pub kind: String,
+    pub origin_rotation: [[f64; 3]; 3],
+    pub origin_translation: Vec3,
+    pub axis: Vec3,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl TryFrom<RobotFile> for Robot {
+    type Error = RobotError;
+    fn try_from(file: RobotFile) -> Result<Self, RobotError> {
+        match file {
+            RobotFile::Dh(spec) => Robot::from_spec(spec, "<inline>"),
+            RobotFile::Chain(spec) => Robot::from_chain_spec(spec, "<inline>"),
+        }
+    }
+}
+
+impl From<Robot> for RobotFile {
     fn from(robot: Robot) -> Self {
-        robot.to_spec()
+        match &robot.form {
+            Form::Dh(_) => RobotFile::Dh(robot.to_spec().expect("a DH robot")),
+            Form::Chain(chain) => RobotFile::Chain(ChainSpec {
+                name: robot.name.clone(),
+                home: robot.home.clone(),
+                base_link: chain.base_link().to_string(),
+                tip_link: chain.tip_link().to_string(),
+                chain: chain
+                    .joints()
+                    .iter()
+                    .map(|j| ChainJointSpec {
+                        name: j.name.clone(),
+                        kind: j.kind.as_str().to_string(),
+                        origin_rotation: j.origin.rotation,
+                        origin_translation: j.origin.translation,
+                        axis: j.axis,
+                        min: j.min,
+                        max: j.max,
+                    })
+                    .collect(),
+                tip_rotation: chain.tip().rotation,
+                tip_translation: chain.tip().translation,
+            }),
+        }
     }
 }
 
@@ -216,12 +312,110 @@ impl Robot {
         Ok(Robot {
             name: spec.name,
             joint_names,
-            joints,
             home: spec.home,
-            base_rotation,
-            tool,
-            alpha_cs,
+            form: Form::Dh(DhTable {
+                joints,
+                base_rotation,
+                tool,
+                alpha_cs,
+            }),
         })
+    }
+
+    /// A robot of a general chain (a URDF arm). `home` defaults to zero
+    /// clamped into the limits (URDF has no home pose).
+    pub fn from_chain(chain: Chain, home: Option<Vec<f64>>) -> Result<Robot, RobotError> {
+        let n = chain.dof();
+        let home = match home {
+            Some(h) => h,
+            None => {
+                let mut h = vec![0.0; n];
+                Kinematics::clamp(&chain, &mut h);
+                h
+            }
+        };
+        let invalid = |field: String, message: String| RobotError::Invalid {
+            path: chain.name().to_string(),
+            field,
+            message,
+        };
+        if chain.name().trim().is_empty() {
+            return Err(invalid("name".into(), "must not be empty".into()));
+        }
+        if home.len() != n {
+            return Err(invalid(
+                "home".into(),
+                format!("{} values for {n} joints", home.len()),
+            ));
+        }
+        for (i, (&h, j)) in home.iter().zip(chain.joints()).enumerate() {
+            if !h.is_finite() || h < j.min - 1e-9 || h > j.max + 1e-9 {
+                return Err(invalid(
+                    format!("home[{}]", i + 1),
+                    format!("{h} is not inside the joint limits [{}, {}]", j.min, j.max),
+                ));
+            }
+        }
+        Ok(Robot {
+            name: chain.name().to_string(),
+            joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
+            home,
+            form: Form::Chain(chain),
+        })
+    }
+
+    /// Validates a written chain robot; `source` names it in errors.
+    pub fn from_chain_spec(spec: ChainSpec, source: &str) -> Result<Robot, RobotError> {
+        let mut joints = Vec::with_capacity(spec.chain.len());
+        for (i, j) in spec.chain.into_iter().enumerate() {
+            let kind = match j.kind.as_str() {
+                "revolute" => JointKind::Revolute,
+                "continuous" => JointKind::Continuous,
+                "prismatic" => JointKind::Prismatic,
+                other => {
+                    return Err(RobotError::Invalid {
+                        path: source.to_string(),
+                        field: format!("chain[{}].kind", i + 1),
+                        message: format!(
+                            "`{other}` is not a joint kind (revolute, continuous, prismatic)"
+                        ),
+                    });
+                }
+            };
+            joints.push(ChainJoint {
+                name: j.name,
+                kind,
+                origin: Pose::new(j.origin_rotation, j.origin_translation),
+                axis: j.axis,
+                min: j.min,
+                max: j.max,
+            });
+        }
+        let tip = Pose::new(spec.tip_rotation, spec.tip_translation);
+        let chain = Chain::new(&spec.name, joints, tip, &spec.base_link, &spec.tip_link)?;
+        Robot::from_chain(chain, Some(spec.home))
+    }
+
+    /// The chain from `base` to `tip` of a URDF file as a robot (see
+    /// [`crate::Urdf::chain`] for the defaults).
+    pub fn from_urdf_file(
+        path: &Path,
+        base: Option<&str>,
+        tip: Option<&str>,
+    ) -> Result<Robot, UrdfError> {
+        let chain = Chain::from_urdf_file(path, base, tip)?;
+        Ok(Robot::from_chain(chain, None)?)
+    }
+
+    /// [`Robot::from_urdf_file`] on URDF text; `source` names it in errors.
+    pub fn from_urdf_str(
+        text: &str,
+        source: &str,
+        base: Option<&str>,
+        tip: Option<&str>,
+    ) -> Result<Robot, UrdfError> {
+        let chain = Chain::from_urdf_str(text, source, base, tip)?;
+        Ok(Robot::from_chain(chain, None)?)
     }
 
     /// Parses and validates robot-file text; `source` names it in errors.
@@ -242,15 +436,18 @@ impl Robot {
         Robot::from_toml_str(&text, &path.display().to_string())
     }
 
-    /// The serialisable description (round-trips through [`Robot::from_spec`]).
-    pub fn to_spec(&self) -> RobotSpec {
-        RobotSpec {
+    /// The robot file of a DH robot (round-trips through
+    /// [`Robot::from_spec`]); `None` for a chain robot, which has no DH
+    /// table.
+    pub fn to_spec(&self) -> Option<RobotSpec> {
+        let dh = self.dh()?;
+        Some(RobotSpec {
             name: self.name.clone(),
             joint_names: Some(self.joint_names.clone()),
             home: self.home.clone(),
-            base_rotation: Some(self.base_rotation),
-            tool: Some(self.tool),
-            joint: self
+            base_rotation: Some(dh.base_rotation),
+            tool: Some(dh.tool),
+            joint: dh
                 .joints
                 .iter()
                 .map(|j| JointSpec {
@@ -263,7 +460,7 @@ impl Robot {
                     max: j.max,
                 })
                 .collect(),
-        }
+        })
     }
 
     /// The same arm as a general [`Chain`]: joint `i` is a revolute joint
@@ -271,13 +468,17 @@ impl Robot {
     /// `Tz(d) Tx(a) Rx(alpha)` of joint `i - 1` (the base rotation for the
     /// first) and `Rz(offset_i)`; the tip is the last joint's fixed part
     /// and the tool point. Its FK agrees with the DH fast path
-    /// ([`Robot::fk_pose`]) to rounding.
+    /// ([`Robot::fk_pose`]) to rounding. A chain robot gives its chain.
     pub fn to_chain(&self) -> Chain {
+        let dh = match &self.form {
+            Form::Dh(dh) => dh,
+            Form::Chain(chain) => return chain.clone(),
+        };
         let z = [0.0, 0.0, 1.0];
         let x = [1.0, 0.0, 0.0];
-        let mut before = Pose::new(self.base_rotation, [0.0; 3]);
+        let mut before = Pose::new(dh.base_rotation, [0.0; 3]);
         let mut joints = Vec::with_capacity(self.dof());
-        for (j, name) in self.joints.iter().zip(&self.joint_names) {
+        for (j, name) in dh.joints.iter().zip(&self.joint_names) {
             joints.push(ChainJoint {
                 name: name.clone(),
                 kind: JointKind::Revolute,
@@ -288,14 +489,15 @@ impl Robot {
             });
             before = Pose::new(axis_angle(x, j.alpha), [j.a, 0.0, j.d]);
         }
-        let tip = before.compose(&Pose::new(crate::transform::IDENTITY, self.tool));
+        let tip = before.compose(&Pose::new(crate::transform::IDENTITY, dh.tool));
         Chain::new(&self.name, joints, tip, "base", "tool")
             .expect("a validated DH robot is a valid chain")
     }
 
-    /// The robot file text of this robot.
-    pub fn to_toml(&self) -> String {
-        toml::to_string(&self.to_spec()).expect("a robot spec always serialises")
+    /// The robot file text of a DH robot; `None` for a chain robot.
+    pub fn to_toml(&self) -> Option<String> {
+        self.to_spec()
+            .map(|spec| toml::to_string(&spec).expect("a robot spec always serialises"))
     }
 
     pub fn name(&self) -> &str {
@@ -303,10 +505,22 @@ impl Robot {
     }
     /// Number of joints.
     pub fn dof(&self) -> usize {
-        self.joints.len()
+        self.home.len()
     }
-    pub fn joints(&self) -> &[Joint] {
-        &self.joints
+    /// The DH table of a DH robot; `None` for a chain robot.
+    pub fn dh(&self) -> Option<&DhTable> {
+        match &self.form {
+            Form::Dh(dh) => Some(dh),
+            Form::Chain(_) => None,
+        }
+    }
+    /// The chain of a chain robot (a URDF arm); `None` for a DH robot
+    /// (see [`Robot::to_chain`]).
+    pub fn chain(&self) -> Option<&Chain> {
+        match &self.form {
+            Form::Dh(_) => None,
+            Form::Chain(chain) => Some(chain),
+        }
     }
     pub fn joint_names(&self) -> &[String] {
         &self.joint_names
@@ -314,23 +528,41 @@ impl Robot {
     pub fn home(&self) -> &[f64] {
         &self.home
     }
-    /// The arm's summed reach, m: `Σ|a_i| + |d_i|` plus the tool offset
-    /// (a bound on how far the tool gets from the base, and a length
-    /// scale for paths and steps).
+    /// `(min, max)` of joint `i` (0-based): rad, or m for a prismatic joint.
+    pub fn limit(&self, i: usize) -> (f64, f64) {
+        match &self.form {
+            Form::Dh(dh) => (dh.joints[i].min, dh.joints[i].max),
+            Form::Chain(chain) => (chain.joints()[i].min, chain.joints()[i].max),
+        }
+    }
+    /// Every joint's `(min, max)`, in order.
+    pub fn limits(&self) -> impl ExactSizeIterator<Item = (f64, f64)> + '_ {
+        (0..self.dof()).map(|i| self.limit(i))
+    }
+    /// How joint `i` moves (a DH joint is revolute).
+    pub fn joint_kind(&self, i: usize) -> JointKind {
+        match &self.form {
+            Form::Dh(_) => JointKind::Revolute,
+            Form::Chain(chain) => chain.joints()[i].kind,
+        }
+    }
+    /// Whether joint `i` turns (rad) rather than slides (m).
+    pub fn turns(&self, i: usize) -> bool {
+        self.joint_kind(i).is_rotation()
+    }
+    /// The arm's summed reach, m: for a DH robot `Σ|a_i| + |d_i|` plus
+    /// the tool offset, for a chain [`Chain::summed_reach`] (a bound on
+    /// how far the tool gets from the base, and a length scale for paths
+    /// and steps).
     pub fn summed_reach(&self) -> f64 {
-        let t = self.tool();
-        self.joints()
-            .iter()
-            .map(|j| j.a.abs() + j.d.abs())
-            .sum::<f64>()
-            + (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
-    }
-
-    pub fn base_rotation(&self) -> &[[f64; 3]; 3] {
-        &self.base_rotation
-    }
-    pub fn tool(&self) -> Vec3 {
-        self.tool
+        match &self.form {
+            Form::Dh(dh) => {
+                let t = dh.tool;
+                dh.joints.iter().map(|j| j.a.abs() + j.d.abs()).sum::<f64>()
+                    + (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
+            }
+            Form::Chain(chain) => chain.summed_reach(),
+        }
     }
 
     /// Checks the number of joint values.
@@ -348,8 +580,8 @@ impl Robot {
     pub fn within_limits(&self, q: &[f64], tol: f64) -> bool {
         q.len() == self.dof()
             && q.iter()
-                .zip(&self.joints)
-                .all(|(&v, j)| v >= j.min - tol && v <= j.max + tol)
+                .zip(self.limits())
+                .all(|(&v, (lo, hi))| v >= lo - tol && v <= hi + tol)
     }
 
     /// The first joint outside its limits, as `(index, value)`.
@@ -359,22 +591,24 @@ impl Robot {
 
     /// Clamps each joint into its limits in place.
     pub fn clamp(&self, q: &mut [f64]) {
-        for (v, j) in q.iter_mut().zip(&self.joints) {
-            *v = v.clamp(j.min, j.max);
+        for (v, (lo, hi)) in q.iter_mut().zip(self.limits()) {
+            *v = v.clamp(lo, hi);
         }
     }
 
     /// Maps each angle to a 2-pi equivalent inside its limits when one exists
-    /// (closed-form solvers produce angles in `(-pi, pi]`).
+    /// (closed-form solvers produce angles in `(-pi, pi]`); prismatic
+    /// joints are left alone.
     pub fn wrap_into_limits(&self, q: &mut [f64], tol: f64) {
         let tau = std::f64::consts::TAU;
-        for (v, j) in q.iter_mut().zip(&self.joints) {
-            if *v >= j.min - tol && *v <= j.max + tol {
+        for (i, v) in q.iter_mut().enumerate() {
+            let (lo, hi) = self.limit(i);
+            if !self.turns(i) || (*v >= lo - tol && *v <= hi + tol) {
                 continue;
             }
-            let k = ((j.min - *v) / tau).ceil();
+            let k = ((lo - *v) / tau).ceil();
             let cand = *v + k * tau;
-            if cand <= j.max + tol {
+            if cand <= hi + tol {
                 *v = cand;
             }
         }

@@ -53,9 +53,8 @@ fn hashes() -> Vec<(String, u64, u64)> {
         let mut qs = Vec::new();
         for _ in 0..500 {
             let q: Vec<f64> = robot
-                .joints()
-                .iter()
-                .map(|j| j.min + rng.unit() * (j.max - j.min))
+                .limits()
+                .map(|(lo, hi)| lo + rng.unit() * (hi - lo))
                 .collect();
             for v in robot.fk(&q).unwrap() {
                 fk.add(v);
@@ -71,8 +70,8 @@ fn hashes() -> Vec<(String, u64, u64)> {
             let target = robot.fk(&q).unwrap();
             let start: Vec<f64> = q
                 .iter()
-                .zip(robot.joints())
-                .map(|(v, j)| (v + 0.6 * (rng.unit() - 0.5)).clamp(j.min, j.max))
+                .zip(robot.limits())
+                .map(|(v, (lo, hi))| (v + 0.6 * (rng.unit() - 0.5)).clamp(lo, hi))
                 .collect();
             for s in [&start[..], robot.home()] {
                 let sol = dls.solve(target, s).unwrap();

@@ -14,14 +14,14 @@ fn seeds() -> Vec<String> {
         .iter()
         .map(|f| std::fs::read_to_string(dir.join(f)).unwrap())
         .collect();
-    texts.push(preset("sim").unwrap().to_toml());
-    texts.push(preset("real").unwrap().to_toml());
+    texts.push(preset("sim").unwrap().to_toml().unwrap());
+    texts.push(preset("real").unwrap().to_toml().unwrap());
     texts
 }
 
 /// Every number a loaded robot holds or yields must be finite.
 fn check_loaded(robot: &Robot, text: &str) -> Result<(), TestCaseError> {
-    let spec = robot.to_spec();
+    let spec = robot.to_spec().unwrap();
     let n = robot.dof();
     prop_assert!(n >= 1, "no joints:\n{text}");
     for (i, j) in spec.joint.iter().enumerate() {
@@ -33,13 +33,10 @@ fn check_loaded(robot: &Robot, text: &str) -> Result<(), TestCaseError> {
         );
     }
     prop_assert!(robot.home().iter().all(|v| v.is_finite()), "home:\n{text}");
-    prop_assert!(robot.tool().iter().all(|v| v.is_finite()), "tool:\n{text}");
+    let dh = robot.dh().unwrap();
+    prop_assert!(dh.tool().iter().all(|v| v.is_finite()), "tool:\n{text}");
     prop_assert!(
-        robot
-            .base_rotation()
-            .iter()
-            .flatten()
-            .all(|v| v.is_finite()),
+        dh.base_rotation().iter().flatten().all(|v| v.is_finite()),
         "base rotation:\n{text}"
     );
     let reach = robot.summed_reach();
@@ -74,7 +71,7 @@ fn check_loaded(robot: &Robot, text: &str) -> Result<(), TestCaseError> {
         );
     }
     // What it writes back loads again to the same robot.
-    let again = Robot::from_toml_str(&robot.to_toml(), "again.toml")
+    let again = Robot::from_toml_str(&robot.to_toml().unwrap(), "again.toml")
         .map_err(|e| TestCaseError::fail(format!("its own TOML is refused: {e}\n{text}")))?;
     prop_assert_eq!(robot, &again);
     Ok(())

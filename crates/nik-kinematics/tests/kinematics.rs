@@ -41,11 +41,7 @@ fn real_literal_5_7_to_5_9(q: &[f64]) -> Vec3 {
 }
 
 fn within(robot: &Robot) -> impl Strategy<Value = Vec<f64>> {
-    robot
-        .joints()
-        .iter()
-        .map(|j| j.min..=j.max)
-        .collect::<Vec<_>>()
+    robot.limits().map(|(lo, hi)| lo..=hi).collect::<Vec<_>>()
 }
 
 fn assert_close(a: Vec3, b: Vec3, tol: f64) {
@@ -243,7 +239,7 @@ fn an_unfamiliar_arm_loads_and_both_solvers_work() {
 fn robot_files_round_trip_through_toml() {
     for name in ["sim", "real"] {
         let robot = preset(name).unwrap();
-        let again = Robot::from_toml_str(&robot.to_toml(), "again.toml").unwrap();
+        let again = Robot::from_toml_str(&robot.to_toml().unwrap(), "again.toml").unwrap();
         assert_eq!(robot, again);
     }
 }

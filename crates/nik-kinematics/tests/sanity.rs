@@ -4,7 +4,7 @@
 use nik_kinematics::{Dls, DlsConfig, IkError, MAX_ANGLE_RAD, Robot, RobotError, Solver, preset};
 
 fn sim_with(edit: impl FnOnce(&mut nik_kinematics::RobotSpec)) -> Result<Robot, RobotError> {
-    let mut spec = preset("sim").unwrap().to_spec();
+    let mut spec = preset("sim").unwrap().to_spec().unwrap();
     edit(&mut spec);
     Robot::from_spec(spec, "arm.toml")
 }
@@ -98,8 +98,8 @@ fn current_joints_outside_the_limits_are_refused() {
     );
     sim.check_joints(sim.home()).unwrap();
     // Rounding at a limit is not a violation.
-    let j1 = sim.joints()[0];
-    sim.check_joints(&[j1.max + 1e-9, 1.0, 1.0]).unwrap();
+    let (_, max1) = sim.limit(0);
+    sim.check_joints(&[max1 + 1e-9, 1.0, 1.0]).unwrap();
     assert!(sim.check_joints(&[0.0, 1.0]).is_err());
     assert!(sim.check_joints(&[f64::NAN, 1.0, 1.0]).is_err());
 }

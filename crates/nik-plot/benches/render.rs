@@ -10,7 +10,7 @@ use nik_plot::{Series, Vec3};
 
 fn figures(c: &mut Criterion) {
     let robot = nik_kinematics::preset("sim").unwrap();
-    let lim: Vec<(f64, f64)> = robot.joints().iter().map(|j| (j.min, j.max)).collect();
+    let lim: Vec<(f64, f64)> = robot.limits().collect();
     let n = 30;
     let at = |k: usize, (lo, hi): (f64, f64)| lo + (hi - lo) * k as f64 / (n - 1) as f64;
     let mut cloud = Vec::with_capacity(n * n * n * 5);

@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Workspace: FK over a 40^3 joint grid inside the limits.
     let n = 40;
     let mut points = Vec::with_capacity(n * n * n);
-    let lim: Vec<(f64, f64)> = robot.joints().iter().map(|j| (j.min, j.max)).collect();
+    let lim: Vec<(f64, f64)> = robot.limits().collect();
     let at = |k: usize, (lo, hi): (f64, f64)| lo + (hi - lo) * k as f64 / (n - 1) as f64;
     for i in 0..n {
         for j in 0..n {

@@ -132,7 +132,7 @@ fn assert_no_files(dir: &Path) {
 
 fn sim_workspace(n: usize) -> Vec<Vec3> {
     let robot = nik_kinematics::preset("sim").unwrap();
-    let lim: Vec<(f64, f64)> = robot.joints().iter().map(|j| (j.min, j.max)).collect();
+    let lim: Vec<(f64, f64)> = robot.limits().collect();
     let at = |k: usize, (lo, hi): (f64, f64)| lo + (hi - lo) * k as f64 / (n - 1) as f64;
     let mut points = Vec::new();
     for i in 0..n {

@@ -537,7 +537,7 @@ mod tests {
         check_outgoing(&robot, &good, limits.max_joint_velocity).unwrap();
 
         let mut m = good.clone();
-        m.points[3].positions[1] = robot.joints()[1].max + 0.01;
+        m.points[3].positions[1] = robot.limit(1).1 + 0.01;
         assert!(matches!(
             check_outgoing(&robot, &m, 0.5),
             Err(TrajectoryError::OutsideLimits { index: 3, .. })

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use nik_data::{DatasetConfig, Sampling};
 use nik_infer::Model;
-use nik_kinematics::{Chain, Robot};
+use nik_kinematics::Robot;
 
 /// Whether a ROBOT argument names a URDF file: it ends in `.urdf`, in any
 /// case.
@@ -18,79 +18,67 @@ pub fn is_urdf(name_or_path: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }
 
-/// Loads a preset or robot file, with the argument in the error. A URDF
-/// file is refused with what works with one: the commands other than
-/// `robot show`, `fk` and `ik` need a DH robot.
-pub fn load_robot(name_or_path: &str) -> Result<Robot> {
+/// Loads a preset, a TOML robot file or a URDF file (the chain from
+/// `ends.base` to `ends.tip`), with the argument in the error. `--base`
+/// and `--tip` with a DH robot are refused, naming the flag.
+pub fn load_robot(name_or_path: &str, ends: &ChainEnds) -> Result<Robot> {
     if is_urdf(name_or_path) {
-        bail!(
-            "cannot load robot `{name_or_path}`: it is a URDF file; URDF robots work with \
-             `nik robot show`, `nik fk` and `nik ik`, and this command needs a DH robot (a preset \
-             or a TOML robot file) for now"
-        );
+        return Robot::from_urdf_file(
+            Path::new(name_or_path),
+            ends.base.as_deref(),
+            ends.tip.as_deref(),
+        )
+        .with_context(|| format!("cannot load robot `{name_or_path}`"));
+    }
+    for (flag, value) in [("--base", &ends.base), ("--tip", &ends.tip)] {
+        if let Some(link) = value {
+            bail!(
+                "{flag} {link}: {flag} chooses a link of a URDF robot (a `.urdf` file); \
+                 `{name_or_path}` is a DH robot, which has no links to choose"
+            );
+        }
     }
     Robot::load(name_or_path).with_context(|| format!("cannot load robot `{name_or_path}`"))
 }
 
-/// A robot of `nik robot show`, `fk` and `ik`: a DH robot (preset or TOML
-/// file) or the chain of a URDF file.
-#[derive(Debug, Clone)]
-pub enum AnyRobot {
-    Dh(Robot),
-    Urdf(Chain),
-}
-
-/// The positional ROBOT of the commands that take URDF files too, with
-/// the URDF chain's ends.
-#[derive(Debug, Clone, Args)]
-pub struct AnyRobotArg {
-    /// Preset name, TOML robot file or URDF file (`.urdf`).
-    pub robot: String,
+/// Where a URDF robot's chain starts and ends.
+#[derive(Debug, Clone, Default, Args)]
+pub struct ChainEnds {
     /// URDF only: the link the chain starts at (default: the root link).
     #[arg(long, value_name = "LINK")]
     pub base: Option<String>,
     /// URDF only: the link the chain ends at (default: the one leaf link
-    /// below the base).
+    /// below the base; where the tree branches, e.g. at a gripper, the
+    /// message lists the candidates).
     #[arg(long, value_name = "LINK")]
     pub tip: Option<String>,
 }
 
-impl AnyRobotArg {
-    /// The DH robot or the URDF chain from `--base` to `--tip`; `--base` and
-    /// `--tip` with a DH robot are refused, naming the flag.
-    pub fn load(&self) -> Result<AnyRobot> {
-        let name = &self.robot;
-        if is_urdf(name) {
-            return Chain::from_urdf_file(
-                Path::new(name),
-                self.base.as_deref(),
-                self.tip.as_deref(),
-            )
-            .map(AnyRobot::Urdf)
-            .with_context(|| format!("cannot load robot `{name}`"));
-        }
+impl ChainEnds {
+    /// The flags as they were given, for a command line that repeats them.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
         for (flag, value) in [("--base", &self.base), ("--tip", &self.tip)] {
             if let Some(link) = value {
-                bail!(
-                    "{flag} {link}: {flag} chooses a link of a URDF robot (a `.urdf` file); \
-                     `{name}` is a DH robot, which has no links to choose"
-                );
+                out.extend([flag.to_string(), link.clone()]);
             }
         }
-        load_robot(name).map(AnyRobot::Dh)
+        out
     }
 }
 
 /// The robot a command works on: the positional ROBOT.
 #[derive(Debug, Clone, Args)]
 pub struct RobotArg {
-    /// Preset name or TOML robot file.
+    /// Preset name, TOML robot file or URDF file (`.urdf`).
     pub robot: String,
+    #[command(flatten)]
+    pub ends: ChainEnds,
 }
 
 impl RobotArg {
     pub fn load(&self) -> Result<Robot> {
-        load_robot(&self.robot)
+        load_robot(&self.robot, &self.ends)
     }
 
     /// The robot file, an input of the command (none for a preset).

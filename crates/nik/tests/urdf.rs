@@ -1,8 +1,9 @@
-//! URDF robots on the command line: `nik robot show`, `nik fk` and `nik ik`
-//! take a `.urdf` file (with `--base` / `--tip`). FK is checked against the
+//! URDF robots on the command line: every command that takes a ROBOT takes
+//! a `.urdf` file (with `--base` / `--tip`). FK is checked against the
 //! URDF's transforms composed by hand, DH robots round-trip through
-//! `robot show --urdf`, every IK answer is checked by a second `nik fk`, and
-//! bad input fails with an empty stdout and a message that says why.
+//! `robot show --urdf`, every IK answer is checked by a second `nik fk`, a
+//! 6-joint arm runs dataset, training, IK with its model and evaluation,
+//! and bad input fails with an empty stdout and a message that says why.
 
 use std::path::Path;
 
@@ -491,34 +492,159 @@ fn base_and_tip_are_refused_with_a_dh_robot() {
 }
 
 #[test]
-fn dh_only_solvers_and_flags_are_refused_with_a_urdf() {
+fn what_needs_a_dh_robot_or_a_model_says_so_with_a_urdf() {
     let urdf = six_axis();
-    for solver in ["analytic", "net", "net+refine", "cascade"] {
-        refused(
-            &["ik", &urdf, "--target", "0.5,0.2,0.4", "--solver", solver],
-            &format!("--solver {solver} works on DH robots only for now"),
-        );
-    }
+    refused(
+        &[
+            "ik",
+            &urdf,
+            "--target",
+            "0.5,0.2,0.4",
+            "--solver",
+            "analytic",
+        ],
+        "closed-form IK needs a DH robot",
+    );
     refused(
         &["ik", &urdf, "--target", "0.5,0.2,0.4", "--all"],
-        "--all (the closed-form branches) works on DH robots only for now",
+        "--all lists closed-form branches",
     );
-    refused(
-        &["ik", &urdf, "--target", "0.5,0.2,0.4", "--model", "x.nikm"],
-        "works on DH robots only for now",
-    );
+    for solver in ["net", "net+refine", "cascade"] {
+        refused(
+            &["ik", &urdf, "--target", "0.5,0.2,0.4", "--solver", solver],
+            &format!("--solver {solver} needs --model"),
+        );
+    }
     refused(
         &["robot", "show", &urdf, "--toml"],
         "a URDF chain has no DH table",
     );
-    // The commands that need a DH robot say so, not a TOML parse error.
+    // A model of the sim arm is refused for sim written as a URDF file:
+    // the same motion, but another description (a model is for the one
+    // it was trained on).
+    let (_dir, _, model) = common::trained();
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("x.csv");
-    refused(
-        &["dataset", &urdf, "--out", out.to_str().unwrap()],
-        "URDF robots work with `nik robot show`, `nik fk` and `nik ik`",
+    let sim_urdf = write(
+        &dir,
+        "sim.urdf",
+        &stdout_of(nik().args(["robot", "show", "sim", "--urdf"])),
     );
-    assert!(!out.exists());
+    refused(
+        &[
+            "ik",
+            &sim_urdf,
+            "--target",
+            "0.1,0.2,0.1",
+            "--model",
+            model.to_str().unwrap(),
+        ],
+        "one is a DH robot (a TOML robot file or preset), the other a URDF chain",
+    );
+}
+
+/// A 6-joint URDF arm through the whole pipeline: a dataset sampled at
+/// random in joint space (checked row by row against the URDF's
+/// transforms composed by hand), a network trained on it, and that
+/// network solving, evaluated and refused for another arm.
+#[test]
+fn a_urdf_arm_runs_the_learning_pipeline() {
+    let urdf = six_axis();
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.csv");
+    let model = dir.path().join("m.nikm");
+    nik()
+        .args([
+            "dataset",
+            &urdf,
+            "--random",
+            "400",
+            "--samples",
+            "2",
+            "--seed",
+            "3",
+        ])
+        .arg("--out")
+        .arg(&data)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&data).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "x,y,z,q1_in,q2_in,q3_in,q4_in,q5_in,q6_in,q1,q2,q3,q4,q5,q6"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 800);
+    for row in &rows {
+        let q: [f64; 6] = row[9..15].try_into().unwrap();
+        let p = six_axis_by_hand(&q).1;
+        assert!(max_diff(&row[..3], &p) < 1e-12, "{row:?}");
+        // The inputs are the targets perturbed by at most eps/2 = 0.1 rad.
+        assert!(max_diff(&row[3..9], &q) <= 0.1 + 1e-12, "{row:?}");
+    }
+    nik()
+        .args([
+            "train", &urdf, "--epochs", "3", "--hidden", "16,16", "-q", "--data",
+        ])
+        .arg(&data)
+        .arg("--out")
+        .arg(&model)
+        .assert()
+        .success();
+    let m = model.to_str().unwrap();
+    let shown = stdout_of(nik().args(["model", "show", m]));
+    assert!(shown.contains("robot six-axis (6 joints)"), "{shown}");
+    // The network with refinement steps from a nearby start (a 3-epoch
+    // network alone is far off): checked by a second FK.
+    let q = [0.3, 0.2, 0.9, -0.5, 0.6, 0.4];
+    let (p, _) = fk(&urdf, &q);
+    let near: Vec<f64> = q.iter().map(|v| v + 0.05).collect();
+    let v = json_of(nik().args([
+        "ik",
+        &urdf,
+        "--target",
+        &csv(&p),
+        "--current",
+        &csv(&near),
+        "--model",
+        m,
+        "--solver",
+        "cascade",
+        "--json",
+    ]));
+    // The cascade accepts the network's refined answer within 1 mm
+    // (CASCADE_MAX_ERROR_M); the residual it reports is the true miss.
+    let (reached, _) = fk(&urdf, &vec_of(&v["joints"]));
+    let miss = reached
+        .iter()
+        .zip(&p)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    assert!(miss <= 1e-3, "{v}: misses by {miss:e} m");
+    assert!(
+        (v["residual_m"].as_f64().unwrap() - miss).abs() < 1e-12,
+        "{v}: misses by {miss:e} m"
+    );
+    // Evaluation on the paths derived for an arbitrary arm.
+    let lines = common::json_lines_of(nik().args(["eval", &urdf, "--model", m, "--json"]));
+    assert!(!lines.is_empty());
+    for l in &lines {
+        assert_eq!(l["robot"], "six-axis", "{l}");
+    }
+    assert!(
+        lines
+            .iter()
+            .any(|l| l["solver"] == "net+refine" && l["failures"] == 0),
+        "{lines:?}"
+    );
+    // The model is for this chain: the sim arm refuses it.
+    refused(
+        &["ik", "sim", "--target", "0.1,0.2,0.1", "--model", m],
+        "was trained for robot `six-axis` with 6 joints, but robot `sim` has 3",
+    );
 }
 
 #[test]
@@ -595,9 +721,10 @@ fn unreachable_targets_fail_with_residuals() {
             .stderr(predicate::str::contains(
                 "did not converge: best position error residual_m",
             ));
+        // A position target: the position solvers' own words.
         refused(
             &["ik", &urdf, "--target", "0,0,-0.9", "--solver", solver],
-            "did not converge: best position error residual_m",
+            "did not converge: best position error",
         );
     }
     // Beyond the summed reach: refused before any solve.

@@ -67,9 +67,9 @@ pub fn robots() -> Vec<Robot> {
 /// their limits widened by 0.1 rad (times `spread`).
 pub fn random_input(robot: &Robot, rng: &mut SplitMix64, spread: f64) -> Vec<f64> {
     let mut v: Vec<f64> = (0..3).map(|_| spread * rng.uniform(-0.5, 0.5)).collect();
-    for j in robot.joints() {
-        let mid = 0.5 * (j.min + j.max);
-        let half = 0.5 * (j.max - j.min) + 0.1;
+    for (min, max) in robot.limits() {
+        let mid = 0.5 * (min + max);
+        let half = 0.5 * (max - min) + 0.1;
         v.push(mid + spread * rng.uniform(-half, half));
     }
     v

@@ -105,10 +105,10 @@ impl Dls {
                 start[..n].copy_from_slice(self.robot.home());
             } else {
                 // A low-discrepancy spread (golden-ratio sequence) over the limits.
-                for (i, j) in self.robot.joints().iter().enumerate() {
+                for (i, (lo, hi)) in self.robot.limits().enumerate() {
                     let g =
                         ((k as f64) * (0.618_033_988_75 + 0.1 * i as f64) + 0.5 * i as f64).fract();
-                    start[i] = j.min + g * (j.max - j.min);
+                    start[i] = lo + g * (hi - lo);
                 }
             }
             let info = self.run(target, &start[..n], &mut q[..n]);

@@ -12,9 +12,11 @@ use crate::training::{TrainOptions, save_outcome, train_with_progress};
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Robot to run on.
+    /// Robot to run on: preset name, TOML robot file or URDF file.
     #[arg(long, default_value = "sim")]
     robot: String,
+    #[command(flatten)]
+    ends: crate::args::ChainEnds,
     /// Output folder (created if missing).
     #[arg(long, default_value = "nik-demo")]
     out: PathBuf,
@@ -34,7 +36,7 @@ pub struct DemoArgs {
 /// without refinement (and the exact solver for reference), pictures, and
 /// a Markdown report.
 pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
+    let robot = load_robot(&args.robot, &args.ends)?;
     let out = &args.out;
     // Everything goes into one output set, committed at the end: a demo
     // that fails at any step leaves no partial results (and no new folder).

@@ -4,24 +4,24 @@ use std::path::PathBuf;
 use clap::{ArgGroup, Args};
 use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
 use nik_kinematics::{
-    Chain, ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig,
-    PoseSolveInfo, Robot, Solution, Solver, Vec3, distance,
+    ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig, PoseSolveInfo,
+    Robot, Solution, Solver, Vec3, distance,
 };
 use serde_json::json;
 
 use super::print_json;
 
 mod batch;
-use crate::args::{AnyRobot, AnyRobotArg, ModelArgs};
+use crate::args::{ModelArgs, RobotArg};
 use crate::joints::{
-    Arm, arm_joints_to_user, check_current, format_arm_joints, format_joints, joints_from_user,
-    joints_to_user, parse_point, rest,
+    arm_joints_to_user, format_arm_joints, format_joints, joints_from_user, joints_to_user,
+    parse_point,
 };
 
 #[derive(Debug, Args)]
 pub struct FkArgs {
     #[command(flatten)]
-    robot: AnyRobotArg,
+    robot: RobotArg,
     /// Joint values, one per joint (radians, or degrees with --deg; metres
     /// for prismatic joints).
     #[arg(required = true, num_args = 1.., allow_negative_numbers = true, value_name = "Q")]
@@ -35,24 +35,15 @@ pub struct FkArgs {
 }
 
 pub fn fk(args: FkArgs) -> Result<()> {
-    match args.robot.load()? {
-        AnyRobot::Dh(robot) => {
-            let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
-            // The position from the DH fast path (what datasets are made with).
-            let p = robot.fk(&q)?;
-            let o = robot.fk_pose(&q)?.quaternion();
-            print_fk(&args, &robot, &q, p, o);
-        }
-        AnyRobot::Urdf(chain) => {
-            let q = joints_from_user(&chain, &args.joints, args.deg, "joints")?;
-            let pose = chain.fk_pose(&q)?;
-            print_fk(&args, &chain, &q, pose.translation, pose.quaternion());
-        }
-    }
+    let robot = args.robot.load()?;
+    let q = joints_from_user(&robot, &args.joints, args.deg, "joints")?;
+    // A DH robot's position is its DH fast path's (what datasets are made with).
+    let pose = robot.fk_pose(&q)?;
+    print_fk(&args, &robot, &q, pose.translation, pose.quaternion());
     Ok(())
 }
 
-fn print_fk<A: Arm>(args: &FkArgs, arm: &A, q: &[f64], p: Vec3, o: [f64; 4]) {
+fn print_fk(args: &FkArgs, arm: &Robot, q: &[f64], p: Vec3, o: [f64; 4]) {
     if args.json {
         print_json(&json!({ "position": p, "orientation": o }));
     } else {
@@ -65,7 +56,7 @@ fn print_fk<A: Arm>(args: &FkArgs, arm: &A, q: &[f64], p: Vec3, o: [f64; 4]) {
             eprintln!(
                 "note: joint {} ({}) = {} is outside its limits",
                 i + 1,
-                arm.joint_name(i),
+                arm.joint_names()[i],
                 if arm.turns(i) {
                     format_joints(&[v], args.deg)
                 } else {
@@ -80,7 +71,7 @@ fn print_fk<A: Arm>(args: &FkArgs, arm: &A, q: &[f64], p: Vec3, o: [f64; 4]) {
 #[command(group(ArgGroup::new("pose_input").args(["orientation", "targets"]).multiple(true)))]
 pub struct IkArgs {
     #[command(flatten)]
-    robot: AnyRobotArg,
+    robot: RobotArg,
     /// Target tool position x,y,z in metres.
     #[arg(
         long,
@@ -124,8 +115,7 @@ pub struct IkArgs {
     /// from seeded, stratified restarts), net, net+refine or cascade (what
     /// the ROS 2 node runs: net+refine, stepped to far targets, DLS last).
     /// Default: net with --model (net+refine with --refine), else dls with
-    /// --orientation, else analytic where it applies, else dls. A URDF
-    /// robot takes dls (the default) and global only, for now.
+    /// --orientation, else analytic where it applies, else dls.
     #[arg(long)]
     solver: Option<SolverKind>,
     /// Print every closed-form branch inside the limits.
@@ -188,10 +178,7 @@ pub fn ik(args: IkArgs) -> Result<()> {
         (None, Some(_)) => bail!("--out is for the answers of --targets FILE"),
         (None, None) => {}
     }
-    match args.robot.load()? {
-        AnyRobot::Dh(robot) => ik_dh(&args, robot),
-        AnyRobot::Urdf(chain) => ik_chain(&args, chain),
-    }
+    ik_one(&args, args.robot.load()?)
 }
 
 /// The single form's `--target` (clap makes it present without --targets).
@@ -214,43 +201,20 @@ fn pose_arg(args: &IkArgs, target: Vec3) -> Result<Option<Pose>> {
 /// `--current`, or `home` without it. Outside the limits is refused, not
 /// clamped (README: "Current joints"); within LIMIT_SLACK_RAD it is
 /// rounding, clamped in.
-fn current_arg<A: Arm>(args: &IkArgs, arm: &A, home: Vec<f64>) -> Result<Vec<f64>> {
+fn current_arg(args: &IkArgs, robot: &Robot) -> Result<Vec<f64>> {
     let Some(values) = &args.current else {
-        return Ok(home);
+        return Ok(robot.home().to_vec());
     };
-    let mut q = joints_from_user(arm, values, args.deg, "--current")?;
-    check_current(arm, &q).context("--current")?;
-    arm.clamp(&mut q);
+    let mut q = joints_from_user(robot, values, args.deg, "--current")?;
+    robot.check_joints(&q).context("--current")?;
+    robot.clamp(&mut q);
     Ok(q)
 }
 
-/// The solver on a URDF chain: dls (the default) or global; the network
-/// solvers, --all and the position-only solvers are refused.
-fn chain_kind(args: &IkArgs) -> Result<SolverKind> {
-    let dh_only = |what: String| {
-        anyhow!(
-            "{what} works on DH robots only for now (a preset or a TOML robot file); `{}` is a \
-             URDF robot: use --solver dls (the default) or --solver global",
-            args.robot.robot
-        )
-    };
-    if args.model.model.is_some() || args.refine.is_some() {
-        return Err(dh_only("--model (the network solvers)".into()));
-    }
-    if args.all {
-        return Err(dh_only("--all (the closed-form branches)".into()));
-    }
-    match args.solver {
-        None => Ok(SolverKind::Dls),
-        Some(kind) if kind.solves_poses() => Ok(kind),
-        Some(kind) => Err(dh_only(format!("--solver {kind}"))),
-    }
-}
-
-/// The solver on a DH robot when none is named: net with --model
-/// (net+refine with --refine), else dls for pose targets, else the exact
-/// one (the closed form where it applies).
-fn dh_kind(args: &IkArgs, robot: &Robot, pose: bool) -> SolverKind {
+/// The solver when none is named: net with --model (net+refine with
+/// --refine), else dls for pose targets, else the exact one (the closed
+/// form where it applies).
+fn solver_kind(args: &IkArgs, robot: &Robot, pose: bool) -> SolverKind {
     match (args.solver, &args.model.model) {
         (Some(kind), _) => kind,
         (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
@@ -273,9 +237,9 @@ fn dls_config(args: &IkArgs) -> Result<DlsConfig> {
     Ok(config)
 }
 
-/// The solver `kind` for position targets on a DH robot, with the
-/// command's settings (--model, --refine, --tolerance, --max-iterations).
-fn dh_position_solver(
+/// The solver `kind` for position targets, with the command's settings
+/// (--model, --refine, --tolerance, --max-iterations).
+fn position_solver(
     args: &IkArgs,
     robot: &Robot,
     kind: SolverKind,
@@ -308,11 +272,7 @@ fn dh_position_solver(
 /// The pose solvers [`PoseDls`] (`dls`) and [`Global`] (`global`) on any
 /// arm, to --tolerance and --orientation-tolerance (dls: at most
 /// --max-iterations).
-fn pose_solver<K: Arm + Clone + 'static>(
-    args: &IkArgs,
-    kin: &K,
-    kind: SolverKind,
-) -> Result<Box<dyn Solver>> {
+fn pose_solver(args: &IkArgs, kin: &Robot, kind: SolverKind) -> Result<Box<dyn Solver>> {
     let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
         position_tolerance: args.tolerance,
         orientation_tolerance: args.orientation_tolerance,
@@ -341,27 +301,16 @@ fn pose_solver<K: Arm + Clone + 'static>(
     })
 }
 
-/// `nik ik` on a URDF chain: the pose solvers, for a full pose or (without
-/// --orientation) the position alone.
-fn ik_chain(args: &IkArgs, chain: Chain) -> Result<()> {
-    let kind = chain_kind(args)?;
+/// `nik ik` for one target: every solver.
+fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
     let target = target_arg(args)?;
     let pose = pose_arg(args, target)?;
-    let current = current_arg(args, &chain, rest(&chain))?;
-    chain.check_target(target)?;
-    ik_pose(args, &chain, kind, target, pose.as_ref(), &current)
-}
-
-/// `nik ik` on a DH robot: every solver.
-fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
-    let target = target_arg(args)?;
-    let pose = pose_arg(args, target)?;
-    let current = current_arg(args, &robot, robot.home().to_vec())?;
+    let current = current_arg(args, &robot)?;
     dls_config(args)?;
     // Beyond the summed reach no joints put the tool at the target: that
     // is an error whatever a solver answers.
     let reach = robot.check_target(target);
-    let kind = dh_kind(args, &robot, pose.is_some());
+    let kind = solver_kind(args, &robot, pose.is_some());
     if let Some(pose) = &pose {
         if !kind.solves_poses() {
             bail!(
@@ -403,7 +352,7 @@ fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
         }
         return Ok(());
     }
-    let mut solver = dh_position_solver(args, &robot, kind)?;
+    let mut solver = position_solver(args, &robot, kind)?;
     if matches!(kind, SolverKind::Net | SolverKind::NetRefine) {
         reach?;
         let sol = solver.solve(target, &current)?;
@@ -452,12 +401,12 @@ fn ik_dh(args: &IkArgs, robot: Robot) -> Result<()> {
 }
 
 /// The pose solvers [`PoseDls`] (`dls`) and [`Global`] (`global`) on any
-/// arm (a DH robot or a URDF chain): the full `pose` (`nik ik
-/// --orientation`), or the position `target` alone without one. A miss is
-/// an error that gives the residuals.
-fn ik_pose<K: Arm + Clone + 'static>(
+/// arm: the full `pose` (`nik ik --orientation`), or the position
+/// `target` alone without one. A miss is an error that gives the
+/// residuals.
+fn ik_pose(
     args: &IkArgs,
-    kin: &K,
+    kin: &Robot,
     kind: SolverKind,
     target: Vec3,
     pose: Option<&Pose>,
@@ -522,7 +471,7 @@ fn ik_pose<K: Arm + Clone + 'static>(
     Ok(())
 }
 
-fn report<A: Arm>(args: &IkArgs, arm: &A, solver: &str, sol: &Solution) -> Result<()> {
+fn report(args: &IkArgs, arm: &Robot, solver: &str, sol: &Solution) -> Result<()> {
     if args.json {
         print_json(&json!({
             "joints": arm_joints_to_user(arm, &sol.joints, args.deg),

@@ -17,9 +17,11 @@ pub enum PlotCommand {
 
 #[derive(Debug, Args)]
 pub struct WorkspaceArgs {
-    /// A robot (preset or TOML file: its grid is sampled) or a dataset file
-    /// (.parquet / .csv: its positions are drawn).
+    /// A robot (preset, TOML or URDF file: its grid is sampled) or a
+    /// dataset file (.parquet / .csv: its positions are drawn).
     source: String,
+    #[command(flatten)]
+    ends: crate::args::ChainEnds,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -101,7 +103,9 @@ fn workspace(args: WorkspaceArgs) -> Result<()> {
     {
         let data = nik_data::load(Path::new(&args.source))
             .with_context(|| format!("cannot read dataset {}", args.source))?;
-        let robot = args.robot.as_deref().map(load_robot).transpose()?;
+        let robot = (args.robot.as_deref())
+            .map(|r| load_robot(r, &args.ends))
+            .transpose()?;
         if let Some(r) = &robot {
             anyhow::ensure!(
                 r.dof() == data.dof(),
@@ -117,7 +121,7 @@ fn workspace(args: WorkspaceArgs) -> Result<()> {
         let title = format!("workspace of {} ({} rows)", args.source, data.rows());
         (data.positions().collect(), robot, title)
     } else {
-        let robot = load_robot(&args.source)?;
+        let robot = load_robot(&args.source, &args.ends)?;
         let (sampling, what) = workspace_sampling(&robot, &args)?;
         let cfg = DatasetConfig {
             sampling,

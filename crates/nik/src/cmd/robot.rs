@@ -1,9 +1,9 @@
-use crate::args::{AnyRobot, AnyRobotArg};
-use crate::joints::{Arm, format_arm_joints, rest};
+use crate::args::RobotArg;
+use crate::joints::format_arm_joints;
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
 use nik_kinematics::transform::to_rpy;
-use nik_kinematics::{Chain, ClosedForm, PRESETS, Pose};
+use nik_kinematics::{Chain, ClosedForm, DhTable, PRESETS, Pose, Robot};
 use serde_json::json;
 
 #[derive(Debug, Subcommand)]
@@ -18,7 +18,7 @@ pub enum RobotCommand {
 #[derive(Debug, Args)]
 pub struct ShowArgs {
     #[command(flatten)]
-    robot: AnyRobotArg,
+    robot: RobotArg,
     /// Print the robot file (TOML) instead of the summary (DH robots).
     #[arg(long, conflicts_with = "json")]
     toml: bool,
@@ -39,12 +39,11 @@ pub fn run(cmd: RobotCommand) -> Result<()> {
                     "{name:6} {} joints, limits {}",
                     robot.dof(),
                     robot
-                        .joints()
-                        .iter()
-                        .map(|j| format!(
+                        .limits()
+                        .map(|(min, max)| format!(
                             "[{:.0}°, {:.0}°]",
-                            j.min.to_degrees(),
-                            j.max.to_degrees()
+                            min.to_degrees(),
+                            max.to_degrees()
                         ))
                         .collect::<Vec<_>>()
                         .join(" ")
@@ -60,16 +59,17 @@ pub fn run(cmd: RobotCommand) -> Result<()> {
 }
 
 fn show(args: ShowArgs) -> Result<()> {
-    let robot = match args.robot.load()? {
-        AnyRobot::Dh(robot) => robot,
-        AnyRobot::Urdf(chain) => return show_chain(&args, &chain),
-    };
+    let robot = args.robot.load()?;
     if args.urdf {
         print!("{}", robot.to_chain().to_urdf());
         return Ok(());
     }
+    let Some(dh) = robot.dh() else {
+        let chain = robot.chain().expect("a robot is DH or a chain");
+        return show_chain(&args, &robot, chain);
+    };
     if args.toml {
-        print!("{}", robot.to_toml());
+        print!("{}", robot.to_toml().expect("a DH robot has a robot file"));
         return Ok(());
     }
     if args.json {
@@ -88,7 +88,7 @@ fn show(args: ShowArgs) -> Result<()> {
         "{:>3} {:w$} {:>9} {:>9} {:>9} {:>9} {:>4} {:>9} {:>9}",
         "#", "name", "a [m]", "alpha", "d [m]", "offset", "sign", "min°", "max°"
     );
-    for (i, (j, name)) in robot.joints().iter().zip(robot.joint_names()).enumerate() {
+    for (i, (j, name)) in dh.joints().iter().zip(robot.joint_names()).enumerate() {
         println!(
             "{:>3} {:w$} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>4} {:>9.2} {:>9.2}",
             i + 1,
@@ -111,17 +111,26 @@ fn show(args: ShowArgs) -> Result<()> {
         p[1],
         p[2]
     );
-    println!("base rotation (rows) {:?}", robot.base_rotation());
-    println!("tool point in last frame {:?} m", robot.tool());
+    print_dh_frame(dh);
     match ClosedForm::new(&robot) {
-        Ok(_) => println!("solvers: analytic (closed form, every branch), dls"),
-        Err(e) => println!("solvers: dls ({e})"),
+        Ok(_) => {
+            println!("solvers: analytic (closed form, every branch), dls, global; {NET_SOLVERS}")
+        }
+        Err(e) => println!("solvers: dls, global; {NET_SOLVERS} ({e})"),
     }
     Ok(())
 }
 
+/// The solvers that need a trained network, for the solver lines.
+const NET_SOLVERS: &str = "net, net+refine and cascade with a model trained for it (nik train)";
+
+fn print_dh_frame(dh: &DhTable) {
+    println!("base rotation (rows) {:?}", dh.base_rotation());
+    println!("tool point in last frame {:?} m", dh.tool());
+}
+
 /// `nik robot show` of a URDF chain.
-fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
+fn show_chain(args: &ShowArgs, robot: &Robot, chain: &Chain) -> Result<()> {
     if args.toml {
         bail!(
             "--toml: `{}` is a URDF robot; a URDF chain has no DH table to write as a TOML robot \
@@ -129,12 +138,8 @@ fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
             args.robot.robot
         );
     }
-    if args.urdf {
-        print!("{}", chain.to_urdf());
-        return Ok(());
-    }
-    let home = rest(chain);
-    let tool = chain.fk_pose(&home)?;
+    let home = robot.home();
+    let tool = robot.fk_pose(home)?;
     if args.json {
         let pose = |p: &Pose| {
             let (r, pi, y) = to_rpy(&p.rotation);
@@ -162,7 +167,7 @@ fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
             "tip": pose(chain.tip()),
             "home": home,
             "home_tool": { "position": tool.translation, "orientation": tool.quaternion() },
-            "solvers": ["dls", "global"],
+            "solvers": ["dls", "global", "net", "net+refine", "cascade"],
         }));
         return Ok(());
     }
@@ -185,7 +190,7 @@ fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
         "#", "name", "type", "axis", "min", "max"
     );
     for (i, j) in chain.joints().iter().enumerate() {
-        let (min, max, unit) = if chain.turns(i) {
+        let (min, max, unit) = if robot.turns(i) {
             (j.min.to_degrees(), j.max.to_degrees(), "deg")
         } else {
             (j.min, j.max, "m")
@@ -202,7 +207,7 @@ fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
     println!(
         "home {} (zero clamped into the limits) -> tool at [{:.4}, {:.4}, {:.4}] m, \
          orientation [{:.6}, {:.6}, {:.6}, {:.6}] (qx, qy, qz, qw)",
-        format_arm_joints(chain, &home, false),
+        format_arm_joints(robot, home, false),
         p[0],
         p[1],
         p[2],
@@ -212,8 +217,8 @@ fn show_chain(args: &ShowArgs, chain: &Chain) -> Result<()> {
         o[3]
     );
     println!(
-        "solvers: dls, global (pose and position targets); analytic, net, net+refine and \
-         cascade work on DH robots only for now"
+        "solvers: dls, global (pose and position targets); {NET_SOLVERS}; analytic needs a \
+         3-joint DH robot"
     );
     Ok(())
 }

@@ -211,10 +211,12 @@ pub struct DrawArgs {
     /// The node's name.
     #[arg(long, default_value = "nik_draw", value_name = "NAME")]
     node_name: String,
-    /// How long to wait for the joint state and the controller, s.
+    /// How long to wait for the joint state and the controller, s (DDS
+    /// discovery repeats every 10 s, so a missed first announcement costs
+    /// a whole period).
     #[arg(
         long,
-        default_value_t = 10.0,
+        default_value_t = 30.0,
         value_name = "S",
         allow_negative_numbers = true
     )]
@@ -261,10 +263,11 @@ pub struct TargetArgs {
     /// header.frame_id.
     #[arg(long, default_value = "world", value_name = "FRAME")]
     frame: String,
-    /// How long to wait for a subscriber, s.
+    /// How long to wait for a subscriber, s (DDS discovery repeats every
+    /// 10 s, so a missed first announcement costs a whole period).
     #[arg(
         long,
-        default_value_t = 10.0,
+        default_value_t = 30.0,
         value_name = "S",
         allow_negative_numbers = true
     )]

@@ -42,9 +42,11 @@ enum SearchSub {
 
 #[derive(Debug, Clone, Args)]
 pub struct SearchArgs {
-    /// Preset name or TOML robot file.
+    /// Preset name, TOML robot file or URDF file.
     #[arg(default_value = "sim")]
     robot: String,
+    #[command(flatten)]
+    ends: crate::args::ChainEnds,
     /// Search folder: search.json, results tables, failures.
     #[arg(long, value_name = "DIR", required = true)]
     out: Option<PathBuf>,
@@ -127,6 +129,7 @@ impl SearchArgs {
     /// The arguments that reproduce this search (for job scripts), without --shard/--jobs.
     fn to_args(&self) -> Vec<String> {
         let mut a = vec![self.robot.clone()];
+        a.extend(self.ends.to_args());
         let mut push = |k: &str, v: String| {
             a.push(k.to_string());
             a.push(v);
@@ -246,7 +249,7 @@ pub fn run(cmd: SearchCommand, quiet: bool) -> Result<()> {
 }
 
 fn search(args: SearchArgs, quiet: bool) -> Result<()> {
-    let study = args.study(load_robot(&args.robot)?);
+    let study = args.study(load_robot(&args.robot, &args.ends)?);
     let dir = args.out.clone().context("--out DIR is required")?;
     let spec = study.spec();
     study.validate()?;

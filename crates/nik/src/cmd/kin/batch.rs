@@ -5,12 +5,10 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use nik_kinematics::{Kinematics, Solver};
+use nik_kinematics::Solver;
 
-use super::{IkArgs, chain_kind, dh_kind, dh_position_solver, pose_solver};
-use crate::args::AnyRobot;
+use super::{IkArgs, pose_solver, position_solver, solver_kind};
 use crate::cmd::print_json;
-use crate::joints::rest;
 
 /// `nik ik --targets FILE --out ANSWERS`: every target solved once, the
 /// answers written (all or nothing) and a summary printed. Bad input is
@@ -24,37 +22,26 @@ pub(super) fn ik_batch(args: &IkArgs, targets_file: &Path, out: &Path) -> Result
     ];
     let mut set = crate::files::outputs(inputs.into_iter().flatten())?;
     set.check(out).context("--out")?;
-    let read =
-        |arm: &dyn Kinematics| nik_eval::read_targets(targets_file, arm).context("--targets");
-    let (mut solver, targets, home): (Box<dyn Solver>, _, _) = match args.robot.load()? {
-        AnyRobot::Dh(robot) => {
-            let targets = read(&robot)?;
-            let pose = targets.iter().any(|t| t.orientation.is_some());
-            let kind = dh_kind(args, &robot, pose);
-            let solver = if pose {
-                if !kind.solves_poses() {
-                    bail!(
-                        "--targets {}: pose targets (columns qx,qy,qz,qw) need a pose solver \
+    let robot = args.robot.load()?;
+    let targets = nik_eval::read_targets(targets_file, &robot).context("--targets")?;
+    let pose = targets.iter().any(|t| t.orientation.is_some());
+    let kind = solver_kind(args, &robot, pose);
+    let mut solver: Box<dyn Solver> = if pose {
+        if !kind.solves_poses() {
+            bail!(
+                "--targets {}: pose targets (columns qx,qy,qz,qw) need a pose solver \
                          (--solver dls or global); {kind} solves for tool positions only",
-                        targets_file.display()
-                    );
-                }
-                if args.model.model.is_some() {
-                    bail!("--model is used by net, net+refine and cascade, not by {kind}");
-                }
-                pose_solver(args, &robot, kind)?
-            } else {
-                dh_position_solver(args, &robot, kind)?
-            };
-            (solver, targets, robot.home().to_vec())
+                targets_file.display()
+            );
         }
-        AnyRobot::Urdf(chain) => {
-            let kind = chain_kind(args)?;
-            let targets = read(&chain)?;
-            (pose_solver(args, &chain, kind)?, targets, rest(&chain))
+        if args.model.model.is_some() {
+            bail!("--model is used by net, net+refine and cascade, not by {kind}");
         }
+        pose_solver(args, &robot, kind)?
+    } else {
+        position_solver(args, &robot, kind)?
     };
-    let answers = nik_eval::solve_batch(solver.as_mut(), &targets, &home);
+    let answers = nik_eval::solve_batch(solver.as_mut(), &targets, robot.home());
     let failed: Vec<(usize, &str)> = answers
         .iter()
         .enumerate()
