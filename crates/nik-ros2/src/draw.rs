@@ -61,10 +61,16 @@ pub fn run_draw(
     stop: &AtomicBool,
 ) -> Result<DrawOutcome, Ros2Error> {
     let robot = planner.robot().clone();
+    if !planner.has_model() {
+        tracing::info!(
+            "no model: the path is solved with the exact solvers (damped least squares from \
+             the previous point, then global restarts)"
+        );
+    }
     let mut ros = RosNode::open(&config.node_name, &config.network)?;
     let (js_sub, js_name) =
         ros.subscribe::<JointState>(&config.joint_states_topic, best_effort())?;
-    let limit = Duration::from_secs_f64(config.discovery_timeout);
+    let limit = crate::node::wait_duration("the discovery timeout", config.discovery_timeout)?;
 
     let mut tracker = JointStateTracker::new(&robot, config.assume_home);
     let deadline = Instant::now() + limit;

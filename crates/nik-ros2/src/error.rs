@@ -64,6 +64,28 @@ pub enum Rejection {
         residual: f64,
         allowed: f64,
     },
+    #[error(
+        "target orientation ({qx}, {qy}, {qz}, {qw}) is not a rotation: the quaternion {reason}"
+    )]
+    BadOrientation {
+        qx: f64,
+        qy: f64,
+        qz: f64,
+        qw: f64,
+        reason: String,
+    },
+    #[error(
+        "pose target at ({x:.4}, {y:.4}, {z:.4}) is unreachable: the best answer misses it by {residual_m:.3e} m and {residual_rad:.3e} rad (allowed {allowed_m:.1e} m and {allowed_rad:.1e} rad)"
+    )]
+    PoseUnreachable {
+        x: f64,
+        y: f64,
+        z: f64,
+        residual_m: f64,
+        residual_rad: f64,
+        allowed_m: f64,
+        allowed_rad: f64,
+    },
     #[error("target frame `{got}` is not the robot's base frame `{want}`")]
     WrongFrame { got: String, want: String },
     #[error("the solver failed: {0}")]
@@ -106,4 +128,15 @@ pub enum Ros2Error {
     Timeout(String),
     #[error("action goal was rejected by the controller")]
     GoalRejected,
+    #[error(
+        "no robot description on {topic} within {waited:.1} s (std_msgs/String, reliable, transient local: is robot_state_publisher, or `nik ros2 mock-arm ARM.urdf`, running on this domain?)"
+    )]
+    NoRobotDescription { topic: String, waited: f64 },
+    /// The URDF problem is the source (printed after the topic).
+    #[error("the robot description on {topic} is not a usable URDF")]
+    BadRobotDescription {
+        topic: String,
+        #[source]
+        source: nik_kinematics::UrdfError,
+    },
 }

@@ -10,10 +10,10 @@ use ros2_client::{RmwRequestId, ServiceMapping};
 use crate::action::{self, FjtClient};
 use crate::error::Ros2Error;
 use crate::msg::{
-    FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, error_code,
+    FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, PoseStamped, error_code,
 };
 use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
-use crate::planner::{JointStateTracker, Planner};
+use crate::planner::{JointStateTracker, Planner, SolvedBy};
 
 /// How trajectories reach the controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,7 +28,10 @@ pub enum Via {
 #[derive(Debug, Clone)]
 pub struct IkNodeConfig {
     pub node_name: String,
+    /// Position targets (geometry_msgs/PointStamped).
     pub target_topic: String,
+    /// Pose targets (geometry_msgs/PoseStamped).
+    pub pose_target_topic: String,
     pub joint_states_topic: String,
     pub controller: String,
     pub via: Via,
@@ -45,7 +48,10 @@ pub struct IkNodeConfig {
 /// What the node did, printed when it stops.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct IkStats {
+    /// Targets received, points and poses.
     pub targets: u64,
+    /// Of which pose targets.
+    pub pose_targets: u64,
     /// Targets replaced by a newer one before they were solved.
     pub superseded: u64,
     pub published: u64,
@@ -54,6 +60,9 @@ pub struct IkStats {
     pub stepped: u64,
     /// Published targets the network missed and the exact fallback solved.
     pub fallbacks: u64,
+    /// Published targets damped least squares missed from the current
+    /// joints and the global restarts solved.
+    pub global: u64,
     /// Receive-to-publish time of published targets, µs: median, p99, max.
     pub latency_us: Option<(f64, f64, f64)>,
 }
@@ -127,18 +136,38 @@ fn suffix(held: u64) -> String {
     }
 }
 
+/// A target as it arrived.
+enum Target {
+    Point(PointStamped),
+    Pose(PoseStamped),
+}
+
 /// Runs the node until `stop` turns true (or `max_trajectories`).
 pub fn run_ik(
+    planner: Planner,
+    config: &IkNodeConfig,
+    stop: &AtomicBool,
+) -> Result<IkStats, Ros2Error> {
+    let ros = RosNode::open(&config.node_name, &config.network)?;
+    run_ik_on(ros, planner, config, stop)
+}
+
+/// [`run_ik`] on a node that is already open (`ros`, named
+/// `config.node_name`), e.g. one that first received the robot
+/// description.
+pub fn run_ik_on(
+    mut ros: RosNode,
     mut planner: Planner,
     config: &IkNodeConfig,
     stop: &AtomicBool,
 ) -> Result<IkStats, Ros2Error> {
     let robot = planner.robot().clone();
-    let mut ros = RosNode::open(&config.node_name, &config.network)?;
     let (mut js_sub, js_name) =
         ros.subscribe::<JointState>(&config.joint_states_topic, best_effort())?;
     let (mut target_sub, target_name) =
         ros.subscribe::<PointStamped>(&config.target_topic, reliable())?;
+    let (mut pose_sub, pose_name) =
+        ros.subscribe::<PoseStamped>(&config.pose_target_topic, reliable())?;
     let trajectory_topic = action::trajectory_topic(&config.controller);
     let (publisher, client): (
         Option<ros2_client::Publisher<JointTrajectory>>,
@@ -163,13 +192,17 @@ pub fn run_ik(
     poll.registry()
         .register(&mut target_sub, Token(1), Interest::READABLE)
         .map_err(reg)?;
+    poll.registry()
+        .register(&mut pose_sub, Token(2), Interest::READABLE)
+        .map_err(reg)?;
     let mut events = Events::with_capacity(16);
 
     tracing::info!(
-        "node /{} on domain {}: targets on {}, joint states on {}, trajectories to {} via {}",
+        "node /{} on domain {}: targets on {} (points) and {} (poses), joint states on {}, trajectories to {} via {}",
         config.node_name,
         ros.domain_id(),
         topic_label(&target_name),
+        topic_label(&pose_name),
         topic_label(&js_name),
         config.controller,
         match config.via {
@@ -177,6 +210,7 @@ pub fn run_ik(
             Via::Action => format!("action {}", action::action_name(&config.controller)),
         }
     );
+    tracing::info!("{}", planner.describe());
 
     let mut tracker = JointStateTracker::new(&robot, config.assume_home);
     let mut stats = IkStats::default();
@@ -218,20 +252,58 @@ pub fn run_ik(
             }
         }
         // Only the latest target matters: older ones are superseded, so a
-        // flood costs one solve per wake-up, not a growing queue.
-        let mut latest: Option<PointStamped> = None;
-        while let Ok(Some((msg, _))) = target_sub.take() {
+        // flood costs one solve per wake-up, not a growing queue. Between
+        // the two topics the one received last wins (the pose where the
+        // receive times cannot tell).
+        let mut latest: Option<(Target, Option<ros2_client::ROSTime>)> = None;
+        while let Ok(Some((msg, info))) = target_sub.take() {
             stats.targets += 1;
-            if latest.replace(msg).is_some() {
+            if latest
+                .replace((Target::Point(msg), info.received_timestamp()))
+                .is_some()
+            {
                 stats.superseded += 1;
             }
         }
-        if let Some(target) = latest {
-            let p = [target.point.x, target.point.y, target.point.z];
+        while let Ok(Some((msg, info))) = pose_sub.take() {
+            stats.targets += 1;
+            stats.pose_targets += 1;
+            let at = info.received_timestamp();
+            match &latest {
+                Some((Target::Point(_), Some(point_at))) if at.is_some_and(|a| a < *point_at) => {
+                    stats.superseded += 1
+                }
+                _ => {
+                    if latest.replace((Target::Pose(msg), at)).is_some() {
+                        stats.superseded += 1;
+                    }
+                }
+            }
+        }
+        if let Some((target, _)) = latest {
+            let (frame, p, orientation) = match &target {
+                Target::Point(t) => (&t.header.frame_id, [t.point.x, t.point.y, t.point.z], None),
+                Target::Pose(t) => {
+                    let (p, o) = (&t.pose.position, &t.pose.orientation);
+                    (
+                        &t.header.frame_id,
+                        [p.x, p.y, p.z],
+                        Some([o.x, o.y, o.z, o.w]),
+                    )
+                }
+            };
+            // A pose that is no pose is refused for that, whatever the
+            // joint state.
             let planned = planner
-                .check_frame(&target.header.frame_id)
-                .and_then(|()| tracker.current(now, config.stale_timeout))
-                .and_then(|q| planner.plan(p, q));
+                .check_frame(frame)
+                .and_then(|()| orientation.map(|o| Planner::pose_target(p, o)).transpose())
+                .and_then(|pose| {
+                    let q = tracker.current(now, config.stale_timeout)?;
+                    match pose {
+                        None => planner.plan(p, q),
+                        Some(pose) => planner.plan_pose(&pose, q),
+                    }
+                });
             match planned {
                 Err(e) => {
                     stats.rejected += 1;
@@ -249,17 +321,13 @@ pub fn run_ik(
                 }
                 Ok((message, by)) => {
                     // Which solver answered goes into the log line below.
-                    let solved_by = match by {
-                        crate::planner::SolvedBy::Primary => "the network",
-                        crate::planner::SolvedBy::Stepped => {
-                            stats.stepped += 1;
-                            "the network in steps"
-                        }
-                        crate::planner::SolvedBy::Fallback => {
-                            stats.fallbacks += 1;
-                            "the exact fallback (dls)"
-                        }
-                    };
+                    match by {
+                        SolvedBy::Stepped => stats.stepped += 1,
+                        SolvedBy::Fallback => stats.fallbacks += 1,
+                        SolvedBy::Global => stats.global += 1,
+                        SolvedBy::Primary | SolvedBy::Dls => {}
+                    }
+                    let solved_by = by.label();
                     let duration = message
                         .points
                         .last()
@@ -283,11 +351,17 @@ pub fn run_ik(
                             stats.published += 1;
                             latencies.push(now.elapsed().as_secs_f32() * 1e6);
                             if let Some(held) = info_pub.allow(now) {
+                                let what = match orientation {
+                                    None => {
+                                        format!("target ({:.4}, {:.4}, {:.4})", p[0], p[1], p[2])
+                                    }
+                                    Some(o) => format!(
+                                        "pose target ({:.4}, {:.4}, {:.4}), orientation ({:.4}, {:.4}, {:.4}, {:.4})",
+                                        p[0], p[1], p[2], o[0], o[1], o[2], o[3]
+                                    ),
+                                };
                                 tracing::info!(
-                                    "target ({:.4}, {:.4}, {:.4}) -> joints {:.4?} over {:.2} s, solved by {solved_by}{}",
-                                    p[0],
-                                    p[1],
-                                    p[2],
+                                    "{what} -> joints {:.4?} over {:.2} s, solved by {solved_by}{}",
                                     joints.unwrap_or_default(),
                                     duration,
                                     suffix(held)

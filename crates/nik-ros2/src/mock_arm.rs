@@ -2,7 +2,10 @@
 //! a joint_trajectory_controller and a joint_state_broadcaster. It takes
 //! trajectories on `/<controller>/joint_trajectory` and as
 //! FollowJointTrajectory goals, follows them with the controller's cubic
-//! spline from its current state, and publishes `/joint_states`.
+//! spline from its current state, and publishes `/joint_states`. Given
+//! the robot's URDF it also publishes it on `/robot_description` (reliable,
+//! transient local, as robot_state_publisher does), so an IK node started
+//! with `--robot-description` builds the same arm.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -21,9 +24,9 @@ use crate::error::Ros2Error;
 use crate::ik_node::topic_label;
 use crate::msg::{
     FollowJointTrajectoryFeedback, FollowJointTrajectoryResult, Header, JointState,
-    JointTrajectory, JointTrajectoryPoint, Time, error_code,
+    JointTrajectory, JointTrajectoryPoint, StringMsg, Time, error_code,
 };
-use crate::node::{NetworkOptions, RosNode, reliable};
+use crate::node::{NetworkOptions, RosNode, latched, reliable};
 use crate::trajectory::{Knot, knots_from_message, sample};
 
 #[derive(Debug, Clone)]
@@ -37,6 +40,10 @@ pub struct MockArmConfig {
     pub initial: Option<Vec<f64>>,
     pub network: NetworkOptions,
     pub service_mapping: ServiceMapping,
+    /// URDF text published once on `robot_description_topic` (transient
+    /// local: later subscribers get it too); `None` publishes nothing.
+    pub robot_description: Option<String>,
+    pub robot_description_topic: String,
 }
 
 /// What the arm is doing.
@@ -109,6 +116,24 @@ pub fn run_mock_arm(
     let (mut traj_sub, traj_name) = ros
         .subscribe::<JointTrajectory>(&action::trajectory_topic(&config.controller), reliable())?;
     let server = action::create_server(&mut ros.node, &config.controller, config.service_mapping)?;
+    // Kept for the whole run: a transient-local writer serves late
+    // subscribers only while it exists.
+    let _description = match &config.robot_description {
+        Some(text) => {
+            let (publisher, name) =
+                ros.advertise::<StringMsg>(&config.robot_description_topic, latched())?;
+            publisher
+                .publish(StringMsg { data: text.clone() })
+                .map_err(|e| Ros2Error::Dds(format!("publishing the robot description: {e:?}")))?;
+            tracing::info!(
+                "robot description ({} bytes of URDF) on {}",
+                text.len(),
+                topic_label(&name)
+            );
+            Some(publisher)
+        }
+        None => None,
+    };
 
     let mut poll = Poll::new().map_err(|e| Ros2Error::Dds(format!("poll: {e}")))?;
     poll.registry()
@@ -279,8 +304,9 @@ pub fn run_mock_arm(
             }
             if done && let Some(m) = motion.take() {
                 let tool = robot.fk(&q).unwrap_or([f64::NAN; 3]);
+                // Six decimals: enough to check the pose reached (tests).
                 tracing::info!(
-                    "reached joints {:.4?}, tool at ({:.4}, {:.4}, {:.4})",
+                    "reached joints {:.6?}, tool at ({:.4}, {:.4}, {:.4})",
                     q,
                     tool[0],
                     tool[1],

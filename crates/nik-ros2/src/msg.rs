@@ -134,6 +134,29 @@ pub struct Quaternion {
 }
 ros_type!(Quaternion, "geometry_msgs", "Quaternion");
 
+/// geometry_msgs/Pose: a position and an orientation (x, y, z, w).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Point,
+    pub orientation: Quaternion,
+}
+ros_type!(Pose, "geometry_msgs", "Pose");
+
+/// geometry_msgs/PoseStamped.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+ros_type!(PoseStamped, "geometry_msgs", "PoseStamped");
+
+/// std_msgs/String (what `/robot_description` carries).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    pub data: String,
+}
+ros_type!(StringMsg, "std_msgs", "String");
+
 /// geometry_msgs/Transform.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Transform {
@@ -314,6 +337,59 @@ mod tests {
             PointStamped::type_name().dds_msg_type(),
             "geometry_msgs::msg::dds_::PointStamped_"
         );
+        assert_eq!(
+            PoseStamped::type_name().dds_msg_type(),
+            "geometry_msgs::msg::dds_::PoseStamped_"
+        );
+        assert_eq!(
+            StringMsg::type_name().dds_msg_type(),
+            "std_msgs::msg::dds_::String_"
+        );
+    }
+
+    #[test]
+    fn pose_stamped_wire_layout_matches_hand_encoding() {
+        let msg = PoseStamped {
+            header: Header {
+                stamp: Time { sec: 3, nanosec: 4 },
+                frame_id: "base".into(),
+            },
+            pose: Pose {
+                position: Point {
+                    x: 0.5,
+                    y: -0.25,
+                    z: 1.0,
+                },
+                orientation: Quaternion {
+                    x: 0.0,
+                    y: 0.6,
+                    z: 0.0,
+                    w: 0.8,
+                },
+            },
+        };
+        let mut want = Vec::new();
+        want.extend(3i32.to_le_bytes());
+        want.extend(4u32.to_le_bytes());
+        want.extend(5u32.to_le_bytes()); // "base" + NUL
+        want.extend(b"base\0");
+        want.extend([0u8; 7]); // offset 17: pad to 24 for the f64s
+        // position x, y, z, then orientation x, y, z, w (the .msg order).
+        for v in [0.5f64, -0.25, 1.0, 0.0, 0.6, 0.0, 0.8] {
+            want.extend(v.to_le_bytes());
+        }
+        assert_eq!(cdr(&msg), want);
+    }
+
+    #[test]
+    fn string_wire_layout_is_a_cdr_string() {
+        let msg = StringMsg {
+            data: "<robot/>".into(),
+        };
+        let mut want = Vec::new();
+        want.extend(9u32.to_le_bytes());
+        want.extend(b"<robot/>\0");
+        assert_eq!(cdr(&msg), want);
     }
 
     #[test]

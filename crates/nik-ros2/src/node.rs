@@ -49,6 +49,17 @@ pub fn parse_domain_id(text: &str) -> Result<u16, Ros2Error> {
     }
 }
 
+/// `seconds` as a wait: finite, > 0 and at most a day (a Duration of a
+/// negative or huge number would panic).
+pub fn wait_duration(what: &str, seconds: f64) -> Result<Duration, Ros2Error> {
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 86_400.0) {
+        return Err(Ros2Error::Path(format!(
+            "{what} must be a positive number of seconds (at most 86400), got {seconds}"
+        )));
+    }
+    Ok(Duration::from_secs_f64(seconds))
+}
+
 /// A ROS name as the user writes it (`/joint_states`, `~/target`,
 /// `arm/joint_states`) resolved for a node named `node` in the root
 /// namespace: `~/x` is `/node/x`, relative names are under `/`.
@@ -183,6 +194,16 @@ pub fn best_effort() -> QosProfile {
 /// Action status topics: reliable, transient local, keep last 1
 /// (rcl_action's status default), so late joiners see the latest status.
 pub fn action_status() -> QosProfile {
+    reliable()
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Reliable, transient local, keep last 1: what robot_state_publisher
+/// publishes `/robot_description` with, so a node started later still
+/// gets the latest message. A reader needs it too: a volatile reader
+/// would match but get only what is published after it joined.
+pub fn latched() -> QosProfile {
     reliable()
         .durability(Durability::TransientLocal)
         .history(History::KeepLast { depth: 1 })

@@ -4,15 +4,65 @@
 
 use std::time::Instant;
 
-use nik_kinematics::{Cascade, IkError, Robot, Solver, Vec3};
+use nik_kinematics::transform::angle_between;
+use nik_kinematics::{
+    Cascade, Global, GlobalConfig, IkError, Pose, PoseDls, PoseDlsConfig, Robot, Solver, Stage,
+    Vec3,
+};
 
 use crate::error::{JointStateError, Rejection, Ros2Error};
 use crate::msg::{JointState, JointTrajectory};
 use crate::trajectory::{self, MotionLimits};
 
-/// Which stage of the cascade produced an answer.
-pub use nik_kinematics::Stage as SolvedBy;
 pub use nik_kinematics::{FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION};
+
+/// Position tolerance of the exact solvers (pose targets, and position
+/// targets without a model), m: far inside any `max_error`, so what they
+/// accept is as exact as the arm's FK.
+pub const EXACT_TOLERANCE_M: f64 = 1e-6;
+/// Orientation tolerance of the exact solvers, rad.
+pub const EXACT_TOLERANCE_RAD: f64 = 1e-5;
+/// Default [`PlannerConfig::max_orientation_error`], rad (about 0.6°).
+pub const MAX_ORIENTATION_ERROR_RAD: f64 = 0.01;
+
+/// Which solver produced an answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolvedBy {
+    /// The primary solver (the network) from the current joints.
+    Primary,
+    /// The primary stepped along the line to a far target.
+    Stepped,
+    /// The cascade's last resort: damped least squares with restarts.
+    Fallback,
+    /// Damped least squares ([`PoseDls`]) from the current joints.
+    Dls,
+    /// [`PoseDls`] from seeded, stratified restarts ([`Global`]): the run
+    /// from the current joints did not converge.
+    Global,
+}
+
+impl From<Stage> for SolvedBy {
+    fn from(stage: Stage) -> SolvedBy {
+        match stage {
+            Stage::Primary => SolvedBy::Primary,
+            Stage::Stepped => SolvedBy::Stepped,
+            Stage::Fallback => SolvedBy::Fallback,
+        }
+    }
+}
+
+impl SolvedBy {
+    /// How the logs name it.
+    pub fn label(self) -> &'static str {
+        match self {
+            SolvedBy::Primary => "the network",
+            SolvedBy::Stepped => "the network in steps",
+            SolvedBy::Fallback => "the exact fallback (dls)",
+            SolvedBy::Dls => "damped least squares",
+            SolvedBy::Global => "global restarts",
+        }
+    }
+}
 
 /// Where the arm's current joints come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,6 +157,9 @@ pub struct PlannerConfig {
     /// The answer must put the tool this close to the target, m; farther
     /// means unreachable.
     pub max_error: f64,
+    /// A pose target's answer must turn the tool this close to the
+    /// target orientation, rad; farther means unreachable.
+    pub max_orientation_error: f64,
     /// When set, only targets in this frame are accepted.
     pub frame: Option<String>,
 }
@@ -116,42 +169,106 @@ impl Default for PlannerConfig {
         PlannerConfig {
             limits: MotionLimits::default(),
             max_error: 1e-3,
+            max_orientation_error: MAX_ORIENTATION_ERROR_RAD,
             frame: None,
         }
     }
 }
 
-/// Solves targets with the robot's [`Cascade`]: the primary solver (the
-/// network, usually refined), the primary stepped along the line to a far
-/// target, damped least squares with restarts; an answer missing by more
-/// than `max_error` is unreachable. Then plans the move.
+impl PlannerConfig {
+    /// The limits are positive and finite, `max_error` a positive finite
+    /// length, `max_orientation_error` an angle in (0, pi].
+    pub fn validate(&self) -> Result<(), Ros2Error> {
+        self.limits.validate()?;
+        let bad = |name, value| -> Result<(), Ros2Error> {
+            Err(crate::error::TrajectoryError::BadLimit { name, value }.into())
+        };
+        if !(self.max_error.is_finite() && self.max_error > 0.0) {
+            return bad("max error", self.max_error);
+        }
+        let o = self.max_orientation_error;
+        if !(o.is_finite() && o > 0.0 && o <= std::f64::consts::PI) {
+            return Err(Ros2Error::Path(format!(
+                "the max orientation error must be an angle in (0, pi] rad, got {o}"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Solves targets and plans the moves.
+///
+/// Position targets: with a model, the robot's [`Cascade`] (the network,
+/// usually refined; the network stepped along the line to a far target;
+/// damped least squares with restarts); without one ([`Planner::exact`]),
+/// [`PoseDls`] on the position rows from the current joints, then
+/// [`Global`] restarts if that did not converge. Pose targets, either way
+/// (the network solves positions only): [`PoseDls`] from the current
+/// joints, then [`Global`]. An answer missing by more than `max_error`
+/// (or, for a pose, turned by more than `max_orientation_error`) is
+/// unreachable.
 pub struct Planner {
     robot: Robot,
-    cascade: Cascade,
+    /// `None`: no model, position targets go to the exact solvers.
+    cascade: Option<Cascade>,
+    local: PoseDls<Robot>,
+    global: Global<Robot>,
     config: PlannerConfig,
     answer: Vec<f64>,
+    other: Vec<f64>,
+    start: Vec<f64>,
 }
 
 impl Planner {
+    /// A planner whose position targets go to `primary` (the network) in
+    /// the robot's [`Cascade`].
     pub fn new(
         robot: &Robot,
         primary: Box<dyn Solver + Send>,
         config: PlannerConfig,
     ) -> Result<Planner, Ros2Error> {
-        config.limits.validate()?;
-        if !(config.max_error.is_finite() && config.max_error > 0.0) {
-            return Err(crate::error::TrajectoryError::BadLimit {
-                name: "max error",
-                value: config.max_error,
-            }
-            .into());
-        }
+        config.validate()?;
         let cascade = Cascade::new(robot, primary, config.max_error)?;
+        Planner::build(robot, Some(cascade), config)
+    }
+
+    /// A planner without a model: every target is solved by the exact
+    /// solvers ([`PoseDls`] from the current joints, then [`Global`]).
+    pub fn exact(robot: &Robot, config: PlannerConfig) -> Result<Planner, Ros2Error> {
+        config.validate()?;
+        Planner::build(robot, None, config)
+    }
+
+    fn build(
+        robot: &Robot,
+        cascade: Option<Cascade>,
+        config: PlannerConfig,
+    ) -> Result<Planner, Ros2Error> {
+        let tight = |c: PoseDlsConfig| PoseDlsConfig {
+            position_tolerance: EXACT_TOLERANCE_M,
+            orientation_tolerance: EXACT_TOLERANCE_RAD,
+            ..c
+        };
+        let local = tight(PoseDlsConfig::default());
+        local.validate()?;
+        let g = GlobalConfig::default();
+        let global = Global::new(
+            robot.clone(),
+            GlobalConfig {
+                local: tight(g.local),
+                ..g
+            },
+        )?;
+        let n = robot.dof();
         Ok(Planner {
             robot: robot.clone(),
             cascade,
+            local: PoseDls::new(robot.clone(), local),
+            global,
             config,
-            answer: vec![0.0; robot.dof()],
+            answer: vec![0.0; n],
+            other: vec![0.0; n],
+            start: vec![0.0; n],
         })
     }
 
@@ -163,15 +280,75 @@ impl Planner {
         &self.config
     }
 
-    /// Joints that reach `target` from `current`, inside the limits (the
-    /// cascade's), and the stage that found them.
+    /// Whether position targets go to a network (a model was given).
+    pub fn has_model(&self) -> bool {
+        self.cascade.is_some()
+    }
+
+    /// What solves the targets, for the startup log.
+    pub fn describe(&self) -> &'static str {
+        if self.has_model() {
+            "solving position targets with the network (stepped along the line to far \
+             targets, damped least squares with restarts last), pose targets with damped \
+             least squares from the current joints, then global restarts"
+        } else {
+            "no model: solving position and pose targets with the exact solvers, damped \
+             least squares from the current joints, then global restarts"
+        }
+    }
+
+    /// Checks that `target` is finite and within the arm's reach plus
+    /// `max_error`.
+    fn check_position(&self, target: Vec3) -> Result<(), Rejection> {
+        let [x, y, z] = target;
+        if target.iter().any(|v| !v.is_finite()) {
+            return Err(Rejection::NonFinite { x, y, z });
+        }
+        let distance_m = (x * x + y * y + z * z).sqrt();
+        let reach_m = self.robot.summed_reach();
+        if distance_m > reach_m + self.config.max_error {
+            return Err(Rejection::OutOfReach {
+                x,
+                y,
+                z,
+                distance_m,
+                reach_m,
+            });
+        }
+        Ok(())
+    }
+
+    /// Sets `start` to `current` clamped into the limits (a joint state's
+    /// rounding may put it just outside).
+    fn set_start(&mut self, current: &[f64]) -> Result<(), Rejection> {
+        self.robot
+            .check_dof(current)
+            .map_err(|e| Rejection::Solver(e.to_string()))?;
+        self.start.copy_from_slice(current);
+        self.robot.clamp(&mut self.start);
+        Ok(())
+    }
+
+    /// How far the tool at `q` is from `target` (infinite where FK fails).
+    fn miss(&self, q: &[f64], target: Vec3) -> f64 {
+        match self.robot.fk(q) {
+            Ok(p) if p.iter().all(|v| v.is_finite()) => nik_kinematics::distance(p, target),
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Joints that reach `target` from `current`, inside the limits, and
+    /// the solver that found them.
     pub fn solve(
         &mut self,
         target: Vec3,
         current: &[f64],
     ) -> Result<(&[f64], SolvedBy), Rejection> {
         let [x, y, z] = target;
-        let info = match self.cascade.solve_into(target, current, &mut self.answer) {
+        let Some(cascade) = self.cascade.as_mut() else {
+            return self.solve_exact(target, current);
+        };
+        let info = match cascade.solve_into(target, current, &mut self.answer) {
             Ok(info) => info,
             Err(IkError::NonFiniteTarget { .. }) => return Err(Rejection::NonFinite { x, y, z }),
             Err(IkError::OutOfReach {
@@ -189,8 +366,8 @@ impl Planner {
             }
             Err(e) => return Err(Rejection::Solver(e.to_string())),
         };
-        match self.cascade.last_stage() {
-            Some(by) if info.converged => Ok((&self.answer, by)),
+        match cascade.last_stage() {
+            Some(by) if info.converged => Ok((&self.answer, by.into())),
             _ => Err(Rejection::Unreachable {
                 x,
                 y,
@@ -198,6 +375,133 @@ impl Planner {
                 residual: info.residual,
                 allowed: self.config.max_error,
             }),
+        }
+    }
+
+    /// A position target without a model: [`PoseDls`] (position rows)
+    /// from the current joints, [`Global`] if that did not converge; the
+    /// closer answer.
+    fn solve_exact(
+        &mut self,
+        target: Vec3,
+        current: &[f64],
+    ) -> Result<(&[f64], SolvedBy), Rejection> {
+        let [x, y, z] = target;
+        self.check_position(target)?;
+        self.set_start(current)?;
+        let info = self
+            .local
+            .solve_into(target, &self.start, &mut self.answer)
+            .map_err(|e| Rejection::Solver(e.to_string()))?;
+        self.robot.clamp(&mut self.answer);
+        let mut miss = self.miss(&self.answer, target);
+        let mut by = SolvedBy::Dls;
+        if !(info.converged && miss <= self.config.max_error) {
+            self.global
+                .solve_into(target, &self.start, &mut self.other)
+                .map_err(|e| Rejection::Solver(e.to_string()))?;
+            self.robot.clamp(&mut self.other);
+            let other = self.miss(&self.other, target);
+            if other < miss {
+                std::mem::swap(&mut self.answer, &mut self.other);
+                miss = other;
+                by = SolvedBy::Global;
+            }
+        }
+        if miss <= self.config.max_error {
+            Ok((&self.answer, by))
+        } else {
+            Err(Rejection::Unreachable {
+                x,
+                y,
+                z,
+                residual: miss,
+                allowed: self.config.max_error,
+            })
+        }
+    }
+
+    /// The pose of a target given as a position and a quaternion
+    /// `[qx, qy, qz, qw]` (normalised here), or why it is not one.
+    pub fn pose_target(position: Vec3, quaternion: [f64; 4]) -> Result<Pose, Rejection> {
+        let [x, y, z] = position;
+        if position.iter().any(|v| !v.is_finite()) {
+            return Err(Rejection::NonFinite { x, y, z });
+        }
+        Pose::from_quaternion(position, quaternion).map_err(|e| match e {
+            IkError::BadQuaternion { reason, .. } => {
+                let [qx, qy, qz, qw] = quaternion;
+                Rejection::BadOrientation {
+                    qx,
+                    qy,
+                    qz,
+                    qw,
+                    reason,
+                }
+            }
+            e => Rejection::Solver(e.to_string()),
+        })
+    }
+
+    /// Position and orientation errors of the tool at `q` from `target`
+    /// (infinite where FK fails).
+    fn pose_miss(&self, q: &[f64], target: &Pose) -> (f64, f64) {
+        match self.robot.fk_pose(q) {
+            Ok(p) if p.translation.iter().all(|v| v.is_finite()) => (
+                nik_kinematics::distance(p.translation, target.translation),
+                angle_between(&target.rotation, &p.rotation),
+            ),
+            _ => (f64::INFINITY, f64::INFINITY),
+        }
+    }
+
+    /// Joints that put the tool at the full pose `target` from `current`:
+    /// [`PoseDls`] from the current joints, [`Global`] restarts if it did
+    /// not converge; refused when the answer misses by more than
+    /// `max_error` or turns by more than `max_orientation_error`.
+    pub fn solve_pose(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+    ) -> Result<(&[f64], SolvedBy), Rejection> {
+        let [x, y, z] = target.translation;
+        self.check_position(target.translation)?;
+        self.set_start(current)?;
+        let solver = |e: IkError| Rejection::Solver(e.to_string());
+        let info = self
+            .local
+            .solve_pose_into(target, &self.start, &mut self.answer)
+            .map_err(solver)?;
+        self.robot.clamp(&mut self.answer);
+        let mut miss = self.pose_miss(&self.answer, target);
+        let mut by = SolvedBy::Dls;
+        if !info.converged {
+            self.global
+                .solve_pose_into(target, &self.start, &mut self.other)
+                .map_err(solver)?;
+            self.robot.clamp(&mut self.other);
+            let other = self.pose_miss(&self.other, target);
+            let merit = |(m, r): (f64, f64)| m * m + r * r;
+            if merit(other) < merit(miss) {
+                std::mem::swap(&mut self.answer, &mut self.other);
+                miss = other;
+                by = SolvedBy::Global;
+            }
+        }
+        let (residual_m, residual_rad) = miss;
+        if residual_m <= self.config.max_error && residual_rad <= self.config.max_orientation_error
+        {
+            Ok((&self.answer, by))
+        } else {
+            Err(Rejection::PoseUnreachable {
+                x,
+                y,
+                z,
+                residual_m,
+                residual_rad,
+                allowed_m: self.config.max_error,
+                allowed_rad: self.config.max_orientation_error,
+            })
         }
     }
 
@@ -212,6 +516,22 @@ impl Planner {
         }
     }
 
+    /// The move from `from` (clamped current joints) to `goal`: a smooth
+    /// move under the velocity cap, through the safety gate.
+    fn move_to(&self, from: &[f64], goal: &[f64]) -> Result<JointTrajectory, Rejection> {
+        let limits = self.config.limits;
+        let knots = trajectory::point_to_point(from, goal, &limits);
+        let message = trajectory::to_message(&self.robot, &knots);
+        trajectory::check_outgoing(&self.robot, &message, limits.max_joint_velocity)?;
+        Ok(message)
+    }
+
+    fn clamped(&self, current: &[f64]) -> Vec<f64> {
+        let mut q = current.to_vec();
+        self.robot.clamp(&mut q);
+        q
+    }
+
     /// The trajectory from `current` to `target`: solve, a smooth move
     /// under the velocity cap, the safety gate.
     pub fn plan(
@@ -219,16 +539,23 @@ impl Planner {
         target: Vec3,
         current: &[f64],
     ) -> Result<(JointTrajectory, SolvedBy), Rejection> {
-        let limits = self.config.limits;
-        let from = {
-            let mut q = current.to_vec();
-            self.robot.clamp(&mut q);
-            q
-        };
-        let (goal, by) = self.solve(target, current)?;
-        let knots = trajectory::point_to_point(&from, goal, &limits);
-        let message = trajectory::to_message(&self.robot, &knots);
-        trajectory::check_outgoing(&self.robot, &message, limits.max_joint_velocity)?;
+        let from = self.clamped(current);
+        let (_, by) = self.solve(target, current)?;
+        let message = self.move_to(&from, &self.answer)?;
+        Ok((message, by))
+    }
+
+    /// The trajectory from `current` to the pose `target` (see
+    /// [`Planner::pose_target`]): solved for the full pose, then planned
+    /// exactly like a position target.
+    pub fn plan_pose(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+    ) -> Result<(JointTrajectory, SolvedBy), Rejection> {
+        let from = self.clamped(current);
+        let (_, by) = self.solve_pose(target, current)?;
+        let message = self.move_to(&from, &self.answer)?;
         Ok((message, by))
     }
 
@@ -265,7 +592,7 @@ impl Planner {
             let (q, by) = self
                 .solve(p, &prev)
                 .map_err(|e| Ros2Error::Path(format!("path point {index} ({:?}): {e}", p)))?;
-            if by == SolvedBy::Fallback {
+            if matches!(by, SolvedBy::Fallback | SolvedBy::Global) {
                 fallbacks += 1;
             }
             prev.copy_from_slice(q);
@@ -298,7 +625,8 @@ impl Planner {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathPlan {
     pub points: usize,
-    /// Points the network missed and the exact solver answered.
+    /// Points the first solver missed and a fallback answered (the
+    /// cascade's exact fallback, or global restarts without a model).
     pub fallbacks: usize,
     pub max_error_m: f64,
     pub approach_seconds: f64,
@@ -545,5 +873,155 @@ mod tests {
         bad[7] = [5.0, 5.0, 5.0];
         let e = planner.plan_path(&bad, robot.home(), 4.0).unwrap_err();
         assert!(e.to_string().contains("path point 7"), "{e}");
+    }
+
+    fn six_axis() -> Robot {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
+        Robot::from_urdf_file(std::path::Path::new(path), None, None).unwrap()
+    }
+
+    /// Position and orientation error of the tool at `q` from `target`.
+    fn pose_error(robot: &Robot, q: &[f64], target: &Pose) -> (f64, f64) {
+        let p = robot.fk_pose(q).unwrap();
+        (
+            nik_kinematics::distance(p.translation, target.translation),
+            angle_between(&target.rotation, &p.rotation),
+        )
+    }
+
+    #[test]
+    fn without_a_model_position_targets_are_solved_exactly() {
+        for robot in [sim(), six_axis()] {
+            let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
+            assert!(!planner.has_model());
+            assert!(planner.describe().starts_with("no model"));
+            let mut goal = robot.home().to_vec();
+            for (i, v) in goal.iter_mut().enumerate() {
+                let (lo, hi) = robot.limit(i);
+                *v = (*v + 0.2).clamp(lo, hi);
+            }
+            let target = robot.fk(&goal).unwrap();
+            let (m, by) = planner.plan(target, robot.home()).unwrap();
+            assert_eq!(by, SolvedBy::Dls, "{}", robot.name());
+            let end = &m.points.last().unwrap().positions;
+            assert!(nik_kinematics::distance(robot.fk(end).unwrap(), target) < 1e-6);
+            assert_eq!(m.joint_names, robot.joint_names());
+            assert!(matches!(
+                planner.plan([9.0, 0.0, 0.0], robot.home()),
+                Err(Rejection::OutOfReach { .. })
+            ));
+            assert!(matches!(
+                planner.plan([f64::NAN, 0.0, 0.0], robot.home()),
+                Err(Rejection::NonFinite { .. })
+            ));
+        }
+    }
+
+    #[test]
+    fn pose_targets_are_reached_in_position_and_orientation() {
+        let robot = six_axis();
+        let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
+        let mut current = vec![0.2, 0.3, 0.4, 0.1, 0.5, 0.2];
+        for k in 0..5 {
+            let goal: Vec<f64> = current
+                .iter()
+                .map(|v| v + 0.05 * (k as f64 - 2.0))
+                .collect();
+            let want = robot.fk_pose(&goal).unwrap();
+            let target = Planner::pose_target(want.translation, want.quaternion()).unwrap();
+            let (m, by) = planner.plan_pose(&target, &current).unwrap();
+            assert_eq!(by, SolvedBy::Dls);
+            let end = m.points.last().unwrap().positions.clone();
+            let (dp, dr) = pose_error(&robot, &end, &want);
+            assert!(dp < 1e-6 && dr < 1e-5, "target {k}: {dp:e} m, {dr:e} rad");
+            trajectory::check_outgoing(&robot, &m, planner.config().limits.max_joint_velocity)
+                .unwrap();
+            current = end;
+        }
+    }
+
+    #[test]
+    fn pose_targets_with_a_model_go_to_the_pose_solvers_too() {
+        // The network (here a closed form) answers positions only: a pose
+        // target is solved by damped least squares whatever the primary.
+        let robot = sim();
+        let mut planner = exact_planner(&robot);
+        assert!(planner.has_model());
+        let want = robot.fk_pose(&[0.3, 1.2, 1.4]).unwrap();
+        let (q, by) = planner.solve_pose(&want, robot.home()).unwrap();
+        assert!(matches!(by, SolvedBy::Dls | SolvedBy::Global));
+        let (dp, dr) = pose_error(&robot, q, &want);
+        assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
+    }
+
+    #[test]
+    fn a_far_pose_target_is_found_by_the_global_restarts_when_needed() {
+        // From a start at the joint limits, a pose on another branch: the
+        // answer must reach it whichever solver finds it.
+        let robot = six_axis();
+        let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
+        let start: Vec<f64> = (0..6).map(|i| robot.limit(i).0).collect();
+        let want = robot.fk_pose(&[2.5, 1.5, -2.0, 2.5, -1.5, 2.0]).unwrap();
+        let (q, _) = planner.solve_pose(&want, &start).unwrap();
+        let (dp, dr) = pose_error(&robot, q, &want);
+        assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
+    }
+
+    #[test]
+    fn bad_orientations_and_unreachable_poses_are_rejected_with_the_reason() {
+        let robot = six_axis();
+        let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
+        let p = robot.fk(robot.home()).unwrap();
+        for q in [
+            [0.0; 4],
+            [f64::NAN, 0.0, 0.0, 1.0],
+            [0.0, f64::INFINITY, 0.0, 1.0],
+        ] {
+            let e = Planner::pose_target(p, q).unwrap_err();
+            assert!(matches!(e, Rejection::BadOrientation { .. }), "{e}");
+            assert!(e.to_string().contains("is not a rotation"), "{e}");
+        }
+        let e = Planner::pose_target([f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]).unwrap_err();
+        assert!(matches!(e, Rejection::NonFinite { .. }), "{e}");
+        // An unnormalised quaternion is a rotation: normalised, solved.
+        let want = robot.fk_pose(&[0.1, 0.2, 0.3, 0.1, 0.2, 0.3]).unwrap();
+        let doubled =
+            Planner::pose_target(want.translation, want.quaternion().map(|v| 2.0 * v)).unwrap();
+        assert!(planner.plan_pose(&doubled, robot.home()).is_ok());
+        // The sim arm has 3 joints: the home position turned about x by
+        // 1 rad is not a pose it can take.
+        let sim = sim();
+        let mut planner = Planner::exact(&sim, PlannerConfig::default()).unwrap();
+        let p = sim.fk(sim.home()).unwrap();
+        let (s, c) = (0.5f64.sin(), 0.5f64.cos());
+        let turned = Planner::pose_target(p, [s, 0.0, 0.0, c]).unwrap();
+        let e = planner.plan_pose(&turned, sim.home()).unwrap_err();
+        match &e {
+            Rejection::PoseUnreachable {
+                residual_rad,
+                allowed_rad,
+                ..
+            } => assert!(residual_rad > allowed_rad, "{e}"),
+            other => panic!("{other}"),
+        }
+        assert!(e.to_string().contains("is unreachable"), "{e}");
+    }
+
+    #[test]
+    fn motion_settings_are_checked() {
+        let robot = sim();
+        for bad in [0.0, -0.1, f64::NAN, 4.0] {
+            let config = PlannerConfig {
+                max_orientation_error: bad,
+                ..PlannerConfig::default()
+            };
+            assert!(Planner::exact(&robot, config).is_err(), "{bad}");
+        }
+        let config = PlannerConfig {
+            max_error: 0.0,
+            ..PlannerConfig::default()
+        };
+        assert!(Planner::exact(&robot, config.clone()).is_err());
+        assert!(PlannerConfig::default().validate().is_ok());
     }
 }

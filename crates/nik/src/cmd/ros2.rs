@@ -9,19 +9,21 @@ use nik_ros2::{
     Via,
 };
 
-use crate::args::RobotArg;
+use crate::args::{ChainEnds, RobotArg};
 use crate::joints::joints_from_user;
 use crate::solvers::load_model;
 
 #[derive(Debug, Subcommand)]
 pub enum Ros2Command {
-    /// IK node: targets on `~/target` -> trajectories to the controller.
+    /// IK node: targets on `~/target` (points) and `~/target_pose` (poses)
+    /// -> trajectories to the controller.
     Ik(IkArgs),
     /// Draw a path (the light-painting demo) as one trajectory.
     Draw(DrawArgs),
     /// A mock arm: joint_trajectory_controller + joint_state_broadcaster.
     MockArm(MockArmArgs),
-    /// Publish one target point (geometry_msgs/PointStamped).
+    /// Publish one target: a point (geometry_msgs/PointStamped), or with
+    /// --orientation a pose (geometry_msgs/PoseStamped).
     Target(TargetArgs),
 }
 
@@ -71,9 +73,11 @@ impl From<ViaChoice> for Via {
 /// Solving and motion settings shared by `ik` and `draw`.
 #[derive(Debug, Args)]
 pub struct MotionArgs {
-    /// The network model (.nikm) that solves the targets.
+    /// The network model (.nikm) that solves position targets. Without
+    /// one every target is solved by the exact solvers (damped least
+    /// squares from the current joints, then global restarts).
     #[arg(long, value_name = "FILE")]
-    model: String,
+    model: Option<String>,
     /// Refinement steps after the network (0: network only).
     #[arg(long, default_value_t = 3, value_name = "N")]
     refine: usize,
@@ -101,9 +105,18 @@ pub struct MotionArgs {
         allow_negative_numbers = true
     )]
     max_error: f64,
+    /// A pose target whose answer turns the tool farther than this from
+    /// the target orientation is unreachable and not sent, rad.
+    #[arg(
+        long,
+        default_value_t = nik_ros2::MAX_ORIENTATION_ERROR_RAD,
+        value_name = "RAD",
+        allow_negative_numbers = true
+    )]
+    max_orientation_error: f64,
     /// Use a model trained for an arm of other geometry (refused
     /// otherwise); answers and residuals are for ROBOT.
-    #[arg(long)]
+    #[arg(long, requires = "model")]
     allow_other_robot: bool,
     /// Only accept targets whose header.frame_id is this frame.
     #[arg(long, value_name = "FRAME")]
@@ -146,25 +159,86 @@ impl ControllerArgs {
 }
 
 impl MotionArgs {
-    fn planner(&self, robot: &Robot) -> Result<Planner> {
-        let model = load_model(&self.model, Some(robot), self.allow_other_robot)?;
-        let solver = NetSolver::from_network(Network::new(&model), robot, self.refine);
-        let config = PlannerConfig {
+    fn config(&self) -> PlannerConfig {
+        PlannerConfig {
             limits: MotionLimits {
                 max_joint_velocity: self.max_joint_velocity,
                 min_duration: self.min_duration,
             },
             max_error: self.max_error,
+            max_orientation_error: self.max_orientation_error,
             frame: self.frame.clone(),
-        };
-        Planner::new(robot, Box::new(solver), config).context("bad motion settings")
+        }
+    }
+
+    /// The settings and the model file, checked before the node joins DDS
+    /// (where the robot is not known yet, the model is bound to it later).
+    fn preflight(&self) -> Result<()> {
+        self.config().validate().context("bad motion settings")?;
+        if let Some(path) = &self.model {
+            load_model(path, None, self.allow_other_robot)?;
+        }
+        Ok(())
+    }
+
+    fn planner(&self, robot: &Robot) -> Result<Planner> {
+        let config = self.config();
+        match &self.model {
+            Some(path) => {
+                let model = load_model(path, Some(robot), self.allow_other_robot)?;
+                let solver = NetSolver::from_network(Network::new(&model), robot, self.refine);
+                Planner::new(robot, Box::new(solver), config)
+            }
+            None => Planner::exact(robot, config),
+        }
+        .context("bad motion settings")
     }
 }
 
+/// Where the IK node's robot comes from: exactly one of ROBOT and
+/// --robot-description (the `robot_source` group of [`IkArgs`]).
 #[derive(Debug, Args)]
+pub struct IkRobotArgs {
+    /// Preset name, TOML robot file or URDF file (`.urdf`).
+    #[arg(group = "robot_source")]
+    robot: Option<String>,
+    /// Build the robot from the URDF on the robot-description topic
+    /// (std_msgs/String, reliable, transient local: what
+    /// robot_state_publisher publishes) instead of ROBOT.
+    #[arg(long, group = "robot_source")]
+    robot_description: bool,
+    /// The robot-description topic.
+    #[arg(
+        long,
+        default_value = nik_ros2::ROBOT_DESCRIPTION_TOPIC,
+        value_name = "TOPIC",
+        conflicts_with = "robot"
+    )]
+    robot_description_topic: String,
+    /// How long to wait for the robot description, s (DDS discovery
+    /// repeats every 10 s, so a missed first announcement costs a whole
+    /// period).
+    #[arg(
+        long,
+        default_value_t = 30.0,
+        value_name = "S",
+        allow_negative_numbers = true,
+        conflicts_with = "robot"
+    )]
+    robot_description_wait: f64,
+    #[command(flatten)]
+    ends: ChainEnds,
+}
+
+#[derive(Debug, Args)]
+#[command(group(
+    clap::ArgGroup::new("robot_source")
+        .required(true)
+        .multiple(false)
+))]
 pub struct IkArgs {
     #[command(flatten)]
-    robot: RobotArg,
+    robot: IkRobotArgs,
     #[command(flatten)]
     motion: MotionArgs,
     /// The node's name.
@@ -173,6 +247,10 @@ pub struct IkArgs {
     /// Target topic (geometry_msgs/PointStamped, reliable); `~` is the node.
     #[arg(long, default_value = "~/target", value_name = "TOPIC")]
     target_topic: String,
+    /// Pose target topic (geometry_msgs/PoseStamped, reliable): the tool's
+    /// position and orientation; `~` is the node.
+    #[arg(long, default_value = "~/target_pose", value_name = "TOPIC")]
+    target_pose_topic: String,
     /// Joint states older than this stop output, s.
     #[arg(
         long,
@@ -248,6 +326,15 @@ pub struct MockArmArgs {
     /// The node's name.
     #[arg(long, default_value = "mock_arm", value_name = "NAME")]
     node_name: String,
+    /// Where a URDF robot's description (the file's text) is published,
+    /// reliable and transient local as robot_state_publisher does; a DH
+    /// robot publishes none.
+    #[arg(
+        long,
+        default_value = nik_ros2::ROBOT_DESCRIPTION_TOPIC,
+        value_name = "TOPIC"
+    )]
+    robot_description_topic: String,
     #[command(flatten)]
     net: NetArgs,
 }
@@ -257,9 +344,14 @@ pub struct TargetArgs {
     /// Target x, y, z in metres.
     #[arg(num_args = 3, allow_negative_numbers = true, value_names = ["X", "Y", "Z"])]
     point: Vec<f64>,
-    /// Topic (`~` is the default IK node, /nik_ik).
-    #[arg(long, default_value = "~/target", value_name = "TOPIC")]
-    topic: String,
+    /// The tool's orientation as a quaternion: publishes a pose
+    /// (geometry_msgs/PoseStamped) instead of a point.
+    #[arg(long, allow_hyphen_values = true, value_name = "QX,QY,QZ,QW")]
+    orientation: Option<String>,
+    /// Topic (`~` is the default IK node, /nik_ik; default `~/target`, or
+    /// `~/target_pose` with --orientation).
+    #[arg(long, value_name = "TOPIC")]
+    topic: Option<String>,
     /// header.frame_id.
     #[arg(long, default_value = "world", value_name = "FRAME")]
     frame: String,
@@ -279,45 +371,13 @@ pub struct TargetArgs {
 pub fn run(command: Ros2Command) -> Result<()> {
     let stop = nik_ros2::stop_flag();
     match command {
-        Ros2Command::Ik(a) => {
-            let robot = a.robot.load()?;
-            let planner = a.motion.planner(&robot)?;
-            if !(a.stale_timeout.is_finite() && a.stale_timeout > 0.0) {
-                bail!("--stale-timeout must be a positive number of seconds");
-            }
-            let config = IkNodeConfig {
-                node_name: a.node_name,
-                target_topic: a.target_topic,
-                joint_states_topic: a.motion.controller.joint_states_topic.clone(),
-                controller: a.motion.controller.controller.clone(),
-                via: a.motion.via.into(),
-                stale_timeout: a.stale_timeout,
-                assume_home: a.motion.assume_home,
-                network: a.net.options()?,
-                service_mapping: a.motion.controller.mapping()?,
-                max_trajectories: a.max_trajectories,
-            };
-            let stats = nik_ros2::run_ik(planner, &config, &stop)?;
-            let latency = stats
-                .latency_us
-                .map(|(m, p, x)| {
-                    format!(", receive-to-send µs median {m:.0} p99 {p:.0} max {x:.0}")
-                })
-                .unwrap_or_default();
-            eprintln!(
-                "nik ros2 ik: {} targets, {} superseded, {} rejected, {} trajectories sent ({} by the network in steps, {} by the exact fallback){latency}",
-                stats.targets,
-                stats.superseded,
-                stats.rejected,
-                stats.published,
-                stats.stepped,
-                stats.fallbacks
-            );
-            Ok(())
-        }
+        Ros2Command::Ik(a) => run_ik(a, &stop),
         Ros2Command::Draw(a) => {
             let robot = a.robot.load()?;
             let planner = a.motion.planner(&robot)?;
+            if !(a.wait.is_finite() && a.wait > 0.0 && a.wait <= 86_400.0) {
+                bail!("--wait must be a positive number of seconds (at most 86400)");
+            }
             if a.every == 0 {
                 bail!("--every must be at least 1");
             }
@@ -378,7 +438,19 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 }
                 None => None,
             };
+            // A URDF arm's description goes out as robot_state_publisher
+            // would send it (the file's text); a DH robot has none.
+            let robot_description = if crate::args::is_urdf(&a.robot.robot) {
+                Some(
+                    std::fs::read_to_string(&a.robot.robot)
+                        .with_context(|| format!("cannot read {}", a.robot.robot))?,
+                )
+            } else {
+                None
+            };
             let config = MockArmConfig {
+                robot_description,
+                robot_description_topic: a.robot_description_topic.clone(),
                 node_name: a.node_name,
                 controller: a.controller.controller.clone(),
                 joint_states_topic: a.controller.joint_states_topic.clone(),
@@ -388,6 +460,13 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 service_mapping: a.controller.mapping()?,
             };
             config.validate(&robot).context("--rate / --initial")?;
+            if config.robot_description.is_none() {
+                tracing::info!(
+                    "`{}` is a DH robot: nothing is published on {} (give a .urdf file for that)",
+                    robot.name(),
+                    config.robot_description_topic
+                );
+            }
             let stats = nik_ros2::run_mock_arm(&robot, &config, &stop)?;
             eprintln!(
                 "nik ros2 mock-arm: {} trajectories, {} goals, {} refused, {} joint states published",
@@ -402,8 +481,121 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 // refuse it), but say so.
                 tracing::warn!("sending a non-finite target {p:?}");
             }
-            nik_ros2::send_target(p, &a.frame, &a.topic, &a.net.options()?, a.wait)?;
+            if !(a.wait.is_finite() && a.wait > 0.0 && a.wait <= 86_400.0) {
+                bail!("--wait must be a positive number of seconds (at most 86400)");
+            }
+            let net = a.net.options()?;
+            match &a.orientation {
+                None => {
+                    let topic = a.topic.as_deref().unwrap_or("~/target");
+                    nik_ros2::send_target(p, &a.frame, topic, &net, a.wait)?;
+                }
+                Some(text) => {
+                    let q = parse_quaternion(text)?;
+                    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    if !(n.is_finite() && n >= 1e-9) {
+                        // Allowed as above: the node must refuse it.
+                        tracing::warn!("sending an orientation that is not a rotation {q:?}");
+                    }
+                    let topic = a.topic.as_deref().unwrap_or("~/target_pose");
+                    nik_ros2::send_pose_target(p, q, &a.frame, topic, &net, a.wait)?;
+                }
+            }
             Ok(())
         }
+    }
+}
+
+/// `nik ros2 ik`: every setting checked before the node joins DDS; with
+/// --robot-description the robot comes from the topic, on the node itself.
+fn run_ik(a: IkArgs, stop: &std::sync::atomic::AtomicBool) -> Result<()> {
+    if !(a.stale_timeout.is_finite() && a.stale_timeout > 0.0) {
+        bail!("--stale-timeout must be a positive number of seconds");
+    }
+    let r = &a.robot;
+    if r.robot_description
+        && !(r.robot_description_wait.is_finite()
+            && r.robot_description_wait > 0.0
+            && r.robot_description_wait <= 86_400.0)
+    {
+        bail!("--robot-description-wait must be a positive number of seconds (at most 86400)");
+    }
+    let config = IkNodeConfig {
+        node_name: a.node_name.clone(),
+        target_topic: a.target_topic.clone(),
+        pose_target_topic: a.target_pose_topic.clone(),
+        joint_states_topic: a.motion.controller.joint_states_topic.clone(),
+        controller: a.motion.controller.controller.clone(),
+        via: a.motion.via.into(),
+        stale_timeout: a.stale_timeout,
+        assume_home: a.motion.assume_home,
+        network: a.net.options()?,
+        service_mapping: a.motion.controller.mapping()?,
+        max_trajectories: a.max_trajectories,
+    };
+    let stats = match &r.robot {
+        Some(name) => {
+            let robot = crate::args::load_robot(name, &r.ends)?;
+            let planner = a.motion.planner(&robot)?;
+            nik_ros2::run_ik(planner, &config, stop)?
+        }
+        None => {
+            a.motion.preflight()?;
+            let mut ros = nik_ros2::RosNode::open(&config.node_name, &config.network)?;
+            let (text, topic) = nik_ros2::receive_robot_description(
+                &mut ros,
+                &r.robot_description_topic,
+                r.robot_description_wait,
+                stop,
+            )?;
+            let robot = nik_ros2::robot_from_description(
+                &text,
+                &topic,
+                r.ends.base.as_deref(),
+                r.ends.tip.as_deref(),
+            )?;
+            tracing::info!("{} (from {topic})", nik_ros2::describe_robot(&robot));
+            let planner = a
+                .motion
+                .planner(&robot)
+                .with_context(|| format!("the robot from {topic}"))?;
+            nik_ros2::run_ik_on(ros, planner, &config, stop)?
+        }
+    };
+    let latency = stats
+        .latency_us
+        .map(|(m, p, x)| format!(", receive-to-send µs median {m:.0} p99 {p:.0} max {x:.0}"))
+        .unwrap_or_default();
+    eprintln!(
+        "nik ros2 ik: {} targets, {} superseded, {} rejected, {} trajectories sent ({} by the network in steps, {} by the exact fallback); {} pose targets, {} answers by global restarts{latency}",
+        stats.targets,
+        stats.superseded,
+        stats.rejected,
+        stats.published,
+        stats.stepped,
+        stats.fallbacks,
+        stats.pose_targets,
+        stats.global
+    );
+    Ok(())
+}
+
+/// `--orientation QX,QY,QZ,QW`: four numbers (not checked for being a
+/// rotation: that is the node's job).
+fn parse_quaternion(text: &str) -> Result<[f64; 4]> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .with_context(|| format!("--orientation: `{}` is not a number", s.trim()))
+        })
+        .collect::<Result<_>>()?;
+    match values[..] {
+        [x, y, z, w] => Ok([x, y, z, w]),
+        _ => bail!(
+            "--orientation takes 4 numbers QX,QY,QZ,QW, got {} in `{text}`",
+            values.len()
+        ),
     }
 }

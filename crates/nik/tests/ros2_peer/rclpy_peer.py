@@ -19,6 +19,14 @@ Scenarios:
             each end point, then a trajectory with an unknown joint that must not move it.
   loop      both nik processes; this peer sends targets and watches the mock arm's joint
             states until FK is within 1 mm of each target.
+  description
+            this peer is robot_state_publisher and the arm: it publishes std_msgs/String on
+            /robot_description (reliable, transient local, before nik starts). A malformed
+            URDF: `nik ros2 ik --robot-description` exits 1 naming the topic and the URDF
+            problem. robots/six-axis.urdf: the node builds the arm from it, and 3
+            geometry_msgs/PoseStamped targets (made with `nik fk`) each get one trajectory
+            with the URDF's joint names whose end pose (`nik fk`) is the target; a zero
+            quaternion gives nothing.
 
 Exit status: 0 PASS, 1 a check failed, 2 setup error, 3 rclpy / the Fast DDS RMW cannot be
 imported (the caller decides whether that may be skipped). The last line is PASS or FAIL.
@@ -358,7 +366,146 @@ def scenario_loop(args, rclpy, node, msgs):
     return f"{args.targets} targets reached, worst {worst * 1e3:.3f} mm"
 
 
-SCENARIOS = {"ik": scenario_ik, "mock-arm": scenario_mock_arm, "loop": scenario_loop}
+SIX_AXIS = os.path.normpath(os.path.join(HERE, "..", "..", "..", "..", "robots", "six-axis.urdf"))
+SIX_NAMES = [f"joint_{i}" for i in range(1, 7)]
+
+
+def nik_fk(args, urdf, q):
+    """`nik fk URDF q... --json`: (position, quaternion xyzw); not DDS."""
+    import json
+
+    out = subprocess.run(
+        [args.nik, "fk", urdf, "--json", "--"] + [repr(float(v)) for v in q],
+        capture_output=True, text=True, timeout=30,
+    )
+    check(out.returncode == 0, f"nik fk {q}: {out.stderr}")
+    v = json.loads(out.stdout)
+    return v["position"], v["orientation"]
+
+
+def quat_angle(a, b):
+    return 2.0 * math.acos(min(1.0, abs(sum(x * y for x, y in zip(a, b)))))
+
+
+def scenario_description(args, rclpy, node, msgs):
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    _, JointState, JointTrajectory = msgs
+    # robot_state_publisher's QoS for /robot_description.
+    latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    desc_pub = node.create_publisher(String, "/robot_description", latched)
+
+    # 1. A malformed URDF, published before the node exists.
+    desc_pub.publish(String(data='<robot name="broken"><link name="a">'))
+    bad = Nik([args.nik, "ros2", "ik", "--robot-description", "--loopback-only"],
+              os.path.join(args.workdir, "ik-bad.log"))
+    deadline = time.monotonic() + 45.0
+    while bad.proc.poll() is None and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    check(bad.proc.poll() is not None, "the node did not exit on a malformed robot description")
+    rc, log = bad.stop()
+    check(rc == 1, f"malformed description: exit {rc}, not 1:\n{log}")
+    for want in ["the robot description on /robot_description is not a usable URDF",
+                 "not well-formed XML"]:
+        check(want in log, f"malformed description: no `{want}` in:\n{log}")
+    check("panicked" not in log, f"malformed description: a panic:\n{log}")
+
+    # 2. The six-axis arm: the peer is the arm and sends pose targets.
+    with open(SIX_AXIS) as f:
+        desc_pub.publish(String(data=f.read()))
+    vmax = 2.0
+    nik = Nik([args.nik, "ros2", "ik", "--robot-description", "--loopback-only",
+               "--max-joint-velocity", str(vmax)], os.path.join(args.workdir, "ik.log"))
+    try:
+        state = [0.0] * 6
+        js_pub = node.create_publisher(JointState, "/joint_states", 10)
+        pose_pub = node.create_publisher(PoseStamped, "/nik_ik/target_pose", 10)
+        got = []
+        node.create_subscription(
+            JointTrajectory, "/joint_trajectory_controller/joint_trajectory", got.append, 10
+        )
+
+        def publish_state():
+            m = JointState()
+            m.header.stamp = node.get_clock().now().to_msg()
+            m.name = list(SIX_NAMES)
+            m.position = [float(v) for v in state]
+            js_pub.publish(m)
+
+        node.create_timer(0.02, publish_state)
+        ok = spin_until(
+            node,
+            lambda: pose_pub.get_subscription_count() >= 1
+            and js_pub.get_subscription_count() >= 1
+            and node.count_publishers("/joint_trajectory_controller/joint_trajectory") >= 1,
+            args.discovery_timeout + 30.0,
+        )
+        check(ok, "the node built from the description was not discovered")
+        spin_until(node, lambda: False, 1.0)
+
+        def send(position, quaternion):
+            m = PoseStamped()
+            m.header.frame_id = "world"
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = position
+            (m.pose.orientation.x, m.pose.orientation.y,
+             m.pose.orientation.z, m.pose.orientation.w) = quaternion
+            pose_pub.publish(m)
+
+        rng = random.Random(args.seed)
+        q = [0.2, 0.3, 0.4, 0.1, 0.5, 0.2]
+        worst = (0.0, 0.0)
+        for k in range(3):
+            q = [v + rng.uniform(-0.15, 0.15) for v in q]
+            position, quaternion = nik_fk(args, SIX_AXIS, q)
+            before = len(got)
+            send(position, quaternion)
+            check(spin_until(node, lambda: len(got) > before, args.reply_timeout),
+                  f"pose target {k}: no trajectory within {args.reply_timeout} s")
+            spin_until(node, lambda: False, 0.3)
+            check(len(got) == before + 1, f"pose target {k}: {len(got) - before} trajectories")
+            msg = got[-1]
+            check(list(msg.joint_names) == SIX_NAMES, f"pose target {k}: names {list(msg.joint_names)}")
+            check(msg.header.stamp.sec == 0 and msg.header.stamp.nanosec == 0,
+                  f"pose target {k}: stamp not zero")
+            last = msg.points[-1]
+            check(all(v == 0.0 for v in last.velocities), f"pose target {k}: final velocities")
+            for pt in msg.points:
+                check(all(abs(v) <= vmax * (1 + 1e-6) for v in pt.velocities),
+                      f"pose target {k}: a velocity above {vmax}")
+            end = list(last.positions)
+            p2, q2 = nik_fk(args, SIX_AXIS, end)
+            dp, dr = dist(p2, position), quat_angle(q2, quaternion)
+            check(dp <= 1e-5 and dr <= 1e-4,
+                  f"pose target {k}: the end pose misses by {dp:.2e} m and {dr:.2e} rad")
+            worst = (max(worst[0], dp), max(worst[1], dr))
+            state = end  # the arm is there now
+            spin_until(node, lambda: False, 0.8)
+        before = len(got)
+        send(nik_fk(args, SIX_AXIS, q)[0], (0.0, 0.0, 0.0, 0.0))
+        spin_until(node, lambda: False, 1.5)
+        check(len(got) == before, "a zero quaternion gave a trajectory")
+    finally:
+        rc, log = nik.stop()
+    line = summary_line(log, "nik ros2 ik:")
+    print(f"nik: {line}")
+    check(rc == 0, f"nik ros2 ik exited with {rc}:\n{log}")
+    check("robot `six-axis`" in log, f"the node did not log the robot:\n{log}")
+    for want in ["1 rejected, 3 trajectories sent", "; 4 pose targets"]:
+        check(want in line, f"nik's summary lacks `{want}`:\n{log}")
+    return (f"malformed description refused; 3 pose targets, worst {worst[0]:.1e} m, "
+            f"{worst[1]:.1e} rad; zero quaternion refused")
+
+
+SCENARIOS = {
+    "ik": scenario_ik,
+    "mock-arm": scenario_mock_arm,
+    "loop": scenario_loop,
+    "description": scenario_description,
+}
 
 
 def main():
