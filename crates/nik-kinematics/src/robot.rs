@@ -115,10 +115,90 @@ impl DhTable {
 /// DH robot file's fields, or a chain with its transforms as rotation
 /// matrices (exact, unlike URDF's rpy).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, try_from = "RobotFileFields")]
 pub enum RobotFile {
     Dh(RobotSpec),
     Chain(ChainSpec),
+}
+
+/// Every field of either form, read first so that a bad field is named by
+/// serde (an untagged enum would only say that no form matched); the
+/// `chain` field tells the forms apart.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotFileFields {
+    name: String,
+    home: Vec<f64>,
+    #[serde(default)]
+    joint_names: Option<Vec<String>>,
+    #[serde(default)]
+    base_rotation: Option<[[f64; 3]; 3]>,
+    #[serde(default)]
+    tool: Option<Vec3>,
+    #[serde(default)]
+    joint: Option<Vec<JointSpec>>,
+    #[serde(default)]
+    base_link: Option<String>,
+    #[serde(default)]
+    tip_link: Option<String>,
+    #[serde(default)]
+    chain: Option<Vec<ChainJointSpec>>,
+    #[serde(default)]
+    tip_rotation: Option<[[f64; 3]; 3]>,
+    #[serde(default)]
+    tip_translation: Option<Vec3>,
+}
+
+impl TryFrom<RobotFileFields> for RobotFile {
+    type Error = String;
+    fn try_from(f: RobotFileFields) -> Result<RobotFile, String> {
+        let Some(chain) = f.chain else {
+            let dh_only = [
+                ("base_link", f.base_link.is_some()),
+                ("tip_link", f.tip_link.is_some()),
+                ("tip_rotation", f.tip_rotation.is_some()),
+                ("tip_translation", f.tip_translation.is_some()),
+            ];
+            if let Some((field, _)) = dh_only.iter().find(|(_, present)| *present) {
+                return Err(format!(
+                    "field `{field}` belongs to a chain robot, which has a `chain` field"
+                ));
+            }
+            return Ok(RobotFile::Dh(RobotSpec {
+                name: f.name,
+                joint_names: f.joint_names,
+                home: f.home,
+                base_rotation: f.base_rotation,
+                tool: f.tool,
+                joint: f
+                    .joint
+                    .ok_or("missing field `joint` (or `chain` for a chain robot)")?,
+            }));
+        };
+        let chain_only = [
+            ("joint", f.joint.is_some()),
+            ("joint_names", f.joint_names.is_some()),
+            ("base_rotation", f.base_rotation.is_some()),
+            ("tool", f.tool.is_some()),
+        ];
+        if let Some((field, _)) = chain_only.iter().find(|(_, present)| *present) {
+            return Err(format!(
+                "field `{field}` belongs to a DH robot, not to a chain robot"
+            ));
+        }
+        let missing = |field: &str| format!("missing field `{field}` of a chain robot");
+        Ok(RobotFile::Chain(ChainSpec {
+            name: f.name,
+            home: f.home,
+            base_link: f.base_link.ok_or_else(|| missing("base_link"))?,
+            tip_link: f.tip_link.ok_or_else(|| missing("tip_link"))?,
+            chain,
+            tip_rotation: f.tip_rotation.ok_or_else(|| missing("tip_rotation"))?,
+            tip_translation: f
+                .tip_translation
+                .ok_or_else(|| missing("tip_translation"))?,
+        }))
+    }
 }
 
 /// A chain robot as written inside other files (see [`RobotFile`]).

@@ -130,15 +130,42 @@ fn a_chain_robot_serialises_exactly_and_dh_robots_as_before() {
     let spec: nik_kinematics::RobotSpec = serde_json::from_str(&text).unwrap();
     assert_eq!(spec, sim.to_spec().unwrap());
     assert_eq!(serde_json::from_str::<Robot>(&text).unwrap(), sim);
-    // A written chain with a joint kind nik does not know is refused.
-    let bad = serde_json::to_string(&robots()[1])
-        .unwrap()
-        .replace("\"prismatic\"", "\"planar\"");
-    let err = serde_json::from_str::<Robot>(&bad).unwrap_err().to_string();
-    assert!(
-        err.contains("did not match") || err.contains("planar"),
-        "{err}"
-    );
+    // A bad written robot names what is wrong (not just "no form matched").
+    let slide = serde_json::to_string(&robots()[1]).unwrap();
+    let sim_text = serde_json::to_string(&sim).unwrap();
+    for (bad, want) in [
+        (
+            slide.replace("\"prismatic\"", "\"planar\""),
+            "`planar` is not a joint kind",
+        ),
+        (
+            slide.replace("\"tip_link\"", "\"tip_lnk\""),
+            "unknown field `tip_lnk`",
+        ),
+        (
+            slide.replacen(
+                "\"name\":\"slide\",",
+                "\"name\":\"slide\",\"tool\":[0,0,0],",
+                1,
+            ),
+            "field `tool` belongs to a DH robot",
+        ),
+        (
+            sim_text.replacen("\"a\":", "\"lenght\":", 1),
+            "unknown field `lenght`",
+        ),
+        (
+            sim_text.replacen("\"joint\":", "\"joints\":", 1),
+            "unknown field `joints`",
+        ),
+    ] {
+        assert!(
+            bad != slide && bad != sim_text,
+            "the edit did not apply: {bad}"
+        );
+        let err = serde_json::from_str::<Robot>(&bad).unwrap_err().to_string();
+        assert!(err.contains(want), "{err}\n{bad}");
+    }
 }
 
 #[test]
