@@ -76,7 +76,8 @@ fn chains_are_chosen_by_base_and_tip() {
     // The tree branches at the hand: the candidates are listed.
     let e = err(&text, None);
     assert!(
-        e.contains("branches below link \"base\"") && e.contains("left, right"),
+        e.contains("the tree below link \"base\" branches at link \"hand\"")
+            && e.contains("left, right"),
         "{e}"
     );
     assert!(matches!(

@@ -426,7 +426,8 @@ fn a_branching_tree_needs_a_tip() {
     let fork = write(&dir, "fork.urdf", FORK);
     refused(
         &["robot", "show", &fork],
-        "choose a tip link among: left, right",
+        "the tree below link \"base\" branches at link \"a\", so the tip is ambiguous; \
+         choose a tip link among: left, right",
     );
     refused(
         &["fk", &fork, "0", "0"],

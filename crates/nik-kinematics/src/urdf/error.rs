@@ -43,12 +43,14 @@ pub enum UrdfError {
         known: String,
     },
     #[error(
-        "URDF file {file}: the tree branches below link \"{base}\", so the tip is ambiguous; choose a tip link among: {}",
+        "URDF file {file}: the tree below link \"{base}\" branches at link \"{fork}\", so the tip is ambiguous; choose a tip link among: {}",
         .candidates.join(", ")
     )]
     Branching {
         file: String,
         base: String,
+        /// The first link below `base` with more than one child.
+        fork: String,
         candidates: Vec<String>,
     },
     #[error("URDF file {file}: link \"{tip}\" is not below link \"{base}\"; no chain joins them")]

@@ -173,8 +173,11 @@ impl Urdf {
                 t
             }
             None => {
-                // The leaves below the base.
+                // The leaves below the base, and the first fork (depth
+                // first, the first link with several children is the one
+                // where the single path from the base splits).
                 let mut leaves = Vec::new();
+                let mut fork = None;
                 let mut stack = vec![base];
                 while let Some(l) = stack.pop() {
                     let kids: Vec<&str> = joints
@@ -185,12 +188,16 @@ impl Urdf {
                     if kids.is_empty() {
                         leaves.push(l.to_string());
                     }
+                    if kids.len() > 1 && fork.is_none() {
+                        fork = Some(l);
+                    }
                     stack.extend(kids.into_iter().rev());
                 }
                 if leaves.len() != 1 {
                     return Err(UrdfError::Branching {
                         file: file.to_string(),
                         base: base.to_string(),
+                        fork: fork.unwrap_or(base).to_string(),
                         candidates: leaves,
                     });
                 }
