@@ -641,6 +641,35 @@ fn a_urdf_arm_runs_the_learning_pipeline() {
             .any(|l| l["solver"] == "net+refine" && l["failures"] == 0),
         "{lines:?}"
     );
+    // The demo on it, with random targets (a 6-joint grid is too large):
+    // the report, the metrics of every path and solver, the pictures.
+    let demo = dir.path().join("demo");
+    nik()
+        .args([
+            "demo", "--robot", &urdf, "--random", "300", "--epochs", "2", "-q", "--out",
+        ])
+        .arg(&demo)
+        .assert()
+        .success();
+    let report = std::fs::read_to_string(demo.join("report.md")).unwrap();
+    assert!(report.contains("# nik demo: robot `six-axis`"), "{report}");
+    assert!(
+        report.contains("1500 rows (300 random targets, 5 samples"),
+        "{report}"
+    );
+    let metrics: Value =
+        serde_json::from_str(&std::fs::read_to_string(demo.join("metrics.json")).unwrap()).unwrap();
+    let text = metrics.to_string();
+    for want in ["six-axis", "circle", "ellipse", "star", "net+refine", "dls"] {
+        assert!(text.contains(want), "no {want} in {text}");
+    }
+    for picture in ["workspace.png", "workspace.svg", "track-star-net.png"] {
+        assert!(demo.join(picture).is_file(), "{picture}");
+    }
+    refused(
+        &["demo", "--robot", &urdf, "--random", "300", "--grid", "4"],
+        "cannot be used with",
+    );
     // The model is for this chain: the sim arm refuses it.
     refused(
         &["ik", "sim", "--target", "0.1,0.2,0.1", "--model", m],

@@ -21,8 +21,12 @@ pub struct DemoArgs {
     #[arg(long, default_value = "nik-demo")]
     out: PathBuf,
     /// Dataset grid values per joint (SPEC 2: 30).
-    #[arg(long, default_value_t = nik_data::SPEC_GRID)]
+    #[arg(long, default_value_t = nik_data::SPEC_GRID, conflicts_with = "random")]
     grid: usize,
+    /// Draw N random targets inside the limits instead of the grid (for
+    /// arms of many joints, where a grid is too large).
+    #[arg(long, value_name = "N")]
+    random: Option<usize>,
     /// Dataset seed.
     #[arg(long, default_value_t = 0)]
     data_seed: u64,
@@ -50,11 +54,24 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     // 1. Dataset and workspace.
     let spinner = crate::progress::spinner(quiet, "1/4 generating the SPEC 2 dataset");
     let start = Instant::now();
+    let (sampling, targets) = match args.random {
+        Some(targets) => (
+            Sampling::Random {
+                targets,
+                samples: nik_data::SPEC_SAMPLES,
+            },
+            format!("{targets} random targets"),
+        ),
+        None => (
+            Sampling::Grid {
+                points_per_joint: args.grid,
+                samples: nik_data::SPEC_SAMPLES,
+            },
+            format!("grid {} per joint", args.grid),
+        ),
+    };
     let cfg = DatasetConfig {
-        sampling: Sampling::Grid {
-            points_per_joint: args.grid,
-            samples: nik_data::SPEC_SAMPLES,
-        },
+        sampling,
         seed: args.data_seed,
         ..DatasetConfig::default()
     };
@@ -80,9 +97,8 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     );
     writeln!(
         report,
-        "## 1. Dataset\n\n{} rows (grid {} per joint, 5 samples, eps {}, seed {}), generated and written in {:.2} s: `dataset.parquet`.\n\n![workspace](workspace.png)\n",
+        "## 1. Dataset\n\n{} rows ({targets}, 5 samples, eps {}, seed {}), generated and written in {:.2} s: `dataset.parquet`.\n\n![workspace](workspace.png)\n",
         data.rows(),
-        args.grid,
         cfg.eps,
         cfg.seed,
         data_secs
