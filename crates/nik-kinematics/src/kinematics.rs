@@ -50,9 +50,6 @@ impl Kinematics for Robot {
     fn fk_pose_jacobian(&self, q: &[f64], jac: &mut [f64]) -> Result<Pose, IkError> {
         Robot::fk_pose_jacobian(self, q, jac)
     }
-    fn clamp(&self, q: &mut [f64]) {
-        Robot::clamp(self, q)
-    }
 }
 
 impl Kinematics for Chain {

@@ -349,26 +349,8 @@ impl Robot {
             }
             None => (1..=n).map(|i| format!("joint{i}")).collect(),
         };
-        if spec.home.len() != n {
-            return Err(invalid(
-                "home".into(),
-                format!("{} values for {n} joints", spec.home.len()),
-            ));
-        }
-        for (i, (&h, j)) in spec.home.iter().zip(&joints).enumerate() {
-            if !h.is_finite() {
-                return Err(invalid(
-                    format!("home[{}]", i + 1),
-                    format!("{h} is not finite"),
-                ));
-            }
-            if h < j.min - 1e-9 || h > j.max + 1e-9 {
-                return Err(invalid(
-                    format!("home[{}]", i + 1),
-                    format!("{h} is outside the joint limits [{}, {}]", j.min, j.max),
-                ));
-            }
-        }
+        check_home(&spec.home, joints.iter().map(|j| (j.min, j.max)))
+            .map_err(|(field, message)| invalid(field, message))?;
         let base_rotation =
             spec.base_rotation
                 .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
@@ -422,20 +404,8 @@ impl Robot {
         if chain.name().trim().is_empty() {
             return Err(invalid("name".into(), "must not be empty".into()));
         }
-        if home.len() != n {
-            return Err(invalid(
-                "home".into(),
-                format!("{} values for {n} joints", home.len()),
-            ));
-        }
-        for (i, (&h, j)) in home.iter().zip(chain.joints()).enumerate() {
-            if !h.is_finite() || h < j.min - 1e-9 || h > j.max + 1e-9 {
-                return Err(invalid(
-                    format!("home[{}]", i + 1),
-                    format!("{h} is not inside the joint limits [{}, {}]", j.min, j.max),
-                ));
-            }
-        }
+        check_home(&home, chain.joints().iter().map(|j| (j.min, j.max)))
+            .map_err(|(field, message)| invalid(field, message))?;
         Ok(Robot {
             name: chain.name().to_string(),
             joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
@@ -658,10 +628,7 @@ impl Robot {
 
     /// Whether every joint is inside its limits, allowing `tol` rad.
     pub fn within_limits(&self, q: &[f64], tol: f64) -> bool {
-        q.len() == self.dof()
-            && q.iter()
-                .zip(self.limits())
-                .all(|(&v, (lo, hi))| v >= lo - tol && v <= hi + tol)
+        q.len() == self.dof() && self.limit_violation(q, tol).is_none()
     }
 
     /// The first joint outside its limits, as `(index, value)`.
@@ -671,9 +638,7 @@ impl Robot {
 
     /// Clamps each joint into its limits in place.
     pub fn clamp(&self, q: &mut [f64]) {
-        for (v, (lo, hi)) in q.iter_mut().zip(self.limits()) {
-            *v = v.clamp(lo, hi);
-        }
+        Kinematics::clamp(self, q)
     }
 
     /// Maps each angle to a 2-pi equivalent inside its limits when one exists
@@ -693,6 +658,34 @@ impl Robot {
             }
         }
     }
+}
+
+/// A home pose has one finite value per joint, inside its limits (up to
+/// rounding); the error is `(field, message)`.
+fn check_home(
+    home: &[f64],
+    limits: impl ExactSizeIterator<Item = (f64, f64)>,
+) -> Result<(), (String, String)> {
+    let n = limits.len();
+    if home.len() != n {
+        return Err((
+            "home".into(),
+            format!("{} values for {n} joints", home.len()),
+        ));
+    }
+    for (i, (&h, (min, max))) in home.iter().zip(limits).enumerate() {
+        let field = format!("home[{}]", i + 1);
+        if !h.is_finite() {
+            return Err((field, format!("{h} is not finite")));
+        }
+        if h < min - 1e-9 || h > max + 1e-9 {
+            return Err((
+                field,
+                format!("{h} is outside the joint limits [{min}, {max}]"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_rotation(r: &[[f64; 3]; 3]) -> Result<(), String> {
