@@ -5,6 +5,11 @@
 #
 #   scripts/bench-pose-ik.sh [N] [SEED] [IKPY_N]     (defaults 1000, 1, 200)
 #
+# With MODELS=DIR holding panda.nikm, ur5.nikm and so100.nikm (pose networks
+# with cold-start tables: scripts/train-pose-models.sh DIR), nik's learned
+# solvers run too (nik-infer's example pose_model_csv: nik-cold, and
+# nik-net+refine / nik-net from the warm starts).
+#
 # Needs the peers' venv (see scripts/peers/pose_ik_peers.py; PEERS_PY to
 # use another python) and builds nik's example pose_csv (release). Every
 # solver runs single-threaded on core 0 (taskset -c 0). Results: one JSON
@@ -20,11 +25,19 @@ OUT=target/bench-pose-ik
 mkdir -p "$OUT"
 nice -n 10 cargo build --release -q -p nik-kinematics --example pose_csv   # the build is not timed
 NIK=target/release/examples/pose_csv
+MODELS=${MODELS:-}
+if [ -n "$MODELS" ]; then
+    nice -n 10 cargo build --release -q -p nik-infer --example pose_model_csv
+fi
 : > "$OUT/results.jsonl"
 for arm in panda ur5 so100; do
     "$PY" scripts/peers/pose_ik_peers.py poses "$arm" "$OUT/$arm.csv" "$N" "$SEED"
     read -r urdf tip < <("$PY" scripts/peers/pose_ik_peers.py urdf "$arm")
     taskset -c 0 "$NIK" "$urdf" "$tip" "$OUT/$arm.csv" "$arm" | tee -a "$OUT/results.jsonl" >&2
+    if [ -n "$MODELS" ]; then
+        taskset -c 0 target/release/examples/pose_model_csv "$urdf" "$tip" "$OUT/$arm.csv" "$arm" \
+            "$MODELS/$arm.nikm" | tee -a "$OUT/results.jsonl" >&2
+    fi
     taskset -c 0 "$PY" scripts/peers/pose_ik_peers.py solve "$arm" "$OUT/$arm.csv" --ikpy-n "$IKPY_N" \
         | grep --line-buffered '^{' | tee -a "$OUT/results.jsonl" >&2
 done
@@ -32,7 +45,8 @@ done
 import json, sys
 # (KDL prints a warning about the root link's inertia on stdout: skipped.)
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-order = ["nik-global", "nik-pose-dls", "trac-ik", "trac-ik@1e-5", "pinocchio-clik", "ikpy"]
+order = ["nik-cold", "nik-global", "nik-net+refine", "nik-net", "nik-pose-dls", "trac-ik",
+         "trac-ik@1e-5", "pinocchio-clik", "ikpy"]
 print("| arm | mode | solver | tolerance (m / rad) | n | success | median µs | p99 µs | success at 1e-6 |")
 print("|---|---|---|---|---|---|---|---|---|")
 for arm in ["panda", "ur5", "so100"]:

@@ -2,11 +2,13 @@
 
 use std::path::Path;
 
-use crate::{DataError, column_names};
+use crate::{DataError, column_names, pose_column_names};
 
-/// Number of joints a header describes, or an error naming the first
-/// unexpected or missing column.
-pub(crate) fn dof_from_columns(path: &Path, names: &[String]) -> Result<usize, DataError> {
+/// Number of joints a header describes and whether its targets are poses
+/// (`qx` after `z`), or an error naming the first unexpected or missing
+/// column.
+pub(crate) fn dof_from_columns(path: &Path, names: &[String]) -> Result<(usize, bool), DataError> {
+    let pose = names.get(3).is_some_and(|n| n == "qx");
     // Guess the arm from the `q<i>_in` columns so that one stray or missing
     // column is reported as such rather than as a different arm.
     let ins = names
@@ -20,12 +22,16 @@ pub(crate) fn dof_from_columns(path: &Path, names: &[String]) -> Result<usize, D
     let dof = if ins > 0 {
         ins
     } else {
-        (names.len().saturating_sub(3) / 2).max(1)
+        (names.len().saturating_sub(if pose { 7 } else { 3 }) / 2).max(1)
     };
-    let expected = column_names(dof);
+    let expected = if pose {
+        pose_column_names(dof)
+    } else {
+        column_names(dof)
+    };
     let Some(i) = (0..names.len().max(expected.len())).find(|&i| names.get(i) != expected.get(i))
     else {
-        return Ok(dof);
+        return Ok((dof, pose));
     };
     let problem = match (names.get(i), expected.get(i)) {
         (None, Some(want)) => format!(
@@ -50,7 +56,8 @@ pub(crate) fn dof_from_columns(path: &Path, names: &[String]) -> Result<usize, D
         )
     } else {
         "a dataset for an n-joint arm has 3 + 2n columns: x,y,z, then q1_in..qn_in, \
-         then q1..qn (for 3 joints: x,y,z,q1_in,q2_in,q3_in,q1,q2,q3)"
+         then q1..qn (for 3 joints: x,y,z,q1_in,q2_in,q3_in,q1,q2,q3); a pose dataset \
+         has qx,qy,qz,qw after z"
             .to_string()
     };
     Err(DataError::Columns {

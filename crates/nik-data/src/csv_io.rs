@@ -87,7 +87,7 @@ pub(crate) fn read(path: &Path) -> Result<Dataset, DataError> {
         .iter()
         .map(String::from)
         .collect();
-    let dof = dof_from_columns(path, &names)?;
+    let (dof, pose) = dof_from_columns(path, &names)?;
     let mut values = Vec::new();
     let mut record = csv::StringRecord::new();
     while reader
@@ -113,5 +113,5 @@ pub(crate) fn read(path: &Path) -> Result<Dataset, DataError> {
             values.push(v);
         }
     }
-    Dataset::new(dof, values)
+    Dataset::with_target(dof, pose, values)
 }

@@ -119,7 +119,8 @@ fn available_memory() -> Option<u64> {
 
 /// Number of targets and rows; refuses sizes that overflow, exceed
 /// [`MAX_ROWS`] or cannot fit in memory.
-fn plan(cfg: &DatasetConfig, dof: usize) -> Result<(usize, usize, usize), DataError> {
+fn plan(cfg: &DatasetConfig, width: usize) -> Result<(usize, usize, usize), DataError> {
+    let dof = (width - 3) / 2;
     if !cfg.eps.is_finite() || cfg.eps < 0.0 || cfg.eps > MAX_EPS {
         return Err(config_error(
             "eps",
@@ -183,8 +184,7 @@ fn plan(cfg: &DatasetConfig, dof: usize) -> Result<(usize, usize, usize), DataEr
             format!("nik generates at most {MAX_ROWS} rows"),
         ));
     }
-    let width = 3 + 2 * dof as u128;
-    let bytes = rows * width * 8;
+    let bytes = rows * width as u128 * 8;
     if let Some(avail) = available_memory()
         && bytes > avail as u128
     {
@@ -216,9 +216,22 @@ fn plan(cfg: &DatasetConfig, dof: usize) -> Result<(usize, usize, usize), DataEr
 /// `(next_u64() >> 11) * 2^-53`. So the result depends on the seed only, bit
 /// for bit, however many threads rayon uses.
 pub fn generate(robot: &Robot, cfg: &DatasetConfig) -> Result<Dataset, DataError> {
+    generate_rows(robot, cfg, false)
+}
+
+/// [`generate`] with full-pose targets: each row's target is the tool pose
+/// `FK(theta_target)`, its orientation as a unit quaternion with `qw >= 0`
+/// (columns [`crate::pose_column_names`]). The joints, and the random draws
+/// that make them, are those [`generate`] makes for the same settings.
+pub fn generate_pose(robot: &Robot, cfg: &DatasetConfig) -> Result<Dataset, DataError> {
+    generate_rows(robot, cfg, true)
+}
+
+fn generate_rows(robot: &Robot, cfg: &DatasetConfig, pose: bool) -> Result<Dataset, DataError> {
     let dof = robot.dof();
-    let (targets, samples, rows) = plan(cfg, dof)?;
-    let width = 3 + 2 * dof;
+    let t = if pose { 7 } else { 3 };
+    let width = t + 2 * dof;
+    let (targets, samples, rows) = plan(cfg, 3 + 2 * dof)?;
     let mut values = Vec::new();
     values
         .try_reserve_exact(rows * width)
@@ -264,18 +277,25 @@ pub fn generate(robot: &Robot, cfg: &DatasetConfig) -> Result<Dataset, DataError
                         rem /= grid.len();
                     }
                 }
-                let p = robot.fk(&target)?;
+                let mut head = [0.0; 7];
+                if pose {
+                    let tool = robot.fk_pose(&target)?;
+                    head[..3].copy_from_slice(&tool.translation);
+                    head[3..].copy_from_slice(&tool.quaternion());
+                } else {
+                    head[..3].copy_from_slice(&robot.fk(&target)?);
+                }
                 for row in block.chunks_exact_mut(width) {
-                    row[..3].copy_from_slice(&p);
-                    for (q_in, &t) in row[3..3 + dof].iter_mut().zip(&target) {
-                        *q_in = t + eps * (unit(&mut rng) - 0.5);
+                    row[..t].copy_from_slice(&head[..t]);
+                    for (q_in, &q) in row[t..t + dof].iter_mut().zip(&target) {
+                        *q_in = q + eps * (unit(&mut rng) - 0.5);
                     }
-                    row[3 + dof..].copy_from_slice(&target);
+                    row[t + dof..].copy_from_slice(&target);
                 }
             }
             Ok(())
         })?;
-    Dataset::new(dof, values)
+    Dataset::with_target(dof, pose, values)
 }
 
 #[cfg(test)]

@@ -27,10 +27,11 @@ use std::path::Path;
 
 use nik_fs::OutputSet;
 
-pub use dataset::{Dataset, column_names};
+pub use dataset::{Dataset, QUATERNION_NORM_TOLERANCE, column_names, pose_column_names};
 pub use error::DataError;
 pub use generate::{
     DatasetConfig, MAX_EPS, MAX_ROWS, SPEC_EPS, SPEC_GRID, SPEC_SAMPLES, Sampling, generate,
+    generate_pose,
 };
 
 /// Largest |value| of a joint column nik uses from a file, rad: the

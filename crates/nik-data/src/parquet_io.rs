@@ -134,7 +134,7 @@ fn read_inner(path: &Path, bytes: Bytes) -> Result<Dataset, DataError> {
     let meta = reader.metadata();
     let schema = meta.file_metadata().schema_descr();
     let names: Vec<String> = schema.columns().iter().map(|c| c.path().string()).collect();
-    let dof = dof_from_columns(path, &names)?;
+    let (dof, pose) = dof_from_columns(path, &names)?;
     let w = names.len();
     let mut optional = vec![false; w];
     for (i, col) in schema.columns().iter().enumerate() {
@@ -223,7 +223,7 @@ fn read_inner(path: &Path, bytes: Bytes) -> Result<Dataset, DataError> {
             value,
         });
     }
-    Dataset::new(dof, values)
+    Dataset::with_target(dof, pose, values)
 }
 
 /// One row group being read.

@@ -37,10 +37,12 @@ pub use path::{
     load_csv, read_csv, shape_path, spec_path, star_vertices, write_csv, write_csv_into,
 };
 pub use track::{
-    FAILURE_TOLERANCE_M, START_RESTARTS, START_TOLERANCE, Tracking, start_joints, track, track_with,
+    FAILURE_TOLERANCE_M, FAILURE_TOLERANCE_RAD, START_RESTARTS, START_TOLERANCE,
+    START_TOLERANCE_RAD, Tracking, start_joints, start_joints_pose, track, track_pose_with,
+    track_with,
 };
 
-use nik_kinematics::{Robot, Solver};
+use nik_kinematics::{Mat3, Robot, Solver};
 
 /// Tracks `path` with `solver` and computes its metrics, named after the
 /// robot, the path and the solver.
@@ -105,6 +107,39 @@ pub fn evaluate_all(
         for solver in solvers.iter_mut() {
             let (tracking, metrics) =
                 evaluate_with(robot, solver.as_mut(), path, failure_tolerance_m)?;
+            out.push(Evaluation {
+                path: k,
+                tracking,
+                metrics,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// [`evaluate_all`] for pose targets: every path point with the tool
+/// orientation `orientation` ([`track_pose_with`]); an answer also fails
+/// when it turns the tool by more than [`FAILURE_TOLERANCE_RAD`]. The
+/// metrics carry the orientation errors (`mean_deg`, `max_deg`).
+pub fn evaluate_all_poses(
+    robot: &Robot,
+    solvers: &mut [Box<dyn Solver + Send>],
+    paths: &[Path],
+    orientation: &Mat3,
+    failure_tolerance_m: f64,
+) -> Result<Vec<Evaluation>, EvalError> {
+    let mut out = Vec::with_capacity(paths.len() * solvers.len());
+    for (k, path) in paths.iter().enumerate() {
+        for solver in solvers.iter_mut() {
+            let tracking = track_pose_with(
+                robot,
+                solver.as_mut(),
+                path,
+                orientation,
+                failure_tolerance_m,
+                FAILURE_TOLERANCE_RAD,
+            )?;
+            let metrics = metrics(robot.name(), &path.name, solver.name(), &tracking);
             out.push(Evaluation {
                 path: k,
                 tracking,

@@ -1,5 +1,7 @@
 //! The SPEC 4 figures of one tracking run, and a table of many.
 
+use std::f64::consts::PI;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::EvalError;
@@ -27,6 +29,12 @@ pub struct Metrics {
     /// Mean wall time of one solver call, µs.
     pub us_per_solve: f64,
     pub failures: usize,
+    /// A pose path's mean and largest orientation error, degrees (absent
+    /// for a position path).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_deg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_deg: Option<f64>,
 }
 
 /// The SPEC 4 metrics over every point k = 0..N-1 of `tracking` (the start
@@ -38,6 +46,7 @@ pub fn metrics(
     tracking: &Tracking,
 ) -> Metrics {
     let e = &tracking.errors_m;
+    let turns = &tracking.orientation_errors_rad;
     let n = e.len() as f64;
     let ise = e.iter().map(|v| v * v).sum::<f64>() / n;
     let mean = e.iter().sum::<f64>() / n;
@@ -73,6 +82,16 @@ pub fn metrics(
         max_step_rad: max_step,
         us_per_solve,
         failures: tracking.failures,
+        mean_deg: (!turns.is_empty())
+            .then(|| turns.iter().sum::<f64>() / turns.len() as f64 * 180.0 / PI),
+        max_deg: (!turns.is_empty()).then(|| {
+            turns
+                .iter()
+                .copied()
+                .fold(0.0, |m: f64, v| if v.is_nan() || v > m { v } else { m })
+                * 180.0
+                / PI
+        }),
     }
 }
 
@@ -95,20 +114,21 @@ pub fn format_value(v: f64) -> String {
 
 /// A Markdown table of `rows`, one row each, for terminals and reports.
 pub fn table(rows: &[Metrics]) -> String {
-    let header = [
-        "robot",
-        "path",
-        "solver",
-        "ISE m²",
-        "RMSE mm",
-        "mean mm",
-        "max mm",
+    // Pose paths add their orientation errors after the position ones.
+    let poses = rows.iter().any(|m| m.mean_deg.is_some());
+    let mut header = vec![
+        "robot", "path", "solver", "ISE m²", "RMSE mm", "mean mm", "max mm",
+    ];
+    if poses {
+        header.extend(["mean °", "max °"]);
+    }
+    header.extend([
         "≤1 mm %",
         "≤0.01 mm %",
         "max step rad",
         "µs/solve",
         "failures",
-    ];
+    ]);
     let percent = |f: f64| {
         if f.is_finite() {
             format!("{:.1}", f * 100.0)
@@ -117,8 +137,9 @@ pub fn table(rows: &[Metrics]) -> String {
         }
     };
     let mut cells: Vec<Vec<String>> = vec![header.iter().map(|s| s.to_string()).collect()];
+    let degrees = |d: Option<f64>| d.map_or_else(|| "-".to_string(), format_value);
     for m in rows {
-        cells.push(vec![
+        let mut row = vec![
             m.robot.clone(),
             m.path.clone(),
             m.solver.clone(),
@@ -126,12 +147,18 @@ pub fn table(rows: &[Metrics]) -> String {
             format_value(m.rmse_mm),
             format_value(m.mean_mm),
             format_value(m.max_mm),
+        ];
+        if poses {
+            row.extend([degrees(m.mean_deg), degrees(m.max_deg)]);
+        }
+        row.extend([
             percent(m.success_1mm),
             percent(m.success_0_01mm),
             format_value(m.max_step_rad),
             format!("{:.2}", m.us_per_solve),
             m.failures.to_string(),
         ]);
+        cells.push(row);
     }
     let cols = header.len();
     let widths: Vec<usize> = (0..cols)

@@ -2,8 +2,10 @@
 
 use std::time::Instant;
 
+use nik_kinematics::transform::angle_between;
 use nik_kinematics::{
-    ClosedForm, Dls, DlsConfig, MAX_JOINTS, MAX_POSITION_M, Robot, Solver, Vec3, distance,
+    ClosedForm, Dls, DlsConfig, Global, GlobalConfig, MAX_JOINTS, MAX_POSITION_M, Mat3, Pose,
+    PoseDlsConfig, Robot, Solver, Vec3, distance,
 };
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +20,12 @@ pub const START_RESTARTS: usize = 256;
 /// tracked, after clamping) is a failure in [`track`], m: whatever the
 /// solver says about convergence, it did not reach the point.
 pub const FAILURE_TOLERANCE_M: f64 = 0.01;
+/// The orientation counterpart of [`FAILURE_TOLERANCE_M`] for pose
+/// tracking ([`track_pose_with`]), rad (about 0.57°).
+pub const FAILURE_TOLERANCE_RAD: f64 = 0.01;
+/// How far the exact start of a pose path may turn from its first pose,
+/// rad.
+pub const START_TOLERANCE_RAD: f64 = 1e-9;
 
 /// The outcome of tracking one path.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,6 +36,10 @@ pub struct Tracking {
     pub achieved: Vec<Vec3>,
     /// `e_k = |FK(q_k) - p_k|`, m.
     pub errors_m: Vec<f64>,
+    /// For a pose path ([`track_pose_with`]): the angle between the tool's
+    /// orientation at `q_k` and the path's, rad. Empty for a position path.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub orientation_errors_rad: Vec<f64>,
     /// Points the solver did not reach: it returned an error or a
     /// non-finite answer (the previous joints were kept there), or an
     /// answer missing the point by more than the failure tolerance (kept,
@@ -97,35 +109,9 @@ pub fn track_with(
     path: &Path,
     failure_tolerance_m: f64,
 ) -> Result<Tracking, EvalError> {
-    if !(failure_tolerance_m.is_finite() && failure_tolerance_m > 0.0) {
-        return Err(EvalError::Tolerance {
-            value: failure_tolerance_m,
-        });
-    }
+    check_path(robot, solver, path, failure_tolerance_m)?;
     let n = robot.dof();
-    if solver.dof() != n {
-        return Err(EvalError::DofMismatch {
-            solver: solver.name().to_string(),
-            solver_dof: solver.dof(),
-            robot: robot.name().to_string(),
-            robot_dof: n,
-        });
-    }
-    let first = *path.points.first().ok_or_else(|| EvalError::EmptyPath {
-        name: path.name.clone(),
-    })?;
-    if let Some((index, point)) = path
-        .points
-        .iter()
-        .enumerate()
-        .find(|(_, p)| p.iter().any(|v| !v.is_finite() || v.abs() > MAX_POSITION_M))
-    {
-        return Err(EvalError::NonFinitePoint {
-            path: path.name.clone(),
-            index,
-            point: *point,
-        });
-    }
+    let first = path.points[0];
     let len = path.points.len();
     let mut joints = Vec::with_capacity(len);
     joints.push(start_joints(robot, first)?);
@@ -161,8 +147,158 @@ pub fn track_with(
         joints,
         achieved,
         errors_m,
+        orientation_errors_rad: Vec::new(),
         failures,
         solve_seconds,
         solves: len - 1,
     })
+}
+
+/// The exact pose IK solution of `target` from home: restarted damped
+/// least squares ([`Global`], home first), to [`START_TOLERANCE`] and
+/// [`START_TOLERANCE_RAD`].
+pub fn start_joints_pose(robot: &Robot, target: &Pose) -> Result<Vec<f64>, EvalError> {
+    let defaults = GlobalConfig::default();
+    let mut global = Global::new(
+        robot.clone(),
+        GlobalConfig {
+            local: PoseDlsConfig {
+                position_tolerance: START_TOLERANCE,
+                orientation_tolerance: START_TOLERANCE_RAD,
+                max_iterations: 200,
+                ..defaults.local
+            },
+            restarts: START_RESTARTS,
+            restart_iterations: 50,
+            ..defaults
+        },
+    )?;
+    let (q, info) = global.solve_pose(target, robot.home())?;
+    if !info.converged {
+        return Err(EvalError::StartUnreachable {
+            robot: robot.name().to_string(),
+            point: target.translation,
+            reason: format!(
+                "no joints reach the path's first pose with its orientation: restarted damped \
+                 least squares ({START_RESTARTS} restarts) gets no closer than {:.3e} m, \
+                 {:.3e} rad",
+                info.residual_m, info.residual_rad
+            ),
+        });
+    }
+    Ok(q)
+}
+
+/// Tracks `path` closed-loop as poses: every point with the tool
+/// orientation `orientation`, `q_0` from [`start_joints_pose`], then
+/// `q_k = clamp(solver.solve_pose(pose_k, q_{k-1}))`. Failures as in
+/// [`track_with`], an answer also failing when it turns the tool by more
+/// than `failure_tolerance_rad`. The tracking's `orientation_errors_rad`
+/// hold the angles.
+pub fn track_pose_with(
+    robot: &Robot,
+    solver: &mut dyn Solver,
+    path: &Path,
+    orientation: &Mat3,
+    failure_tolerance_m: f64,
+    failure_tolerance_rad: f64,
+) -> Result<Tracking, EvalError> {
+    if !(failure_tolerance_rad.is_finite() && failure_tolerance_rad > 0.0) {
+        return Err(EvalError::Tolerance {
+            value: failure_tolerance_rad,
+        });
+    }
+    // The position checks (tolerance, joint count, points) are track_with's.
+    check_path(robot, solver, path, failure_tolerance_m)?;
+    let n = robot.dof();
+    let pose_at = |p: Vec3| Pose::new(*orientation, p);
+    let len = path.points.len();
+    let mut joints = Vec::with_capacity(len);
+    joints.push(start_joints_pose(robot, &pose_at(path.points[0]))?);
+    let mut out = [0.0; MAX_JOINTS];
+    let mut failures = 0;
+    let mut solve_seconds = 0.0;
+    for &p in &path.points[1..] {
+        let prev = joints.last().expect("the start is in");
+        let target = pose_at(p);
+        let t0 = Instant::now();
+        let result = solver.solve_pose_into(&target, prev, &mut out[..n]);
+        solve_seconds += t0.elapsed().as_secs_f64();
+        let q = if result.is_ok() && out[..n].iter().all(|v| v.is_finite()) {
+            let mut q = out[..n].to_vec();
+            robot.clamp(&mut q);
+            let reached = robot.fk_pose(&q)?;
+            if distance(reached.translation, p) > failure_tolerance_m
+                || angle_between(&reached.rotation, orientation) > failure_tolerance_rad
+            {
+                failures += 1;
+            }
+            q
+        } else {
+            failures += 1;
+            prev.clone()
+        };
+        joints.push(q);
+    }
+    let mut achieved = Vec::with_capacity(len);
+    let mut errors_m = Vec::with_capacity(len);
+    let mut orientation_errors_rad = Vec::with_capacity(len);
+    for (q, &p) in joints.iter().zip(&path.points) {
+        let reached = robot.fk_pose(q)?;
+        achieved.push(reached.translation);
+        errors_m.push(distance(reached.translation, p));
+        orientation_errors_rad.push(angle_between(&reached.rotation, orientation));
+    }
+    Ok(Tracking {
+        joints,
+        achieved,
+        errors_m,
+        orientation_errors_rad,
+        failures,
+        solve_seconds,
+        solves: len - 1,
+    })
+}
+
+/// The checks of every tracking: a finite positive tolerance, a solver for
+/// the robot's joint count, a path of finite points within reach of any
+/// robot nik accepts.
+fn check_path(
+    robot: &Robot,
+    solver: &dyn Solver,
+    path: &Path,
+    failure_tolerance_m: f64,
+) -> Result<(), EvalError> {
+    if !(failure_tolerance_m.is_finite() && failure_tolerance_m > 0.0) {
+        return Err(EvalError::Tolerance {
+            value: failure_tolerance_m,
+        });
+    }
+    let n = robot.dof();
+    if solver.dof() != n {
+        return Err(EvalError::DofMismatch {
+            solver: solver.name().to_string(),
+            solver_dof: solver.dof(),
+            robot: robot.name().to_string(),
+            robot_dof: n,
+        });
+    }
+    if path.points.is_empty() {
+        return Err(EvalError::EmptyPath {
+            name: path.name.clone(),
+        });
+    }
+    if let Some((index, point)) = path
+        .points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p.iter().any(|v| !v.is_finite() || v.abs() > MAX_POSITION_M))
+    {
+        return Err(EvalError::NonFinitePoint {
+            path: path.name.clone(),
+            index,
+            point: *point,
+        });
+    }
+    Ok(())
 }

@@ -18,6 +18,7 @@
 //! or on ROS: it is plain Rust over `nik-kinematics`.
 
 mod batch;
+mod cold;
 mod files;
 mod kernels;
 mod model;
@@ -34,10 +35,15 @@ mod solvers;
 pub mod testing;
 
 pub use batch::{PredictError, Predictions, predict_rows};
+pub use cold::{
+    COLD_CANDIDATES, ColdStage, ColdStart, ColdTable, GrownTable, MAX_CANDIDATES,
+    ORIENTATION_WEIGHT_M, TableConfig, grow_table,
+};
 pub use model::{
-    Activation, Dense, FORMAT_VERSION, LossKind, METADATA_KEY, MODEL_EXTENSION, Model, ModelError,
-    ModelMeta, Normalisation, OptimizerKind, OutputMode, Protocol, Schedule, TrainDevice,
-    TrainRows, TrainingMetrics, TrainingRecord, bias_name, glorot_limit, weight_name,
+    Activation, COLD_START_TENSOR, ColdStartMeta, Dense, FORMAT_VERSION, LossKind, METADATA_KEY,
+    MODEL_EXTENSION, Model, ModelError, ModelMeta, Normalisation, OptimizerKind, OutputMode,
+    POSE_FEATURES, Protocol, Schedule, Target, TrainDevice, TrainRows, TrainingMetrics,
+    TrainingRecord, bias_name, glorot_limit, pose_features, weight_name,
 };
 pub use network::{Kernel, Network, Scratch};
 pub use nik_names::{Named, ParseNameError};
@@ -45,5 +51,8 @@ pub use onnx::{
     ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, export_onnx, export_onnx_into, onnx_bytes,
 };
 pub use rng::SplitMix64;
-pub use solver::{NetSolver, REFINE_DAMPING, REFINE_MAX_STEP, REFINE_TOLERANCE};
+pub use solver::{
+    NetSolver, POSE_FALLBACK_ITERATIONS, REFINE_DAMPING, REFINE_MAX_STEP,
+    REFINE_ORIENTATION_TOLERANCE, REFINE_POSE_TOLERANCE_M, REFINE_TOLERANCE,
+};
 pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, build};

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use crate::kernels::{Act, AlignedBuf, Packed, scalar};
 #[cfg(target_arch = "x86_64")]
 use crate::kernels::{avx2, avx512};
-use crate::model::{Dense, Model, OutputMode};
+use crate::model::{Dense, Model, OutputMode, Target};
 
 /// An instruction-set path of the engine, chosen at run time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -81,6 +81,7 @@ pub struct Network {
     inputs: usize,
     outputs: usize,
     residual: bool,
+    target: Target,
     /// Floats per row of the layer buffers: the widest padded layer.
     stride: usize,
     single: ForwardFn,
@@ -248,6 +249,7 @@ impl Network {
             outputs: folded[last].outputs,
             layers,
             residual: model.meta.output_mode == OutputMode::Residual,
+            target: model.meta.target,
             stride,
             single,
             tile,
@@ -255,9 +257,15 @@ impl Network {
         }
     }
 
-    /// Values per input row: `3 + dof` (x, y, z, q_in...).
+    /// Values per input row: the target's encoding, then the current
+    /// joints (`target().width() + dof`).
     pub fn inputs(&self) -> usize {
         self.inputs
+    }
+
+    /// What the network reaches, which decides its input encoding.
+    pub fn target(&self) -> Target {
+        self.target
     }
 
     /// Values per output row: `dof` joints.
@@ -304,7 +312,9 @@ impl Network {
     #[inline]
     fn finish_row(&self, res: &[f32], input: &[f32], output: &mut [f32]) {
         if self.residual {
-            for ((o, &r), &q) in output.iter_mut().zip(res).zip(&input[3..]) {
+            // q_in are the last `outputs` inputs, after the target's encoding.
+            let q_in = &input[self.inputs - self.outputs..];
+            for ((o, &r), &q) in output.iter_mut().zip(res).zip(q_in) {
                 *o = r + q;
             }
         } else {

@@ -1,11 +1,13 @@
 //! ONNX export, written as protobuf by hand (varints and length-delimited
 //! fields; field numbers from onnx.proto), so no protobuf dependency.
 //!
-//! Graph: `input` `[N, 3 + dof]` float -> one `Gemm` (transB = 1) per layer,
+//! Graph: `input` `[N, w + dof]` float (`w` = 3 for a position network, the
+//! 15 pose features for a pose network, docs/MODEL_FORMAT.md) -> one `Gemm`
+//! (transB = 1) per layer,
 //! with the normalisation folded into the first and last as in
 //! [`crate::Network`] -> the hidden activation (`Relu`, `Tanh`, `Sigmoid`;
 //! swish is `Sigmoid` then `Mul`) -> in residual mode `Add` of
-//! `Slice(input, 3 .. 3 + dof, axis 1)` -> `joints` `[N, dof]`.
+//! `Slice(input, w .. w + dof, axis 1)` -> `joints` `[N, dof]`.
 //! IR version 8, opset 17.
 
 use std::path::Path;
@@ -266,15 +268,20 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
             tensor_f32(&format!("B{k}"), &[d.outputs], &d.bias),
         );
     }
+    let inputs = model.inputs();
+    let width = (inputs - dof) as i64;
     if residual {
-        graph.msg(field::GRAPH_INITIALIZER, tensor_i64("slice_starts", &[3]));
         graph.msg(
             field::GRAPH_INITIALIZER,
-            tensor_i64("slice_ends", &[3 + dof as i64]),
+            tensor_i64("slice_starts", &[width]),
+        );
+        graph.msg(
+            field::GRAPH_INITIALIZER,
+            tensor_i64("slice_ends", &[inputs as i64]),
         );
         graph.msg(field::GRAPH_INITIALIZER, tensor_i64("slice_axes", &[1]));
     }
-    graph.msg(field::GRAPH_INPUT, value_info(ONNX_INPUT, 3 + dof));
+    graph.msg(field::GRAPH_INPUT, value_info(ONNX_INPUT, inputs));
     graph.msg(field::GRAPH_OUTPUT, value_info(ONNX_OUTPUT, dof));
 
     let meta_json = serde_json::to_string(&model.meta).map_err(|e| ModelError::Invalid {
@@ -295,10 +302,15 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
         .str(
             field::MODEL_DOC_STRING,
             &format!(
-                "nik IK network for robot `{}`: input [N, {}] = x, y, z (m), q_in (rad); \
+                "nik IK network for robot `{}`: input [N, {inputs}] = {}, q_in (rad); \
                  output [N, {dof}] joints (rad)",
                 model.robot().name(),
-                3 + dof
+                match model.target() {
+                    crate::Target::Position => "x, y, z (m)",
+                    crate::Target::Pose =>
+                        "the 15 pose features of docs/MODEL_FORMAT.md (target position, \
+                         two rotation columns, the tool's error at q_in)",
+                }
             ),
         )
         .msg(field::MODEL_GRAPH, graph)

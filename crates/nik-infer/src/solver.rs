@@ -1,10 +1,11 @@
 //! The network as an IK solver, optionally refined by damped Gauss–Newton.
 
 use nik_kinematics::{
-    Dls, DlsConfig, IkError, MAX_JOINTS, Robot, SolveInfo, Solver, Vec3, check_query, distance,
+    Dls, DlsConfig, IkError, MAX_JOINTS, Pose, PoseDls, PoseDlsConfig, PoseSolveInfo, Robot,
+    SolveInfo, Solver, Vec3, check_pose_query, check_query, distance, transform::angle_between,
 };
 
-use crate::model::Model;
+use crate::model::{Model, Target, pose_features};
 use crate::network::{Network, Scratch};
 
 /// Tolerance of the refinement, m: far below what a few steps reach from
@@ -14,6 +15,15 @@ pub const REFINE_TOLERANCE: f64 = 1e-13;
 pub const REFINE_DAMPING: f64 = 1e-9;
 /// Largest joint change of one refinement step, rad.
 pub const REFINE_MAX_STEP: f64 = 0.2;
+/// Tolerances of a pose network's refinement, m and rad: a tenth of the
+/// 1e-9 a warm solve is held to, where FK still resolves steps (a pose's
+/// position and orientation both met; 1e-13 m would rarely be met in both
+/// and every solve would spend all its steps).
+pub const REFINE_POSE_TOLERANCE_M: f64 = 1e-10;
+pub const REFINE_ORIENTATION_TOLERANCE: f64 = 1e-10;
+/// Iterations of the exact pose solver a pose refinement falls back to,
+/// from the current joints, when the network's answer did not converge.
+pub const POSE_FALLBACK_ITERATIONS: usize = 100;
 
 /// The learned solver: one network query from `(target, current joints)`,
 /// clamped to the limits, then `refine_steps` limit-aware damped
@@ -27,6 +37,10 @@ pub struct NetSolver {
     input: Vec<f32>,
     output: Vec<f32>,
     refine: Option<Dls>,
+    /// The refinement of a pose network's answer, and the exact solver it
+    /// falls back to from the current joints.
+    refine_pose: Option<(PoseDls<Robot>, PoseDls<Robot>)>,
+    target: Target,
     refine_steps: usize,
 }
 
@@ -67,17 +81,45 @@ impl NetSolver {
     /// A solver over an already prepared network (e.g. on a chosen kernel).
     ///
     /// # Panics
-    /// If the network's sizes do not fit `robot` (`3 + dof` in, `dof` out).
+    /// If the network's sizes do not fit `robot` (`target.width() + dof`
+    /// in, `dof` out).
     pub fn from_network(network: Network, robot: &Robot, refine_steps: usize) -> NetSolver {
         let n = robot.dof();
+        let target = network.target();
         assert!(
-            network.inputs() == 3 + n && network.outputs() == n,
+            network.inputs() == target.width() + n && network.outputs() == n,
             "NetSolver: a {} -> {} network does not fit robot `{}` with {n} joints",
             network.inputs(),
             network.outputs(),
             robot.name()
         );
-        let refine = (refine_steps > 0).then(|| {
+        let refine_pose = (refine_steps > 0 && target == Target::Pose).then(|| {
+            let tight = PoseDlsConfig {
+                position_tolerance: REFINE_POSE_TOLERANCE_M,
+                orientation_tolerance: REFINE_ORIENTATION_TOLERANCE,
+                ..PoseDlsConfig::default()
+            };
+            (
+                PoseDls::new(
+                    robot.clone(),
+                    PoseDlsConfig {
+                        max_iterations: refine_steps,
+                        damping: REFINE_DAMPING,
+                        max_step: REFINE_MAX_STEP,
+                        limit_kicks: 0,
+                        ..tight
+                    },
+                ),
+                PoseDls::new(
+                    robot.clone(),
+                    PoseDlsConfig {
+                        max_iterations: POSE_FALLBACK_ITERATIONS,
+                        ..tight
+                    },
+                ),
+            )
+        });
+        let refine = (refine_steps > 0 && target == Target::Position).then(|| {
             Dls::new(
                 robot,
                 DlsConfig {
@@ -95,8 +137,34 @@ impl NetSolver {
             network,
             robot: robot.clone(),
             refine,
+            refine_pose,
+            target,
             refine_steps,
         }
+    }
+
+    /// What the network reaches: positions or full poses.
+    pub fn target(&self) -> Target {
+        self.target
+    }
+
+    /// The network's answer for the encoded target `features` (its
+    /// [`Target::width`] values) from `current`, clamped to the limits.
+    fn predict(&mut self, features: &[f64], current: &[f64], out: &mut [f64]) {
+        for (dst, &v) in self.input.iter_mut().zip(features.iter().chain(current)) {
+            *dst = v as f32;
+        }
+        self.network
+            .forward(&self.input, &mut self.output, &mut self.scratch);
+        for (o, &v) in out.iter_mut().zip(&self.output) {
+            *o = v as f64;
+        }
+        // Only absurd inputs (beyond f32 range) make the output non-finite;
+        // the current joints are then the best answer there is.
+        if out.iter().any(|v| !v.is_finite()) {
+            out.copy_from_slice(current);
+        }
+        self.robot.clamp(out);
     }
 
     pub fn network(&self) -> &Network {
@@ -135,21 +203,15 @@ impl Solver for NetSolver {
         out: &mut [f64],
     ) -> Result<SolveInfo, IkError> {
         let n = self.robot.dof();
+        if self.target == Target::Pose {
+            return Err(IkError::NotApplicable {
+                solver: self.name().to_string(),
+                reason: "its network was trained on full poses: give the target's orientation too"
+                    .into(),
+            });
+        }
         check_query(n, target, current, out.len())?;
-        for (dst, &v) in self.input.iter_mut().zip(target.iter().chain(current)) {
-            *dst = v as f32;
-        }
-        self.network
-            .forward(&self.input, &mut self.output, &mut self.scratch);
-        for (o, &v) in out.iter_mut().zip(&self.output) {
-            *o = v as f64;
-        }
-        // Only absurd inputs (beyond f32 range) make the output non-finite;
-        // the current joints are then the best answer there is.
-        if out.iter().any(|v| !v.is_finite()) {
-            out.copy_from_slice(current);
-        }
-        self.robot.clamp(out);
+        self.predict(&target, current, out);
         match &mut self.refine {
             Some(dls) => {
                 let mut start = [0.0; MAX_JOINTS];
@@ -161,6 +223,64 @@ impl Solver for NetSolver {
                 iterations: 0,
                 converged: true,
             }),
+        }
+    }
+
+    /// A pose network's answer (refined by [`PoseDls`] with
+    /// `refine_steps`); a position network refuses (it never saw an
+    /// orientation).
+    fn solve_pose_into(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<PoseSolveInfo, IkError> {
+        let n = self.robot.dof();
+        if self.target == Target::Position {
+            return Err(IkError::NotApplicable {
+                solver: self.name().to_string(),
+                reason: "its network was trained on tool positions only, not orientations \
+                         (train one on a pose dataset: nik dataset --pose)"
+                    .into(),
+            });
+        }
+        check_pose_query(n, target, current, out.len())?;
+        let features = pose_features(target, &self.robot.fk_pose(current)?);
+        self.predict(&features, current, out);
+        match &mut self.refine_pose {
+            Some((refine, exact)) => {
+                let mut start = [0.0; MAX_JOINTS];
+                start[..n].copy_from_slice(out);
+                let info = refine.solve_pose_into(target, &start[..n], out)?;
+                if info.converged {
+                    return Ok(info);
+                }
+                // A network answer the steps did not bring home (near a
+                // limit or a singular pose): the exact solver from the
+                // current joints, kept only when it does better.
+                let mut other = [0.0; MAX_JOINTS];
+                let second = exact.solve_pose_into(target, current, &mut other[..n])?;
+                let iterations = info.iterations + second.iterations;
+                let merit = |i: &PoseSolveInfo| i.residual_m.powi(2) + i.residual_rad.powi(2);
+                if second.converged || merit(&second) < merit(&info) {
+                    out.copy_from_slice(&other[..n]);
+                    Ok(PoseSolveInfo {
+                        iterations,
+                        ..second
+                    })
+                } else {
+                    Ok(PoseSolveInfo { iterations, ..info })
+                }
+            }
+            None => {
+                let reached = self.robot.fk_pose(out)?;
+                Ok(PoseSolveInfo {
+                    residual_m: distance(reached.translation, target.translation),
+                    residual_rad: angle_between(&target.rotation, &reached.rotation),
+                    iterations: 0,
+                    converged: true,
+                })
+            }
         }
     }
 }

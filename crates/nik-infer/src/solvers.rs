@@ -2,10 +2,12 @@
 //! `nik eval`) and the ROS 2 node build their solvers from.
 
 use nik_kinematics::{
-    CASCADE_MAX_ERROR_M, Cascade, ClosedForm, Dls, DlsConfig, Global, GlobalConfig, Robot, Solver,
+    CASCADE_MAX_ERROR_M, Cascade, ClosedForm, Dls, DlsConfig, Global, GlobalConfig, IkError, Pose,
+    PoseDls, PoseDlsConfig, PoseSolveInfo, Robot, SolveInfo, Solver, Vec3,
 };
 
-use crate::model::{Model, ModelError};
+use crate::cold::{COLD_CANDIDATES, ColdStart, ColdTable};
+use crate::model::{Model, ModelError, Target};
 use crate::solver::NetSolver;
 
 /// Refinement steps of `net+refine` (and of the cascade's primary) unless
@@ -23,12 +25,18 @@ pub enum SolverKind {
     /// stratified set of starts until one converges ([`Global`]): for
     /// targets with no good start. Solves full poses too.
     Global,
+    /// The learned cold start: the model's table of joint vectors nearest
+    /// the target pose, refined, then the restarts of [`Global`]
+    /// ([`ColdStart`]). Needs a model trained with `--cold-start`.
+    Cold,
     /// The network alone.
     Net,
     /// The network, then damped Gauss–Newton steps.
     NetRefine,
-    /// The robot's cascade: net+refine, stepped along the line to a far
-    /// target, DLS with restarts last ([`Cascade`]).
+    /// The robot's cascade. Position targets: net+refine, stepped along
+    /// the line to a far target, DLS with restarts last ([`Cascade`]).
+    /// With a pose network: net+refine from the current joints, then the
+    /// learned cold start ([`ColdStart`] with its warm stage).
     Cascade,
 }
 
@@ -36,6 +44,7 @@ nik_names::named!(SolverKind, "solver" {
     Analytic => "analytic",
     Dls => "dls",
     Global => "global",
+    Cold => "cold",
     Net => "net",
     NetRefine => "net+refine",
     Cascade => "cascade",
@@ -46,14 +55,15 @@ impl SolverKind {
     pub fn needs_model(self) -> bool {
         matches!(
             self,
-            SolverKind::Net | SolverKind::NetRefine | SolverKind::Cascade
+            SolverKind::Cold | SolverKind::Net | SolverKind::NetRefine | SolverKind::Cascade
         )
     }
 
-    /// Whether `nik ik --orientation` can use it: the pose solvers
-    /// ([`nik_kinematics::PoseDls`] for `dls`, [`Global`]).
+    /// Whether `nik ik --orientation` can use it: the exact pose solvers
+    /// ([`nik_kinematics::PoseDls`] for `dls`, [`Global`]), and with a
+    /// pose network (or a cold-start table) the learned ones.
     pub fn solves_poses(self) -> bool {
-        matches!(self, SolverKind::Dls | SolverKind::Global)
+        !matches!(self, SolverKind::Analytic)
     }
 
     /// The exact solver for `robot`: the closed form where it applies,
@@ -103,6 +113,38 @@ impl Default for SolverSettings {
     }
 }
 
+/// `dls` for both kinds of target: [`Dls`] for positions (SPEC's
+/// limit-aware damped least squares), [`PoseDls`] for full poses.
+struct DampedLeastSquares {
+    position: Dls,
+    pose: PoseDls<Robot>,
+}
+
+impl Solver for DampedLeastSquares {
+    fn name(&self) -> &str {
+        "dls"
+    }
+    fn dof(&self) -> usize {
+        self.position.dof()
+    }
+    fn solve_into(
+        &mut self,
+        target: Vec3,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<SolveInfo, IkError> {
+        self.position.solve_into(target, current, out)
+    }
+    fn solve_pose_into(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<PoseSolveInfo, IkError> {
+        self.pose.solve_pose_into(target, current, out)
+    }
+}
+
 /// The solver `kind` answering for `robot` (the network of `model`, which
 /// must have `robot`'s joint count; whether its geometry must match is the
 /// caller's decision, [`Model::check_robot`]).
@@ -120,11 +162,43 @@ pub fn build(
         SolverKind::Analytic => Box::new(ClosedForm::new(robot)?),
         SolverKind::Dls => {
             settings.dls.validate()?;
-            Box::new(Dls::new(robot, settings.dls))
+            settings.global.local.validate()?;
+            Box::new(DampedLeastSquares {
+                position: Dls::new(robot, settings.dls),
+                pose: PoseDls::new(
+                    robot.clone(),
+                    PoseDlsConfig {
+                        max_iterations: settings.dls.max_iterations,
+                        ..PoseDlsConfig {
+                            position_tolerance: settings.global.local.position_tolerance,
+                            orientation_tolerance: settings.global.local.orientation_tolerance,
+                            ..PoseDlsConfig::default()
+                        }
+                    },
+                ),
+            })
         }
         SolverKind::Global => Box::new(Global::new(robot.clone(), settings.global)?),
+        SolverKind::Cold => {
+            let model = model.ok_or(BuildError::NeedsModel(kind))?;
+            Box::new(ColdStart::from_model(model, robot, settings.global)?)
+        }
         SolverKind::Net => Box::new(net(0)?),
         SolverKind::NetRefine => Box::new(net(settings.refine.max(1))?),
+        SolverKind::Cascade if model.is_some_and(|m| m.target() == Target::Pose) => {
+            let model = model.ok_or(BuildError::NeedsModel(kind))?;
+            // Without a cold-start table the restarts follow the network.
+            let cold = match model.cold_start_joints {
+                Some(_) => ColdStart::from_model(model, robot, settings.global)?,
+                None => ColdStart::new(
+                    robot,
+                    ColdTable::new(robot, &[])?,
+                    COLD_CANDIDATES,
+                    settings.global,
+                )?,
+            };
+            Box::new(cold.with_warm(net(settings.refine.max(1))?))
+        }
         SolverKind::Cascade => Box::new(Cascade::new(
             robot,
             Box::new(net(settings.refine)?),

@@ -6,8 +6,8 @@ use nik_kinematics::Robot;
 
 use crate::model::{
     Activation, Dense, FORMAT_VERSION, LossKind, Model, ModelMeta, Normalisation, OptimizerKind,
-    OutputMode, Protocol, Schedule, TrainDevice, TrainRows, TrainingMetrics, TrainingRecord,
-    glorot_limit,
+    OutputMode, Protocol, Schedule, Target, TrainDevice, TrainRows, TrainingMetrics,
+    TrainingRecord, glorot_limit,
 };
 use crate::rng::SplitMix64;
 
@@ -22,9 +22,29 @@ pub fn random_model(
     output_mode: OutputMode,
     seed: u64,
 ) -> Model {
+    random_model_for(
+        robot,
+        Target::Position,
+        hidden,
+        activation,
+        output_mode,
+        seed,
+    )
+}
+
+/// [`random_model`] for either kind of target (a pose network's rotation
+/// inputs are normalised as mean 0, std 0.6).
+pub fn random_model_for(
+    robot: &Robot,
+    target: Target,
+    hidden: &[usize],
+    activation: Activation,
+    output_mode: OutputMode,
+    seed: u64,
+) -> Model {
     let dof = robot.dof();
     let mut rng = SplitMix64::new(seed);
-    let mut layer_sizes = vec![3 + dof];
+    let mut layer_sizes = vec![target.width() + dof];
     layer_sizes.extend(hidden.iter().map(|&h| h.max(1)));
     layer_sizes.push(dof);
     let layers = layer_sizes
@@ -47,8 +67,9 @@ pub fn random_model(
     let reach: f64 = robot.summed_reach().max(0.05);
     let mid = |(lo, hi): (f64, f64)| 0.5 * (lo + hi);
     let half = |(lo, hi): (f64, f64)| (0.5 * (hi - lo)).max(0.1);
-    let mut input_mean = vec![0.0f32; 3];
+    let mut input_mean = vec![0.0f32; target.width()];
     let mut input_std = vec![(0.5 * reach) as f32; 3];
+    input_std.resize(target.width(), 0.6);
     for lim in robot.limits() {
         input_mean.push(mid(lim) as f32);
         input_std.push(half(lim) as f32);
@@ -65,6 +86,7 @@ pub fn random_model(
             format_version: FORMAT_VERSION,
             nik_version: env!("CARGO_PKG_VERSION").to_string(),
             robot: robot.clone(),
+            target,
             layer_sizes,
             activation,
             output_mode,
@@ -77,8 +99,10 @@ pub fn random_model(
             seed,
             training: None,
             metrics: None,
+            cold_start: None,
         },
         layers,
+        cold_start_joints: None,
     }
 }
 
@@ -121,6 +145,8 @@ pub fn sample_training(model: &Model) -> (TrainingRecord, TrainingMetrics) {
         final_val_loss: 0.96,
         seconds: 0.03,
         stopped_early: false,
+        val_orientation_error_deg_max: None,
+        val_orientation_error_deg_mean: None,
         val_position_error_mm_max: 63.2,
         val_position_error_mm_mean: 22.9,
     };

@@ -61,3 +61,55 @@ fn single_queries_and_solves_do_not_allocate() {
         }
     }
 }
+
+#[test]
+fn pose_solves_and_cold_starts_do_not_allocate() {
+    use nik_infer::{ColdStart, ColdTable, Target};
+    use nik_kinematics::{GlobalConfig, Robot};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
+    let robot = Robot::from_urdf_file(std::path::Path::new(path), None, None).unwrap();
+    let model = nik_infer::testing::random_model_for(
+        &robot,
+        Target::Pose,
+        &[64, 32],
+        Activation::Swish,
+        OutputMode::Residual,
+        2,
+    );
+    let mut table = Vec::new();
+    for k in 0..500 {
+        table.extend((0..6).map(|i| -2.0 + ((k * 7 + i * 3) % 41) as f64 * 0.1));
+    }
+    let cold = ColdStart::new(
+        &robot,
+        ColdTable::new(&robot, &table).unwrap(),
+        4,
+        GlobalConfig::default(),
+    )
+    .unwrap();
+    let mut solvers: Vec<Box<dyn Solver>> = vec![
+        Box::new(NetSolver::for_robot(&model, &robot, 0).unwrap()),
+        Box::new(NetSolver::for_robot(&model, &robot, 3).unwrap()),
+        Box::new(cold.clone()),
+        Box::new(cold.with_warm(NetSolver::for_robot(&model, &robot, 2).unwrap())),
+    ];
+    let current = [0.1, 0.2, 0.3, 0.1, 0.2, 0.1];
+    for solver in &mut solvers {
+        let mut out = [0.0; 6];
+        let first = robot.fk_pose(&[0.3, 0.1, 0.2, 0.4, 0.5, 0.6]).unwrap();
+        solver.solve_pose_into(&first, &current, &mut out).unwrap();
+        let before = allocations();
+        for i in 0..200 {
+            let q = [0.3 + i as f64 * 1e-3, 0.1, 0.2, 0.4, 0.5, 0.6];
+            let target = robot.fk_pose(&q).unwrap();
+            solver.solve_pose_into(&target, &current, &mut out).unwrap();
+        }
+        assert_eq!(
+            allocations(),
+            before,
+            "{}: pose solve allocated",
+            solver.name()
+        );
+        std::hint::black_box(out);
+    }
+}

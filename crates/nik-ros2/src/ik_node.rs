@@ -325,7 +325,7 @@ pub fn run_ik_on(
                         SolvedBy::Stepped => stats.stepped += 1,
                         SolvedBy::Fallback => stats.fallbacks += 1,
                         SolvedBy::Global => stats.global += 1,
-                        SolvedBy::Primary | SolvedBy::Dls => {}
+                        SolvedBy::Primary | SolvedBy::Dls | SolvedBy::Learned => {}
                     }
                     let solved_by = by.label();
                     let duration = message

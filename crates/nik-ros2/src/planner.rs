@@ -39,6 +39,9 @@ pub enum SolvedBy {
     /// [`PoseDls`] from seeded, stratified restarts ([`Global`]): the run
     /// from the current joints did not converge.
     Global,
+    /// The learned pose solver (a pose network's cascade: the network from
+    /// the current joints, its cold-start table, then restarts).
+    Learned,
 }
 
 impl From<Stage> for SolvedBy {
@@ -60,6 +63,7 @@ impl SolvedBy {
             SolvedBy::Fallback => "the exact fallback (dls)",
             SolvedBy::Dls => "damped least squares",
             SolvedBy::Global => "global restarts",
+            SolvedBy::Learned => "the learned pose cascade",
         }
     }
 }
@@ -202,9 +206,10 @@ impl PlannerConfig {
 /// usually refined; the network stepped along the line to a far target;
 /// damped least squares with restarts); without one ([`Planner::exact`]),
 /// [`PoseDls`] on the position rows from the current joints, then
-/// [`Global`] restarts if that did not converge. Pose targets, either way
-/// (the network solves positions only): [`PoseDls`] from the current
-/// joints, then [`Global`]. An answer missing by more than `max_error`
+/// [`Global`] restarts if that did not converge. Pose targets: with a pose
+/// network ([`Planner::with_pose_solver`]) its learned cascade, which needs
+/// no joint-state guess; otherwise [`PoseDls`] from the current joints;
+/// then, if that did not converge, [`Global`]. An answer missing by more than `max_error`
 /// (or, for a pose, turned by more than `max_orientation_error`) is
 /// unreachable.
 pub struct Planner {
@@ -213,6 +218,9 @@ pub struct Planner {
     cascade: Option<Cascade>,
     local: PoseDls<Robot>,
     global: Global<Robot>,
+    /// The learned pose solver for pose targets, when the model is a pose
+    /// network (`None`: the exact ones).
+    pose: Option<Box<dyn Solver + Send>>,
     config: PlannerConfig,
     answer: Vec<f64>,
     other: Vec<f64>,
@@ -265,11 +273,33 @@ impl Planner {
             cascade,
             local: PoseDls::new(robot.clone(), local),
             global,
+            pose: None,
             config,
             answer: vec![0.0; n],
             other: vec![0.0; n],
             start: vec![0.0; n],
         })
+    }
+
+    /// Pose targets go to `solver` (a pose network's cascade, which needs
+    /// no good current joints) before the exact solvers; position targets
+    /// stay as they were.
+    ///
+    /// # Errors
+    /// A solver for another joint count.
+    pub fn with_pose_solver(
+        mut self,
+        solver: Box<dyn Solver + Send>,
+    ) -> Result<Planner, Ros2Error> {
+        if solver.dof() != self.robot.dof() {
+            return Err(IkError::WrongJointCount {
+                expected: self.robot.dof(),
+                got: solver.dof(),
+            }
+            .into());
+        }
+        self.pose = Some(solver);
+        Ok(self)
     }
 
     pub fn robot(&self) -> &Robot {
@@ -287,7 +317,11 @@ impl Planner {
 
     /// What solves the targets, for the startup log.
     pub fn describe(&self) -> &'static str {
-        if self.has_model() {
+        if self.pose.is_some() {
+            "solving pose targets with the learned pose cascade (the pose network from the \
+             current joints, its cold-start table, then global restarts), position targets \
+             with damped least squares from the current joints, then global restarts"
+        } else if self.has_model() {
             "solving position targets with the network (stepped along the line to far \
              targets, damped least squares with restarts last), pose targets with damped \
              least squares from the current joints, then global restarts"
@@ -456,8 +490,8 @@ impl Planner {
     }
 
     /// Joints that put the tool at the full pose `target` from `current`:
-    /// [`PoseDls`] from the current joints, [`Global`] restarts if it did
-    /// not converge; refused when the answer misses by more than
+    /// the learned pose solver where there is one, else [`PoseDls`] from
+    /// the current joints; [`Global`] restarts if it did not converge; refused when the answer misses by more than
     /// `max_error` or turns by more than `max_orientation_error`.
     pub fn solve_pose(
         &mut self,
@@ -468,14 +502,27 @@ impl Planner {
         self.check_position(target.translation)?;
         self.set_start(current)?;
         let solver = |e: IkError| Rejection::Solver(e.to_string());
-        let info = self
-            .local
-            .solve_pose_into(target, &self.start, &mut self.answer)
-            .map_err(solver)?;
+        let (info, mut by) = match &mut self.pose {
+            Some(learned) => (
+                learned
+                    .solve_pose_into(target, &self.start, &mut self.answer)
+                    .map_err(solver)?,
+                SolvedBy::Learned,
+            ),
+            None => (
+                self.local
+                    .solve_pose_into(target, &self.start, &mut self.answer)
+                    .map_err(solver)?,
+                SolvedBy::Dls,
+            ),
+        };
         self.robot.clamp(&mut self.answer);
         let mut miss = self.pose_miss(&self.answer, target);
-        let mut by = SolvedBy::Dls;
-        if !info.converged {
+        // A claim of convergence is not taken on trust: FK decides.
+        let within = |(m, r): (f64, f64)| {
+            m <= self.config.max_error && r <= self.config.max_orientation_error
+        };
+        if !info.converged || !within(miss) {
             self.global
                 .solve_pose_into(target, &self.start, &mut self.other)
                 .map_err(solver)?;
@@ -952,6 +999,82 @@ mod tests {
         assert!(matches!(by, SolvedBy::Dls | SolvedBy::Global));
         let (dp, dr) = pose_error(&robot, q, &want);
         assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
+    }
+
+    /// A learned pose solver stand-in: answers `answer` whatever it is
+    /// asked (right for one target, wrong for every other).
+    struct Fixed(Vec<f64>);
+    impl Solver for Fixed {
+        fn name(&self) -> &str {
+            "fixed"
+        }
+        fn dof(&self) -> usize {
+            self.0.len()
+        }
+        fn solve_into(
+            &mut self,
+            _: Vec3,
+            _: &[f64],
+            out: &mut [f64],
+        ) -> Result<nik_kinematics::SolveInfo, IkError> {
+            out.copy_from_slice(&self.0);
+            Ok(nik_kinematics::SolveInfo {
+                residual: 0.0,
+                iterations: 0,
+                converged: true,
+            })
+        }
+        fn solve_pose_into(
+            &mut self,
+            _: &Pose,
+            _: &[f64],
+            out: &mut [f64],
+        ) -> Result<nik_kinematics::PoseSolveInfo, IkError> {
+            out.copy_from_slice(&self.0);
+            Ok(nik_kinematics::PoseSolveInfo {
+                residual_m: 0.0,
+                residual_rad: 0.0,
+                iterations: 0,
+                converged: true,
+            })
+        }
+    }
+
+    #[test]
+    fn a_learned_pose_solver_answers_pose_targets_and_is_checked_by_fk() {
+        let robot = six_axis();
+        let goal = [2.5, 1.5, -2.0, 2.5, -1.5, 2.0];
+        let want = robot.fk_pose(&goal).unwrap();
+        let mut planner = Planner::exact(&robot, PlannerConfig::default())
+            .unwrap()
+            .with_pose_solver(Box::new(Fixed(goal.to_vec())))
+            .unwrap();
+        assert!(
+            planner
+                .describe()
+                .starts_with("solving pose targets with the learned")
+        );
+        // From the limits, far from the answer: the learned solver's answer.
+        let start: Vec<f64> = (0..6).map(|i| robot.limit(i).0).collect();
+        let (q, by) = planner.solve_pose(&want, &start).unwrap();
+        assert_eq!((q.to_vec(), by), (goal.to_vec(), SolvedBy::Learned));
+        // Its claim is not taken on trust: an answer that misses the
+        // target is measured by FK, and the global restarts take over.
+        let near = [0.1, 0.2, 0.3, 0.1, 0.2, 0.3];
+        let other = robot.fk_pose(&near).unwrap();
+        let (q, by) = planner.solve_pose(&other, &near).unwrap();
+        assert_eq!(by, SolvedBy::Global);
+        let (dp, dr) = pose_error(&robot, q, &other);
+        assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
+        // Position targets are not its business: damped least squares.
+        let p = robot.fk(&[0.1, 0.2, 0.3, 0.1, 0.2, 0.3]).unwrap();
+        let (_, by) = planner.plan(p, robot.home()).unwrap();
+        assert_eq!(by, SolvedBy::Dls);
+        // A solver for another arm is refused.
+        let e = Planner::exact(&robot, PlannerConfig::default())
+            .unwrap()
+            .with_pose_solver(Box::new(Fixed(vec![0.0; 3])));
+        assert!(e.is_err());
     }
 
     #[test]

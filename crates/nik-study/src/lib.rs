@@ -354,6 +354,8 @@ mod tests {
             max_step_rad: 6.0,
             us_per_solve: 7.0,
             failures: 8,
+            mean_deg: None,
+            max_deg: None,
         };
         let p = path_metrics(&m);
         assert_eq!(

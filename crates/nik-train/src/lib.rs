@@ -103,4 +103,4 @@ pub use schedule::{
     ONE_CYCLE_WARMUP, PLATEAU_ANNEAL_EPOCHS, PLATEAU_DROP, PLATEAU_END_DIVISOR, PLATEAU_PATIENCE,
     PLATEAU_START_FACTOR,
 };
-pub use train::{EpochRecord, TrainOutcome, train};
+pub use train::{EpochRecord, POSE_LR, TrainOutcome, train};

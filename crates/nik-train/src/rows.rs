@@ -4,8 +4,9 @@
 //! epoch.
 
 use nik_data::{Dataset, DatasetConfig, Sampling};
-use nik_infer::{Normalisation, OutputMode};
-use nik_kinematics::Robot;
+use nik_infer::{Normalisation, OutputMode, Target, pose_features};
+use nik_kinematics::transform::quat_to_mat;
+use nik_kinematics::{Pose, Robot};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -76,6 +77,8 @@ fn column_stats(
 
 /// The prepared data: normalised f32 inputs and standardised outputs.
 pub(crate) struct Prepared {
+    /// What the rows target (the dataset's kind), which decides the inputs.
+    pub(crate) target: Target,
     pub(crate) inputs: usize,
     pub(crate) dof: usize,
     pub(crate) norm: Normalisation,
@@ -87,19 +90,57 @@ pub(crate) struct Prepared {
     pub(crate) val_y: Vec<f32>,
 }
 
-/// The target of the network for one row (before standardisation).
-fn raw_target(row: &[f64], dof: usize, mode: OutputMode, j: usize) -> f64 {
-    let q = row[3 + dof + j];
-    match mode {
-        OutputMode::Absolute => q,
-        OutputMode::Residual => q - row[3 + j],
+/// What a dataset's rows target.
+pub(crate) fn target_of(data: &Dataset) -> Target {
+    if data.is_pose() {
+        Target::Pose
+    } else {
+        Target::Position
     }
 }
 
-pub(crate) fn prepare(data: &Dataset, cfg: &TrainConfig) -> Result<Prepared, TrainError> {
+/// The network's inputs for row `i` (before normalisation): the target's
+/// encoding ([`pose_features`] for a pose, with the tool `robot` reaches
+/// at `q_in`), then `q_in`.
+pub(crate) fn network_input(
+    robot: &Robot,
+    data: &Dataset,
+    i: usize,
+) -> Result<Vec<f64>, TrainError> {
+    let r = data.row(i);
+    let mut x = Vec::with_capacity(target_of(data).width() + data.dof());
+    match data.quaternion(i) {
+        Some(q) => {
+            let target = Pose::new(quat_to_mat(q), [r[0], r[1], r[2]]);
+            let reached = robot
+                .fk_pose(data.inputs(i))
+                .map_err(|e| TrainError::Kinematics(e.to_string()))?;
+            x.extend(pose_features(&target, &reached));
+        }
+        None => x.extend(&r[..3]),
+    }
+    x.extend(data.inputs(i));
+    Ok(x)
+}
+
+/// The target of the network for row `i` (before standardisation).
+fn raw_target(data: &Dataset, i: usize, mode: OutputMode, j: usize) -> f64 {
+    let q = data.targets(i)[j];
+    match mode {
+        OutputMode::Absolute => q,
+        OutputMode::Residual => q - data.inputs(i)[j],
+    }
+}
+
+pub(crate) fn prepare(
+    robot: &Robot,
+    data: &Dataset,
+    cfg: &TrainConfig,
+) -> Result<Prepared, TrainError> {
     let rows = data.rows();
     let dof = data.dof();
-    let inputs = 3 + dof;
+    let target = target_of(data);
+    let inputs = target.width() + dof;
     let n_val = (rows as f64 * cfg.val_fraction).round() as usize;
     if n_val == 0 || n_val >= rows {
         return Err(TrainError::TooFewRows {
@@ -123,11 +164,11 @@ pub(crate) fn prepare(data: &Dataset, cfg: &TrainConfig) -> Result<Prepared, Tra
         Protocol::Seed => ConstantColumn::KerasEpsilon,
         Protocol::Nik => ConstantColumn::Unit,
     };
-    let (input_mean, input_std) = column_stats(
-        inputs,
-        constant,
-        train_rows.iter().map(|&i| data.row(i)[..inputs].to_vec()),
-    );
+    let train_inputs: Vec<Vec<f64>> = train_rows
+        .iter()
+        .map(|&i| network_input(robot, data, i))
+        .collect::<Result<_, _>>()?;
+    let (input_mean, input_std) = column_stats(inputs, constant, train_inputs.iter().cloned());
     let mode = cfg.output_mode;
     let (output_mean, output_std) = match cfg.protocol {
         // The seed's network outputs radians: the loss (Huber's delta
@@ -136,11 +177,9 @@ pub(crate) fn prepare(data: &Dataset, cfg: &TrainConfig) -> Result<Prepared, Tra
         Protocol::Nik => column_stats(
             dof,
             constant,
-            train_rows.iter().map(|&i| {
-                (0..dof)
-                    .map(|j| raw_target(data.row(i), dof, mode, j))
-                    .collect()
-            }),
+            train_rows
+                .iter()
+                .map(|&i| (0..dof).map(|j| raw_target(data, i, mode, j)).collect()),
         ),
     };
     let norm = Normalisation {
@@ -149,9 +188,10 @@ pub(crate) fn prepare(data: &Dataset, cfg: &TrainConfig) -> Result<Prepared, Tra
         output_mean,
         output_std,
     };
-    let (train_x, train_y) = normalise(data, &norm, mode, train_rows.iter().copied());
-    let (val_x, val_y) = normalise(data, &norm, mode, val_rows.iter().copied());
+    let (train_x, train_y) = normalise(robot, data, &norm, mode, train_rows.iter().copied())?;
+    let (val_x, val_y) = normalise(robot, data, &norm, mode, val_rows.iter().copied())?;
     Ok(Prepared {
+        target,
         inputs,
         dof,
         norm,
@@ -168,18 +208,18 @@ pub(crate) fn prepare(data: &Dataset, cfg: &TrainConfig) -> Result<Prepared, Tra
 /// the f32-rounded statistics the model file will hold, so that training
 /// and inference see exactly the same transform.
 fn normalise(
+    robot: &Robot,
     data: &Dataset,
     norm: &Normalisation,
     mode: OutputMode,
     rows: impl ExactSizeIterator<Item = usize>,
-) -> (Vec<f32>, Vec<f32>) {
+) -> Result<(Vec<f32>, Vec<f32>), TrainError> {
     let dof = data.dof();
-    let inputs = 3 + dof;
+    let inputs = target_of(data).width() + dof;
     let mut x = Vec::with_capacity(rows.len() * inputs);
     let mut y = Vec::with_capacity(rows.len() * dof);
     for i in rows {
-        let r = data.row(i);
-        for ((&v, &m), &s) in r[..inputs]
+        for ((&v, &m), &s) in network_input(robot, data, i)?
             .iter()
             .zip(&norm.input_mean)
             .zip(&norm.input_std)
@@ -187,11 +227,11 @@ fn normalise(
             x.push(((v - m as f64) / s as f64) as f32);
         }
         for j in 0..dof {
-            let t = raw_target(r, dof, mode, j);
+            let t = raw_target(data, i, mode, j);
             y.push(((t - norm.output_mean[j] as f64) / norm.output_std[j] as f64) as f32);
         }
     }
-    (x, y)
+    Ok((x, y))
 }
 
 impl Prepared {
@@ -220,9 +260,12 @@ impl Prepared {
                 eps: e,
                 seed: derive_seed(seed, STREAM_FRESH ^ ((epoch as u64) << 8) ^ k as u64),
             };
-            let data =
-                nik_data::generate(robot, &cfg).map_err(|e| TrainError::Data(e.to_string()))?;
-            let (x, y) = normalise(&data, &self.norm, self.mode, 0..data.rows());
+            let data = match self.target {
+                Target::Position => nik_data::generate(robot, &cfg),
+                Target::Pose => nik_data::generate_pose(robot, &cfg),
+            }
+            .map_err(|e| TrainError::Data(e.to_string()))?;
+            let (x, y) = normalise(robot, &data, &self.norm, self.mode, 0..data.rows())?;
             self.train_x.extend_from_slice(&x);
             self.train_y.extend_from_slice(&y);
         }

@@ -75,6 +75,41 @@ fn check_config(robot: &Robot, data: &Dataset, cfg: &TrainConfig) -> Result<(), 
     Ok(())
 }
 
+/// The base learning rate of a pose network unless the user gives one
+/// (one-cycle peaks at 10x): the optimizer's default, Adam's 0.001 (peak
+/// 0.01), made a UR5 pose network of 1M rows collapse to predicting no
+/// change once the rate peaked (validation loss back to 1.0 by epoch 78,
+/// its activations then decaying into denormals). On 200,000 UR5 rows
+/// over 60 epochs, bases 0.01 and 0.003 collapsed, 0.001 and 0.0005 did
+/// not (5.9 and 5.8 mm, 3.3° on validation): 0.0003 keeps the peak 3x
+/// below the rate that collapsed.
+pub const POSE_LR: f64 = 3e-4;
+
+/// Makes this thread's float arithmetic flush denormal results and inputs
+/// to zero (x86's MXCSR FTZ and DAZ bits). A gradient or activation that
+/// decays below f32's normal range (~1e-38) otherwise sends every fused
+/// multiply-add that touches it through a microcode assist, about a
+/// hundred times slower: measured on a UR5 pose network, epochs that took
+/// 2 s stretched past 90 s once training got there. The values flushed are
+/// far below anything a weight update or a loss can resolve; the result
+/// stays deterministic. Only the training pool's threads are changed.
+fn flush_denormals() {
+    #[cfg(target_arch = "x86_64")]
+    {
+        /// MXCSR bit 15 (flush to zero) and bit 6 (denormals are zero).
+        const FTZ_DAZ: u32 = 0x8040;
+        let mut csr: u32 = 0;
+        // SAFETY: stmxcsr/ldmxcsr read and write this thread's SSE control
+        // register through a valid, aligned u32; setting FTZ and DAZ is
+        // allowed in every mode and changes no memory.
+        unsafe {
+            std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack, preserves_flags));
+            csr |= FTZ_DAZ;
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack, preserves_flags, readonly));
+        }
+    }
+}
+
 /// The threads a config asks for (0 = all available cores).
 pub(crate) fn resolve_threads(threads: usize) -> usize {
     if threads == 0 {
@@ -108,6 +143,7 @@ pub fn train(
     // each wake-up costs tens of µs, and there are 270 batches an epoch).
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .start_handler(|_| flush_denormals())
         .build()
         .map_err(|e| TrainError::ThreadPool(e.to_string()))?;
     pool.install(|| train_in_pool(robot, data, cfg, threads, &pool, on_epoch))
@@ -122,7 +158,7 @@ fn train_in_pool(
     on_epoch: &mut (dyn FnMut(&EpochRecord) + Send),
 ) -> Result<TrainOutcome, TrainError> {
     let started = Instant::now();
-    let mut prep = prepare(data, cfg)?;
+    let mut prep = prepare(robot, data, cfg)?;
     let (inputs, dof) = (prep.inputs, prep.dof);
     let fresh_rows = match cfg.rows {
         TrainRows::Dataset => None,
@@ -149,7 +185,10 @@ fn train_in_pool(
         init,
         cfg.batch.min(n_train),
     )?;
-    let lr = cfg.resolved_lr();
+    let lr = match (cfg.lr, prep.target) {
+        (None, nik_infer::Target::Pose) => POSE_LR,
+        _ => cfg.resolved_lr(),
+    };
     let steps_per_epoch = n_train.div_ceil(cfg.batch);
     let mut schedule = LrSchedule::new(cfg.schedule, lr, cfg.epochs, steps_per_epoch);
     let mut order: Vec<usize> = (0..n_train).collect();
@@ -158,6 +197,7 @@ fn train_in_pool(
         robot,
         norm: &norm,
         mode: cfg.output_mode,
+        target: prep.target,
         weight: cfg.position_loss,
         scale: robot.summed_reach() * norm.output_std.iter().map(|&s| s as f64).sum::<f64>()
             / dof as f64,
@@ -224,17 +264,26 @@ fn train_in_pool(
     let eval = evaluate(&best_model, &mut eval_ws, &prep, data, cfg, true);
     let joints = eval.joints.expect("joints requested");
     let (mut pos_sum, mut pos_max) = (0.0f64, 0.0f64);
+    let (mut turn_sum, mut turn_max) = (0.0f64, 0.0f64);
     for (k, &row) in prep.val_rows.iter().enumerate() {
         let r = data.row(row);
         let q = &joints[k * dof..(k + 1) * dof];
-        let p = robot
-            .fk(q)
+        let reached = robot
+            .fk_pose(q)
             .map_err(|e| TrainError::Kinematics(e.to_string()))?;
-        let err = nik_kinematics::distance(p, [r[0], r[1], r[2]]) * 1000.0;
+        let err = nik_kinematics::distance(reached.translation, [r[0], r[1], r[2]]) * 1000.0;
         pos_sum += err;
         pos_max = pos_max.max(err);
+        if let Some(quat) = data.quaternion(row) {
+            let want = nik_kinematics::transform::quat_to_mat(quat);
+            let deg =
+                nik_kinematics::transform::angle_between(&want, &reached.rotation).to_degrees();
+            turn_sum += deg;
+            turn_max = turn_max.max(deg);
+        }
     }
     let n_val = prep.val_rows.len();
+    let pose = data.is_pose();
     let seconds = started.elapsed().as_secs_f64();
     let last = history.last().expect("at least one epoch");
     let training = cfg.record(lr, threads, n_train, n_val);
@@ -247,6 +296,8 @@ fn train_in_pool(
         final_val_loss: last.val_loss,
         seconds,
         stopped_early,
+        val_orientation_error_deg_max: pose.then_some(turn_max),
+        val_orientation_error_deg_mean: pose.then_some(turn_sum / n_val as f64),
         val_position_error_mm_max: pos_max,
         val_position_error_mm_mean: pos_sum / n_val as f64,
     };
@@ -255,6 +306,7 @@ fn train_in_pool(
             format_version: FORMAT_VERSION,
             nik_version: env!("CARGO_PKG_VERSION").to_string(),
             robot: robot.clone(),
+            target: prep.target,
             layer_sizes: sizes,
             activation: cfg.activation,
             output_mode: cfg.output_mode,
@@ -262,8 +314,10 @@ fn train_in_pool(
             seed: cfg.seed,
             training: Some(training),
             metrics: Some(metrics),
+            cold_start: None,
         },
         layers: best_model.to_dense(),
+        cold_start_joints: None,
     };
     model.validate()?;
     Ok(TrainOutcome {
@@ -304,9 +358,10 @@ mod tests {
         )
         .unwrap();
         let cfg = TrainConfig::default();
-        let a = prepare(&data, &cfg).unwrap();
-        let b = prepare(&data, &cfg).unwrap();
+        let a = prepare(&robot, &data, &cfg).unwrap();
+        let b = prepare(&robot, &data, &cfg).unwrap();
         let c = prepare(
+            &robot,
             &data,
             &TrainConfig {
                 seed: 9,
@@ -356,7 +411,7 @@ mod tests {
             },
         )
         .unwrap();
-        let prep = prepare(&data, &TrainConfig::seed()).unwrap();
+        let prep = prepare(&robot, &data, &TrainConfig::seed()).unwrap();
         assert_eq!(prep.norm.output_mean, vec![0.0; 3]);
         assert_eq!(prep.norm.output_std, vec![1.0; 3]);
         let train_rows: Vec<usize> = (0..data.rows())
@@ -368,7 +423,7 @@ mod tests {
             }
         }
         // Under `nik` the same rows are standardised residuals instead.
-        let nik = prepare(&data, &TrainConfig::nik()).unwrap();
+        let nik = prepare(&robot, &data, &TrainConfig::nik()).unwrap();
         assert_ne!(nik.train_y, prep.train_y);
         // Huber with delta 1 rad on errors of 0.5 rad and 2 rad:
         // 0.5 * 0.5² = 0.125 and 1 * 2 - 0.5 = 1.5 (Keras's formula).
@@ -381,84 +436,135 @@ mod tests {
     #[test]
     fn validation_forward_matches_the_model_file_and_inference_engine() {
         // burn -> Model -> f64 reference, through the training code's own
-        // normalisation and de-normalisation, for both output modes.
-        let robot = nik_kinematics::preset("real").unwrap();
-        let data = generate(
-            &robot,
-            &DatasetConfig {
-                sampling: Sampling::Grid {
-                    points_per_joint: 6,
-                    samples: 2,
-                },
-                eps: 0.2,
-                seed: 3,
+        // normalisation and de-normalisation, for both output modes: a
+        // 3-joint position network (6 inputs) and a 6-joint pose network
+        // (9 + 6 inputs, the rotation columns from the quaternions).
+        let real = nik_kinematics::preset("real").unwrap();
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
+        let six = Robot::from_urdf_file(std::path::Path::new(urdf), None, None).unwrap();
+        let grid = DatasetConfig {
+            sampling: Sampling::Grid {
+                points_per_joint: 6,
+                samples: 2,
             },
-        )
-        .unwrap();
-        for (mode, act) in [
-            (OutputMode::Residual, Activation::Swish),
-            (OutputMode::Absolute, Activation::Tanh),
-        ] {
-            let cfg = TrainConfig {
-                output_mode: mode,
-                activation: act,
-                ..TrainConfig::default()
-            };
-            let prep = prepare(&data, &cfg).unwrap();
-            let mlp = Mlp::init(&[6, 128, 128, 64, 3], 5, Init::PyTorch, &Device::flex());
-            let cpu = CpuMlp::from_dense(&mlp.export());
-            let mut ws = Workspace::new(&cpu, 16, MatKernel::detect());
-            let eval = evaluate(&cpu, &mut ws, &prep, &data, &cfg, true);
-            let joints = eval.joints.unwrap();
-            let model = Model {
-                meta: ModelMeta {
-                    format_version: FORMAT_VERSION,
-                    nik_version: "test".into(),
-                    robot: robot.clone(),
-                    layer_sizes: vec![6, 128, 128, 64, 3],
-                    activation: act,
+            eps: 0.2,
+            seed: 3,
+        };
+        let random = DatasetConfig {
+            sampling: Sampling::Random {
+                targets: 300,
+                samples: 1,
+            },
+            ..grid
+        };
+        let cases = [
+            (
+                real.clone(),
+                generate(&real, &grid).unwrap(),
+                nik_infer::Target::Position,
+            ),
+            (
+                six.clone(),
+                nik_data::generate_pose(&six, &random).unwrap(),
+                nik_infer::Target::Pose,
+            ),
+        ];
+        for (robot, data, target) in cases {
+            let dof = robot.dof();
+            let sizes = vec![target.width() + dof, 128, 128, 64, dof];
+            for (mode, act) in [
+                (OutputMode::Residual, Activation::Swish),
+                (OutputMode::Absolute, Activation::Tanh),
+            ] {
+                let cfg = TrainConfig {
                     output_mode: mode,
-                    normalisation: prep.norm.clone(),
-                    seed: 5,
-                    training: None,
-                    metrics: None,
-                },
-                layers: mlp.export(),
-            };
-            // Through the file: save, load, then the f64 reference.
-            let dir = tempfile::tempdir().unwrap();
-            let path = dir.path().join("m.nikm");
-            model.save(&path).unwrap();
-            let model = Model::load(&path).unwrap();
-            let mut worst = 0.0f64;
-            for (k, &row) in prep.val_rows.iter().enumerate() {
-                let reference = model.forward_reference(&data.row(row)[..6]);
-                for j in 0..3 {
-                    worst = worst.max((reference[j] - joints[k * 3 + j]).abs());
+                    activation: act,
+                    ..TrainConfig::default()
+                };
+                let prep = prepare(&robot, &data, &cfg).unwrap();
+                assert_eq!((prep.target, prep.inputs), (target, sizes[0]));
+                let mlp = Mlp::init(&sizes, 5, Init::PyTorch, &Device::flex());
+                let cpu = CpuMlp::from_dense(&mlp.export());
+                let mut ws = Workspace::new(&cpu, 16, MatKernel::detect());
+                let eval = evaluate(&cpu, &mut ws, &prep, &data, &cfg, true);
+                let joints = eval.joints.unwrap();
+                // burn's own forward pass on the same rows.
+                let n_val = prep.val_rows.len();
+                let x = Tensor::<2>::from_data(
+                    TensorData::new(prep.val_x.clone(), [n_val, sizes[0]]),
+                    &Device::flex(),
+                );
+                let y = to_vec(mlp.forward(act, false, x).into_data());
+                let mut burn_worst = 0.0f64;
+                for (k, &row) in prep.val_rows.iter().enumerate() {
+                    for j in 0..dof {
+                        let mut q = y[k * dof + j] as f64 * prep.norm.output_std[j] as f64
+                            + prep.norm.output_mean[j] as f64;
+                        if mode == OutputMode::Residual {
+                            q += data.inputs(row)[j];
+                        }
+                        burn_worst = burn_worst.max((q - joints[k * dof + j]).abs());
+                    }
                 }
+                assert!(
+                    burn_worst <= 1e-5,
+                    "{target} {mode}: burn and nik-train's CPU engine differ by {burn_worst}"
+                );
+                let model = Model {
+                    meta: ModelMeta {
+                        format_version: FORMAT_VERSION,
+                        nik_version: "test".into(),
+                        robot: robot.clone(),
+                        target,
+                        layer_sizes: sizes.clone(),
+                        activation: act,
+                        output_mode: mode,
+                        normalisation: prep.norm.clone(),
+                        seed: 5,
+                        training: None,
+                        metrics: None,
+                        cold_start: None,
+                    },
+                    layers: mlp.export(),
+                    cold_start_joints: None,
+                };
+                // Through the file: save, load, then the f64 reference.
+                let dir = tempfile::tempdir().unwrap();
+                let path = dir.path().join("m.nikm");
+                model.save(&path).unwrap();
+                let model = Model::load(&path).unwrap();
+                assert_eq!(model.target(), target);
+                let inputs_f64: Vec<Vec<f64>> = prep
+                    .val_rows
+                    .iter()
+                    .map(|&row| crate::rows::network_input(&robot, &data, row).unwrap())
+                    .collect();
+                let mut worst = 0.0f64;
+                for (k, input) in inputs_f64.iter().enumerate() {
+                    let reference = model.forward_reference(input);
+                    for j in 0..dof {
+                        worst = worst.max((reference[j] - joints[k * dof + j]).abs());
+                    }
+                }
+                assert!(
+                    worst <= 1e-5,
+                    "{target} {mode}: burn and reference differ by {worst}"
+                );
+                // And the inference engine that evaluation, the CLI and ROS use.
+                let net = nik_infer::Network::new(&model);
+                let inputs: Vec<f32> = inputs_f64.iter().flatten().map(|&v| v as f32).collect();
+                let mut out = vec![0f32; prep.val_rows.len() * dof];
+                net.forward_batch(&inputs, &mut out);
+                let engine_worst = out
+                    .iter()
+                    .zip(&joints)
+                    .map(|(&e, &b)| (e as f64 - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    engine_worst <= 1e-5,
+                    "{target} {mode}: burn and the inference engine differ by {engine_worst}"
+                );
             }
-            assert!(
-                worst <= 1e-5,
-                "{mode}: burn and reference differ by {worst}"
-            );
-            // And the inference engine that evaluation, the CLI and ROS use.
-            let net = nik_infer::Network::new(&model);
-            let inputs: Vec<f32> = prep
-                .val_rows
-                .iter()
-                .flat_map(|&row| data.row(row)[..6].iter().map(|&v| v as f32))
-                .collect();
-            let mut out = vec![0f32; prep.val_rows.len() * 3];
-            net.forward_batch(&inputs, &mut out);
-            let engine_worst = out
-                .iter()
-                .zip(&joints)
-                .map(|(&e, &b)| (e as f64 - b).abs())
-                .fold(0.0, f64::max);
-            assert!(
-                engine_worst <= 1e-5,
-                "{mode}: burn and the inference engine differ by {engine_worst}"
-            );
         }
     }
 

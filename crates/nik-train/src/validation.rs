@@ -47,14 +47,14 @@ pub(crate) fn evaluate(
         let y = &prep.val_y[start * dof..end * dof];
         loss_total += loss_gradient(cfg.loss, pred, y, 1.0, &mut scratch[..rows * dof]);
         for (k, &row) in prep.val_rows[start..end].iter().enumerate() {
-            let r = data.row(row);
+            let (q_in, q_true) = (data.inputs(row), data.targets(row));
             for j in 0..dof {
                 let mut q = pred[k * dof + j] as f64 * norm.output_std[j] as f64
                     + norm.output_mean[j] as f64;
                 if cfg.output_mode == OutputMode::Residual {
-                    q += r[3 + j];
+                    q += q_in[j];
                 }
-                abs_total += (q - r[3 + dof + j]).abs();
+                abs_total += (q - q_true[j]).abs();
                 if let Some(js) = joints.as_mut() {
                     js.push(q);
                 }

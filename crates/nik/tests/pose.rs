@@ -136,23 +136,45 @@ fn bad_quaternions_are_refused_naming_the_flag_and_value() {
 
 #[test]
 fn orientation_with_a_position_solver_is_refused() {
-    for solver in ["analytic", "net", "cascade"] {
+    let pose = [
+        "ik",
+        "sim",
+        "--target",
+        "0.3,0.1,0.1",
+        "--orientation",
+        "0,0,0,1",
+        "--solver",
+    ];
+    nik()
+        .args(pose)
+        .arg("analytic")
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "--orientation needs a pose solver",
+        ));
+    // The learned solvers need a model, and a position network is refused
+    // for a pose (a pose network is in learned_pose.rs).
+    let (_, _, model) = common::trained();
+    for solver in ["net", "net+refine", "cascade"] {
         nik()
-            .args([
-                "ik",
-                "sim",
-                "--target",
-                "0.3,0.1,0.1",
-                "--orientation",
-                "0,0,0,1",
-                "--solver",
-                solver,
-            ])
+            .args(pose)
+            .arg(solver)
             .assert()
             .failure()
-            .stderr(predicate::str::contains(
-                "--orientation needs a pose solver",
-            ));
+            .stderr(predicate::str::contains(format!(
+                "--solver {solver} needs --model"
+            )));
+        nik()
+            .args(pose)
+            .arg(solver)
+            .arg("--model")
+            .arg(model)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(format!(
+                "{solver} solves for tool positions only with model"
+            )));
     }
 }
 

@@ -9,7 +9,9 @@ use safetensors::{Dtype, SafeTensors, View};
 use super::error::{invalid, tensor_err};
 use super::json::parse_meta;
 use super::validate::check_meta;
-use super::{Dense, IN_MEMORY, METADATA_KEY, Model, ModelError, bias_name, weight_name};
+use super::{
+    COLD_START_TENSOR, Dense, IN_MEMORY, METADATA_KEY, Model, ModelError, bias_name, weight_name,
+};
 
 impl Model {
     /// Validates, then writes the model file through nik-fs (atomically,
@@ -46,6 +48,13 @@ impl Model {
             tensors.push((
                 bias_name(k),
                 OwnedF32::new(vec![layer.outputs], &layer.bias),
+            ));
+        }
+        if let Some(joints) = &self.cold_start_joints {
+            let dof = self.meta.robot.dof();
+            tensors.push((
+                COLD_START_TENSOR.to_string(),
+                OwnedF32::new(vec![joints.len() / dof.max(1), dof], joints),
             ));
         }
         let metadata = HashMap::from([(METADATA_KEY.to_string(), json)]);
@@ -99,9 +108,12 @@ impl Model {
         check_meta(&meta, path)?;
 
         let n_layers = meta.layer_sizes.len() - 1;
-        let expected: Vec<String> = (0..n_layers)
+        let mut expected: Vec<String> = (0..n_layers)
             .flat_map(|k| [weight_name(k), bias_name(k)])
             .collect();
+        if meta.cold_start.is_some() {
+            expected.push(COLD_START_TENSOR.to_string());
+        }
         let mut present = tensors.names();
         present.sort();
         if let Some(extra) = present.iter().find(|n| !expected.iter().any(|e| e == *n)) {
@@ -109,9 +121,14 @@ impl Model {
                 path,
                 *extra,
                 format!(
-                    "unexpected tensor (layer_sizes {:?} needs exactly layers.0 .. layers.{})",
+                    "unexpected tensor (layer_sizes {:?} needs exactly layers.0 .. layers.{}{})",
                     meta.layer_sizes,
-                    n_layers - 1
+                    n_layers - 1,
+                    if meta.cold_start.is_some() {
+                        ", and the cold_start field its table"
+                    } else {
+                        "; a cold-start table needs the cold_start field"
+                    }
                 ),
             ));
         }
@@ -127,7 +144,20 @@ impl Model {
                 bias,
             });
         }
-        let model = Model { meta, layers };
+        let cold_start_joints = match &meta.cold_start {
+            Some(cold) => Some(read_f32(
+                &tensors,
+                COLD_START_TENSOR,
+                &[cold.rows, meta.robot.dof()],
+                path,
+            )?),
+            None => None,
+        };
+        let model = Model {
+            meta,
+            layers,
+            cold_start_joints,
+        };
         model.check(path)?;
         Ok(model)
     }
@@ -154,7 +184,7 @@ fn read_f32(
             path,
             name,
             format!(
-                "has shape {:?}, expected {shape:?} (from layer_sizes)",
+                "has shape {:?}, expected {shape:?} (from layer_sizes, or cold_start.rows)",
                 view.shape()
             ),
         ));

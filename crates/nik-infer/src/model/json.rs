@@ -66,6 +66,7 @@ pub(crate) fn parse_meta(json: &str, path: &str) -> Result<ModelMeta, ModelError
         format_version: take(&mut obj, "", "format_version", path)?,
         nik_version: take(&mut obj, "", "nik_version", path)?,
         robot: take(&mut obj, "", "robot", path)?,
+        target: take_optional(&mut obj, "target", path)?.unwrap_or_default(),
         layer_sizes: take(&mut obj, "", "layer_sizes", path)?,
         activation: take(&mut obj, "", "activation", path)?,
         output_mode: take(&mut obj, "", "output_mode", path)?,
@@ -73,6 +74,7 @@ pub(crate) fn parse_meta(json: &str, path: &str) -> Result<ModelMeta, ModelError
         seed: take(&mut obj, "", "seed", path)?,
         training: take_optional(&mut obj, "training", path)?,
         metrics: take_optional(&mut obj, "metrics", path)?,
+        cold_start: take_optional(&mut obj, "cold_start", path)?,
     };
     reject_unknown(&obj, "", path)?;
     Ok(meta)

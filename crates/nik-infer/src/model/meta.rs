@@ -4,11 +4,12 @@ use nik_kinematics::Robot;
 use serde::{Deserialize, Serialize};
 
 use super::training::{TrainingMetrics, TrainingRecord};
-use super::vocab::{Activation, OutputMode};
+use super::vocab::{Activation, OutputMode, Target};
 
-/// `x_norm = (x - input_mean) / input_std` (length `3 + dof`: x, y, z,
-/// q1_in..qn_in); `joints = y * output_std + output_mean (+ q_in when
-/// Residual)` (length `dof`).
+/// `x_norm = (x - input_mean) / input_std` (length `w + dof`: the `w`
+/// values of the target's encoding, [`Target::width`], then q1_in..qn_in);
+/// `joints = y * output_std + output_mean (+ q_in when Residual)` (length
+/// `dof`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Normalisation {
@@ -28,6 +29,10 @@ pub struct ModelMeta {
     pub nik_version: String,
     /// The full robot definition (serialises as its `RobotSpec`).
     pub robot: Robot,
+    /// What the network reaches: a position (absent from the file, the
+    /// only kind before pose networks) or a full pose.
+    #[serde(default, skip_serializing_if = "Target::is_position")]
+    pub target: Target,
     /// `[inputs, hidden..., dof]`, e.g. `[6, 128, 128, 64, 3]`.
     pub layer_sizes: Vec<usize>,
     /// Activation of the hidden layers; the last layer is linear.
@@ -42,4 +47,21 @@ pub struct ModelMeta {
     /// What its training measured; `None` (no `metrics` field) when untrained.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics: Option<TrainingMetrics>,
+    /// The learned cold start's table, when the model has one (its joints
+    /// are the `cold_start.joints` tensor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cold_start: Option<ColdStartMeta>,
+}
+
+/// What the file says of its cold-start table (docs/MODEL_FORMAT.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColdStartMeta {
+    /// Rows of the `cold_start.joints` tensor (`[rows, dof]`).
+    pub rows: usize,
+    /// Seed of the poses the table was grown on.
+    pub seed: u64,
+    /// Share of held-out random poses the table's first candidates solved
+    /// when it was built (informational).
+    pub held_out_success: f64,
 }

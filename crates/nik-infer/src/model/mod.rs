@@ -22,12 +22,12 @@ mod validate;
 mod vocab;
 
 pub use error::ModelError;
-pub use meta::{ModelMeta, Normalisation};
+pub use meta::{ColdStartMeta, ModelMeta, Normalisation};
 pub use training::{
     LossKind, OptimizerKind, Protocol, Schedule, TrainDevice, TrainRows, TrainingMetrics,
     TrainingRecord,
 };
-pub use vocab::{Activation, OutputMode};
+pub use vocab::{Activation, OutputMode, POSE_FEATURES, Target, pose_features};
 
 use nik_kinematics::Robot;
 
@@ -62,7 +62,13 @@ pub fn glorot_limit(fan_in: usize, fan_out: usize) -> f64 {
 pub struct Model {
     pub meta: ModelMeta,
     pub layers: Vec<Dense>,
+    /// The cold-start table's joints, `[meta.cold_start.rows, dof]`
+    /// row-major; `Some` exactly when `meta.cold_start` is.
+    pub cold_start_joints: Option<Vec<f32>>,
 }
+
+/// Name of the cold-start table's tensor.
+pub const COLD_START_TENSOR: &str = "cold_start.joints";
 
 /// Names of the tensors of layer `k`.
 pub fn weight_name(k: usize) -> String {
@@ -78,7 +84,12 @@ impl Model {
         &self.meta.robot
     }
 
-    /// Number of network inputs (`3 + dof`).
+    /// What the network reaches (its input encoding).
+    pub fn target(&self) -> Target {
+        self.meta.target
+    }
+
+    /// Number of network inputs (`target().width() + dof`).
     pub fn inputs(&self) -> usize {
         self.meta.layer_sizes.first().copied().unwrap_or(0)
     }
@@ -88,8 +99,8 @@ impl Model {
         self.meta.layer_sizes.last().copied().unwrap_or(0)
     }
 
-    /// Naive f64 forward pass, the oracle for tests: `3 + dof` inputs
-    /// (x, y, z, q_in...) to `dof` joints.
+    /// Naive f64 forward pass, the oracle for tests: the target's encoding
+    /// and `q_in` (`inputs()` values) to `dof` joints.
     ///
     /// # Panics
     /// If `input.len()` is not the model's input count.
@@ -120,7 +131,7 @@ impl Model {
         for (j, v) in x.iter_mut().enumerate() {
             *v = *v * norm.output_std[j] as f64 + norm.output_mean[j] as f64;
             if self.meta.output_mode == OutputMode::Residual {
-                *v += input[3 + j];
+                *v += input[self.meta.target.width() + j];
             }
         }
         debug_assert_eq!(x.len(), dof);

@@ -254,6 +254,12 @@ pub struct TrainingMetrics {
     /// Wall-clock seconds of the whole run.
     pub seconds: f64,
     pub stopped_early: bool,
+    /// Tool orientation error on the validation rows of a pose network,
+    /// degrees (absent for a position network).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub val_orientation_error_deg_max: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub val_orientation_error_deg_mean: Option<f64>,
     /// Tool position error on the validation rows, mm.
     pub val_position_error_mm_max: f64,
     pub val_position_error_mm_mean: f64,

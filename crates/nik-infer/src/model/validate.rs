@@ -2,7 +2,11 @@
 //! before every write.
 
 use super::error::{invalid, tensor_err};
-use super::{FORMAT_VERSION, IN_MEMORY, Model, ModelError, ModelMeta, bias_name, weight_name};
+use super::vocab::Target;
+use super::{
+    COLD_START_TENSOR, FORMAT_VERSION, IN_MEMORY, Model, ModelError, ModelMeta, bias_name,
+    weight_name,
+};
 
 impl Model {
     /// Checks that the layers chain, their sizes match `layer_sizes` and the
@@ -75,7 +79,58 @@ impl Model {
                 ));
             }
         }
-        Ok(())
+        self.check_cold_start(path)
+    }
+
+    /// The table and its `cold_start` field agree; every joint is finite.
+    fn check_cold_start(&self, path: &str) -> Result<(), ModelError> {
+        let dof = self.meta.robot.dof();
+        match (&self.meta.cold_start, &self.cold_start_joints) {
+            (None, None) => Ok(()),
+            (Some(_), None) => Err(tensor_err(
+                path,
+                COLD_START_TENSOR,
+                "missing (the cold_start field names a table)",
+            )),
+            (None, Some(_)) => Err(invalid(
+                path,
+                "cold_start",
+                "missing (the model holds a cold-start table)",
+            )),
+            (Some(meta), Some(joints)) => {
+                if meta.rows == 0 || Some(joints.len()) != meta.rows.checked_mul(dof) {
+                    return Err(tensor_err(
+                        path,
+                        COLD_START_TENSOR,
+                        format!(
+                            "has {} values, expected cold_start.rows {} x {dof} joints (at least one row)",
+                            joints.len(),
+                            meta.rows
+                        ),
+                    ));
+                }
+                if let Some(i) = joints.iter().position(|v| !v.is_finite()) {
+                    return Err(tensor_err(
+                        path,
+                        COLD_START_TENSOR,
+                        format!(
+                            "value [{}, {}] is {} (joints must be finite)",
+                            i / dof,
+                            i % dof,
+                            joints[i]
+                        ),
+                    ));
+                }
+                if !(0.0..=1.0).contains(&meta.held_out_success) {
+                    return Err(invalid(
+                        path,
+                        "cold_start.held_out_success",
+                        format!("{} is not a share in [0, 1]", meta.held_out_success),
+                    ));
+                }
+                Ok(())
+            }
+        }
     }
 }
 
@@ -115,16 +170,22 @@ pub(crate) fn check_meta(meta: &ModelMeta, path: &str) -> Result<(), ModelError>
             format!("{sizes:?}: a layer cannot have zero units"),
         ));
     }
-    if sizes[0] != 3 + dof {
+    let width = meta.target.width();
+    if sizes[0] != width + dof {
+        let encoding = match meta.target {
+            Target::Position => "x, y, z, q_in...",
+            Target::Pose => "x, y, z, two rotation columns, q_in...",
+        };
         return Err(invalid(
             path,
             "layer_sizes[0]",
             format!(
                 "{sizes:?}: the network takes {} inputs but robot `{}` has {dof} joints, \
-                 so it needs 3 + {dof} = {} (x, y, z, q_in...)",
+                 so a {} network needs {width} + {dof} = {} ({encoding})",
                 sizes[0],
                 meta.robot.name(),
-                3 + dof
+                meta.target,
+                width + dof
             ),
         ));
     }
@@ -141,8 +202,8 @@ pub(crate) fn check_meta(meta: &ModelMeta, path: &str) -> Result<(), ModelError>
     }
     let norm = &meta.normalisation;
     for (name, values, want, is_std) in [
-        ("input_mean", &norm.input_mean, 3 + dof, false),
-        ("input_std", &norm.input_std, 3 + dof, true),
+        ("input_mean", &norm.input_mean, width + dof, false),
+        ("input_std", &norm.input_std, width + dof, true),
         ("output_mean", &norm.output_mean, dof, false),
         ("output_std", &norm.output_std, dof, true),
     ] {

@@ -21,6 +21,11 @@ pub struct DatasetArgs {
     /// grid (for chains where grid^joints is too large).
     #[arg(long, value_name = "N", conflicts_with = "grid")]
     random: Option<usize>,
+    /// Full-pose targets: the tool orientation as a unit quaternion in
+    /// columns qx, qy, qz, qw after z (for pose networks, `nik train` on
+    /// this file; URDF arms with 5 or more joints).
+    #[arg(long)]
+    pose: bool,
     /// Random seed; the same seed gives the same file bit for bit.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -43,7 +48,12 @@ pub fn run(args: DatasetArgs, quiet: bool) -> Result<()> {
     let cfg = args.data.config(args.random, args.seed);
     let spinner = crate::progress::spinner(quiet, "generating dataset");
     let start = Instant::now();
-    let dataset = nik_data::generate(&robot, &cfg).with_context(|| match args.random {
+    let generated = if args.pose {
+        nik_data::generate_pose(&robot, &cfg)
+    } else {
+        nik_data::generate(&robot, &cfg)
+    };
+    let dataset = generated.with_context(|| match args.random {
         None => "cannot generate the dataset (for long chains use --random N)",
         Some(_) => "cannot generate the dataset",
     })?;

@@ -46,11 +46,14 @@ pub struct EvalArgs {
     /// circle, ellipse, star, all, or a CSV file with header x,y,z.
     #[arg(long, default_value = "all")]
     path: String,
-    /// Solvers to compare, comma-separated: net, net+refine, cascade, dls,
-    /// global, analytic. Default: net,net+refine with --model, else the
+    /// Solvers to compare, comma-separated: net, net+refine, cascade, cold,
+    /// dls, global, analytic. Default: net,net+refine with --model, else the
     /// exact solver. `cascade` is what the ROS 2 node runs (net+refine,
-    /// stepped to far targets, DLS last); `global` stops at its cold-start
-    /// tolerance (1e-5 m).
+    /// stepped to far targets, DLS last; for a pose network net+refine, its
+    /// cold-start table, restarts); `global` and `cold` stop at their
+    /// cold-start tolerances (1e-5 m, 1e-4 rad). A pose network (trained on
+    /// `nik dataset --pose`) tracks poses: the path's points with the home
+    /// pose's tool orientation, and the table shows the orientation errors.
     #[arg(long, value_delimiter = ',')]
     solver: Vec<SolverKind>,
     /// Refinement steps of net+refine (and of the cascade's network).
@@ -95,7 +98,21 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         out.create_dir_all(dir)
             .with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let evaluations = nik_eval::evaluate_all(&robot, &mut solvers, &paths, args.tolerance)?;
+    // A pose network tracks poses: the path points with the tool
+    // orientation of the home pose, held fixed.
+    let evaluations = match &model {
+        Some(m) if m.target() == nik_infer::Target::Pose => {
+            let home = robot.fk_pose(robot.home())?;
+            nik_eval::evaluate_all_poses(
+                &robot,
+                &mut solvers,
+                &paths,
+                &home.rotation,
+                args.tolerance,
+            )?
+        }
+        _ => nik_eval::evaluate_all(&robot, &mut solvers, &paths, args.tolerance)?,
+    };
     let rows: Vec<nik_eval::Metrics> = evaluations.iter().map(|e| e.metrics.clone()).collect();
     if args.json {
         for m in &rows {

@@ -2,7 +2,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use std::path::PathBuf;
 
 use clap::{ArgGroup, Args};
-use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
+use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings, Target};
 use nik_kinematics::{
     ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig, PoseSolveInfo,
     Robot, Solution, Solver, Vec3, distance,
@@ -247,10 +247,22 @@ fn position_solver(
     let dls = dls_config(args)?;
     let model = match (&args.model.model, kind.needs_model()) {
         (Some(_), true) => args.model.load(robot)?,
-        (Some(_), false) => bail!("--model is used by net, net+refine and cascade, not by {kind}"),
+        (Some(_), false) => {
+            bail!("--model is used by cold, net, net+refine and cascade, not by {kind}")
+        }
         (None, true) => bail!("--solver {kind} needs --model"),
         (None, false) => None,
     };
+    if let Some(m) = &model
+        && m.target() == Target::Pose
+        && matches!(kind, SolverKind::Net | SolverKind::NetRefine)
+    {
+        bail!(
+            "{kind} needs the target's orientation with model {} (a pose network): give \
+             --orientation (or qx,qy,qz,qw columns), or use --solver cascade or cold",
+            args.model.model.as_deref().unwrap_or_default()
+        );
+    }
     let defaults = SolverSettings::default();
     let settings = SolverSettings {
         refine: args.refine.unwrap_or(DEFAULT_REFINE),
@@ -269,15 +281,45 @@ fn position_solver(
     Ok(nik_infer::build(kind, robot, model.as_ref(), &settings)?)
 }
 
-/// The pose solvers [`PoseDls`] (`dls`) and [`Global`] (`global`) on any
-/// arm, to --tolerance and --orientation-tolerance (dls: at most
-/// --max-iterations).
+/// The pose solvers on any arm: [`PoseDls`] (`dls`) and [`Global`]
+/// (`global`), and with --model the learned ones (`cold`, `net`,
+/// `net+refine`, `cascade`), to --tolerance and --orientation-tolerance
+/// (dls: at most --max-iterations).
 fn pose_solver(args: &IkArgs, kin: &Robot, kind: SolverKind) -> Result<Box<dyn Solver>> {
     let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
         position_tolerance: args.tolerance,
         orientation_tolerance: args.orientation_tolerance,
         ..local
     };
+    if kind.needs_model() {
+        let Some(model) = args.model.load(kin)? else {
+            bail!("--solver {kind} needs --model");
+        };
+        if model.target() == Target::Position && kind != SolverKind::Cold {
+            bail!(
+                "{kind} solves for tool positions only with model {} (a position network; \
+                 train a pose network on a `nik dataset --pose` file, or use --solver cold \
+                 with a cold-start table, dls or global)",
+                args.model.model.as_deref().unwrap_or_default()
+            );
+        }
+        let defaults = SolverSettings::default();
+        let settings = SolverSettings {
+            refine: args.refine.unwrap_or(DEFAULT_REFINE),
+            global: GlobalConfig {
+                local: tolerances(defaults.global.local),
+                ..defaults.global
+            },
+            ..defaults
+        };
+        settings
+            .global
+            .local
+            .validate()
+            .context("--tolerance / --orientation-tolerance")?;
+        return Ok(nik_infer::build(kind, kin, Some(&model), &settings)
+            .with_context(|| format!("cannot build solver {kind}"))?);
+    }
     Ok(if kind == SolverKind::Global {
         let defaults = GlobalConfig::default();
         let config = GlobalConfig {
@@ -314,12 +356,12 @@ fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
     if let Some(pose) = &pose {
         if !kind.solves_poses() {
             bail!(
-                "--orientation needs a pose solver (--solver dls or global); \
-                 {kind} solves for tool positions only"
+                "--orientation needs a pose solver (--solver dls, global, or with a pose \
+                 model cold, net, net+refine or cascade); {kind} solves for tool positions only"
             );
         }
-        if args.model.model.is_some() {
-            bail!("--model is used by net, net+refine and cascade, not by {kind}");
+        if args.model.model.is_some() && !kind.needs_model() {
+            bail!("--model is used by cold, net, net+refine and cascade, not by {kind}");
         }
         reach?;
         return ik_pose(args, &robot, kind, target, Some(pose), &current);
@@ -434,7 +476,17 @@ fn ik_pose(
         return report(args, kin, solver.name(), &sol);
     };
     let (joints, info): (Vec<f64>, PoseSolveInfo) = solver.solve_pose(pose, current)?;
-    if !info.converged {
+    let direct = matches!(kind, SolverKind::Net | SolverKind::NetRefine);
+    if direct && (info.residual_m > 1e-3 || info.residual_rad > 0.5f64.to_radians()) {
+        tracing::warn!(
+            "the answer misses the pose by {:.2} mm and {:.2}°: the network is trained for \
+             current joints near the answer; start nearer, add --refine steps or use --solver \
+             cascade",
+            info.residual_m * 1e3,
+            info.residual_rad.to_degrees()
+        );
+    }
+    if !info.converged && !direct {
         bail!(
             "{} did not converge: best position error residual_m = {:.3e} m and orientation \
              error residual_rad = {:.3e} rad after {} iterations (tolerances {:.1e} m, {:.1e} \
@@ -445,10 +497,10 @@ fn ik_pose(
             info.iterations,
             args.tolerance,
             args.orientation_tolerance,
-            if kind == SolverKind::Global {
-                ""
-            } else {
+            if kind == SolverKind::Dls {
                 " from this start (--solver global tries restarts)"
+            } else {
+                ""
             }
         );
     }

@@ -2,8 +2,9 @@
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use nik_infer::{NetSolver, Network};
-use nik_kinematics::Robot;
+use nik_infer::{NetSolver, Network, SolverKind, SolverSettings};
+use nik_kinematics::{GlobalConfig, PoseDlsConfig, Robot};
+use nik_ros2::planner::{EXACT_TOLERANCE_M, EXACT_TOLERANCE_RAD};
 use nik_ros2::{
     DrawConfig, IkNodeConfig, MockArmConfig, MotionLimits, NetworkOptions, Planner, PlannerConfig,
     Via,
@@ -186,6 +187,29 @@ impl MotionArgs {
         match &self.model {
             Some(path) => {
                 let model = load_model(path, Some(robot), self.allow_other_robot)?;
+                if model.target() == nik_infer::Target::Pose {
+                    // A pose network: pose targets go to its cascade (the
+                    // cold start needs no joint-state guess), to the exact
+                    // solvers' tolerances.
+                    let defaults = SolverSettings::default();
+                    let settings = SolverSettings {
+                        refine: self.refine.max(1),
+                        global: GlobalConfig {
+                            local: PoseDlsConfig {
+                                position_tolerance: EXACT_TOLERANCE_M,
+                                orientation_tolerance: EXACT_TOLERANCE_RAD,
+                                ..defaults.global.local
+                            },
+                            ..defaults.global
+                        },
+                        ..defaults
+                    };
+                    let learned =
+                        nik_infer::build(SolverKind::Cascade, robot, Some(&model), &settings)?;
+                    return Planner::exact(robot, config)
+                        .and_then(|p| p.with_pose_solver(learned))
+                        .context("bad motion settings");
+                }
                 let solver = NetSolver::from_network(Network::new(&model), robot, self.refine);
                 Planner::new(robot, Box::new(solver), config)
             }

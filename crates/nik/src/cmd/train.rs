@@ -5,7 +5,9 @@ use clap::Args;
 use tracing::info;
 
 use crate::args::RobotArg;
-use crate::training::{TrainOptions, outcome_paths, save_outcome, train_with_progress};
+use crate::training::{
+    TrainOptions, grow_cold_start, outcome_paths, save_outcome, train_with_progress,
+};
 
 #[derive(Debug, Args)]
 pub struct TrainArgs {
@@ -20,12 +22,32 @@ pub struct TrainArgs {
     out: PathBuf,
     #[command(flatten)]
     options: TrainOptions,
+    /// Also learn a cold-start table (`nik ik --solver cold`, and the pose
+    /// cascade's second stage): joint vectors covering the workspace, grown
+    /// where the table failed on random probe poses.
+    #[arg(long)]
+    cold_start: bool,
+    /// Rows of the cold-start table (4 bytes per joint each in the file).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_COLD_START_ROWS, requires = "cold_start")]
+    cold_start_rows: usize,
 }
+
+/// Rows of a cold-start table unless told: 65,536 (1.8 MB for 7 joints),
+/// where the measured table share flattens out (docs/BENCHMARKS.md).
+const DEFAULT_COLD_START_ROWS: usize = 65_536;
+/// Largest table accepted: 4M rows, 112 MB for 7 joints.
+const MAX_COLD_START_ROWS: usize = 1 << 22;
 
 pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
     let robot = args.robot.load()?;
     let cfg = args.options.config(threads);
     cfg.validate()?;
+    if args.cold_start && !(1..=MAX_COLD_START_ROWS).contains(&args.cold_start_rows) {
+        anyhow::bail!(
+            "--cold-start-rows {}: must be 1 to {MAX_COLD_START_ROWS}",
+            args.cold_start_rows
+        );
+    }
     // The outputs must not be the inputs, nor anything but files: checked
     // now, before minutes of training, and again when they are written.
     let inputs = [Some(args.data.as_path()), args.robot.file()];
@@ -35,7 +57,16 @@ pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
     }
     let data = nik_data::load(&args.data)
         .with_context(|| format!("cannot read {}", args.data.display()))?;
-    let outcome = train_with_progress(&robot, &data, &cfg, quiet)?;
+    let mut outcome = train_with_progress(&robot, &data, &cfg, quiet)?;
+    if args.cold_start {
+        grow_cold_start(
+            &mut outcome.model,
+            &robot,
+            args.cold_start_rows,
+            cfg.seed,
+            quiet,
+        )?;
+    }
     let written = save_outcome(&mut out, &outcome, &args.out)?;
     out.commit()?;
     info!(

@@ -30,12 +30,13 @@ pub(super) fn ik_batch(args: &IkArgs, targets_file: &Path, out: &Path) -> Result
         if !kind.solves_poses() {
             bail!(
                 "--targets {}: pose targets (columns qx,qy,qz,qw) need a pose solver \
-                         (--solver dls or global); {kind} solves for tool positions only",
+                         (--solver dls, global, or with a pose model cold, net, net+refine or \
+                         cascade); {kind} solves for tool positions only",
                 targets_file.display()
             );
         }
-        if args.model.model.is_some() {
-            bail!("--model is used by net, net+refine and cascade, not by {kind}");
+        if args.model.model.is_some() && !kind.needs_model() {
+            bail!("--model is used by cold, net, net+refine and cascade, not by {kind}");
         }
         pose_solver(args, &robot, kind)?
     } else {

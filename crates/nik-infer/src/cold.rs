@@ -1,0 +1,622 @@
+//! The learned cold start: IK for a target with no useful current joints.
+//!
+//! A model's cold-start table holds joint vectors whose tool poses cover
+//! the arm's workspace. For a target, the table's nearest poses (position
+//! and orientation) give a few candidate joint vectors; each is refined by
+//! [`PoseDls`], and the first that converges is the answer. When none
+//! does, [`Global`]'s restarts are the fallback, and a target they cannot
+//! reach either is reported as not converged: never a silent wrong answer.
+//!
+//! The table is learned by [`grow_table`]: random joint vectors first,
+//! then, round after round, the joints of the probe poses the table could
+//! not yet solve (each such probe's own joints are a solution of it, so
+//! the table grows exactly where it was weak).
+
+use nik_kinematics::{
+    Global, GlobalConfig, IkError, MAX_JOINTS, Pose, PoseDls, PoseSolveInfo, Robot, SolveInfo,
+    Solver, Vec3, check_pose_query, check_query,
+};
+use rayon::prelude::*;
+
+use crate::SplitMix64;
+use crate::model::Model;
+use crate::solver::NetSolver;
+
+/// Candidates drawn from the table for one target.
+pub const COLD_CANDIDATES: usize = 4;
+/// Most candidates a query may ask for.
+pub const MAX_CANDIDATES: usize = 16;
+/// Weight of the orientation in the table's pose distance, m per unit of
+/// rotation-column difference (about m per rad): 0.1 m, so 0.1 rad of
+/// turn counts like 1 cm of travel.
+pub const ORIENTATION_WEIGHT_M: f64 = 0.1;
+/// Grid cells per axis of the table's position index.
+const GRID: usize = 24;
+
+/// A table of joint vectors indexed by their tool poses.
+#[derive(Debug, Clone)]
+pub struct ColdTable {
+    dof: usize,
+    /// Joints, row-major, in index order (grouped by grid cell).
+    joints: Vec<f64>,
+    /// The 9 pose features of each row (position, then the two rotation
+    /// columns times [`ORIENTATION_WEIGHT_M`]), f32 for a fast scan.
+    features: Vec<f32>,
+    /// Row range of each grid cell: `cells[c]..cells[c + 1]`.
+    cells: Vec<u32>,
+    lo: [f64; 3],
+    inv_cell: [f64; 3],
+}
+
+fn features_of(pose: &Pose) -> [f32; 9] {
+    let (p, r) = (pose.translation, &pose.rotation);
+    let w = ORIENTATION_WEIGHT_M;
+    [
+        p[0],
+        p[1],
+        p[2],
+        w * r[0][0],
+        w * r[1][0],
+        w * r[2][0],
+        w * r[0][1],
+        w * r[1][1],
+        w * r[2][1],
+    ]
+    .map(|v| v as f32)
+}
+
+impl ColdTable {
+    /// Indexes `joints` (`rows × robot.dof()`, row-major) by the tool poses
+    /// `robot` reaches with them.
+    ///
+    /// # Errors
+    /// Joints with no forward kinematics (wrong count, non-finite).
+    pub fn new(robot: &Robot, joints: &[f64]) -> Result<ColdTable, IkError> {
+        let n = robot.dof();
+        let rows = joints.len() / n.max(1);
+        let poses: Vec<Pose> = joints
+            .chunks_exact(n)
+            .map(|q| robot.fk_pose(q))
+            .collect::<Result<_, _>>()?;
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &poses {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p.translation[a]);
+                hi[a] = hi[a].max(p.translation[a]);
+            }
+        }
+        let mut inv_cell = [0.0; 3];
+        for a in 0..3 {
+            let span = (hi[a] - lo[a]).max(1e-9);
+            inv_cell[a] = GRID as f64 / span;
+        }
+        let mut table = ColdTable {
+            dof: n,
+            joints: Vec::with_capacity(rows * n),
+            features: Vec::with_capacity(rows * 9),
+            cells: vec![0; GRID * GRID * GRID + 1],
+            lo,
+            inv_cell,
+        };
+        let cell_of: Vec<usize> = poses
+            .iter()
+            .map(|p| table.cell(table.coords(p.translation)))
+            .collect();
+        let mut order: Vec<usize> = (0..rows).collect();
+        order.sort_by_key(|&i| (cell_of[i], i));
+        for &i in &order {
+            table.cells[cell_of[i] + 1] += 1;
+            table.joints.extend_from_slice(&joints[i * n..(i + 1) * n]);
+            table.features.extend_from_slice(&features_of(&poses[i]));
+        }
+        for c in 0..GRID * GRID * GRID {
+            table.cells[c + 1] += table.cells[c];
+        }
+        Ok(table)
+    }
+
+    /// Rows in the table.
+    pub fn rows(&self) -> usize {
+        self.joints.len() / self.dof.max(1)
+    }
+
+    /// Row `i`'s joints (in index order).
+    pub fn joints(&self, i: usize) -> &[f64] {
+        &self.joints[i * self.dof..(i + 1) * self.dof]
+    }
+
+    fn coords(&self, p: Vec3) -> [usize; 3] {
+        let mut c = [0; 3];
+        for a in 0..3 {
+            let v = ((p[a] - self.lo[a]) * self.inv_cell[a]).floor();
+            c[a] = if v.is_finite() {
+                v.clamp(0.0, (GRID - 1) as f64) as usize
+            } else {
+                0
+            };
+        }
+        c
+    }
+
+    fn cell(&self, c: [usize; 3]) -> usize {
+        (c[0] * GRID + c[1]) * GRID + c[2]
+    }
+
+    /// The `best.len()` rows nearest `target` (features), nearest first,
+    /// written into `best` as `(squared distance, row)`; returns how many
+    /// were found (fewer only when the table is smaller). `position_only`
+    /// ignores the orientation. Allocates nothing.
+    pub(crate) fn nearest(
+        &self,
+        target: &[f32; 9],
+        position_only: bool,
+        best: &mut [(f32, u32)],
+    ) -> usize {
+        let k = best.len().min(self.rows());
+        best.fill((f32::INFINITY, u32::MAX));
+        if k == 0 {
+            return 0;
+        }
+        let dims = if position_only { 3 } else { 9 };
+        let centre = self.coords([target[0] as f64, target[1] as f64, target[2] as f64]);
+        let mut found = 0usize;
+        // Rings of cells around the target's until k rows are seen and the
+        // ring just scanned cannot hold anything nearer than the k-th.
+        for ring in 0..GRID {
+            let r = ring as isize;
+            for dx in -r..=r {
+                for dy in -r..=r {
+                    for dz in -r..=r {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) != r {
+                            continue;
+                        }
+                        let c = [
+                            centre[0] as isize + dx,
+                            centre[1] as isize + dy,
+                            centre[2] as isize + dz,
+                        ];
+                        if c.iter().any(|&v| v < 0 || v >= GRID as isize) {
+                            continue;
+                        }
+                        let cell = self.cell([c[0] as usize, c[1] as usize, c[2] as usize]);
+                        for row in self.cells[cell]..self.cells[cell + 1] {
+                            let f = &self.features[row as usize * 9..row as usize * 9 + 9];
+                            let d: f32 = (0..dims).map(|i| (f[i] - target[i]).powi(2)).sum();
+                            found += 1;
+                            if d < best[k - 1].0 {
+                                let mut at = k - 1;
+                                while at > 0 && best[at - 1].0 > d {
+                                    best[at] = best[at - 1];
+                                    at -= 1;
+                                }
+                                best[at] = (d, row);
+                            }
+                        }
+                    }
+                }
+            }
+            // Everything outside the rings scanned is at least `ring`
+            // cells away along some axis.
+            let cell_size = (0..3)
+                .map(|a| 1.0 / self.inv_cell[a])
+                .fold(f64::INFINITY, f64::min) as f32;
+            let reach = ring as f32 * cell_size;
+            if found >= k && best[k - 1].0 <= reach * reach {
+                break;
+            }
+        }
+        k
+    }
+}
+
+/// IK from the table's candidates, refined; [`Global`] when none converges.
+///
+/// Optionally a warm stage first: a pose network (net+refine) from the
+/// current joints, the cascade's first stage, kept when it converges.
+#[derive(Debug, Clone)]
+pub struct ColdStart {
+    robot: Robot,
+    table: ColdTable,
+    local: PoseDls<Robot>,
+    fallback: Global<Robot>,
+    warm: Option<NetSolver>,
+    candidates: usize,
+    /// Which stage answered last (for reports and tests).
+    last: Option<ColdStage>,
+}
+
+/// The stage that produced [`ColdStart`]'s last answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColdStage {
+    /// The warm network (net+refine) from the current joints.
+    Warm,
+    /// A table candidate, refined.
+    Table,
+    /// Global's restarts.
+    Fallback,
+}
+
+impl ColdStart {
+    /// A cold start over `table` (made for `robot`) trying `candidates`
+    /// rows (1 to [`MAX_CANDIDATES`]) before the fallback. Each candidate is
+    /// refined like one of the fallback's restarts (`fallback.local`, its
+    /// tolerances included: a table candidate is as far from the answer
+    /// as a good restart).
+    pub fn new(
+        robot: &Robot,
+        table: ColdTable,
+        candidates: usize,
+        fallback: GlobalConfig,
+    ) -> Result<ColdStart, IkError> {
+        if !(1..=MAX_CANDIDATES).contains(&candidates) {
+            return Err(IkError::Config {
+                solver: "cold".into(),
+                field: "candidates",
+                value: candidates as f64,
+                message: format!("must be 1 to {MAX_CANDIDATES}"),
+            });
+        }
+        Ok(ColdStart {
+            robot: robot.clone(),
+            table,
+            local: PoseDls::new(robot.clone(), fallback.local),
+            fallback: Global::new(robot.clone(), fallback)?,
+            warm: None,
+            candidates,
+            last: None,
+        })
+    }
+
+    /// The cold start of `model` (its table) answering for `robot`.
+    ///
+    /// # Errors
+    /// A model without a cold-start table (train with `--cold-start`).
+    pub fn from_model(
+        model: &Model,
+        robot: &Robot,
+        fallback: GlobalConfig,
+    ) -> Result<ColdStart, IkError> {
+        let Some(joints) = &model.cold_start_joints else {
+            return Err(IkError::NotApplicable {
+                solver: "cold".into(),
+                reason: "the model has no cold-start table (train it with --cold-start)".into(),
+            });
+        };
+        let joints: Vec<f64> = joints.iter().map(|&v| v as f64).collect();
+        ColdStart::new(
+            robot,
+            ColdTable::new(robot, &joints)?,
+            COLD_CANDIDATES,
+            fallback,
+        )
+    }
+
+    /// Adds the warm stage: `net` (a pose network with refinement) from the
+    /// current joints before the table.
+    pub fn with_warm(mut self, net: NetSolver) -> ColdStart {
+        self.warm = Some(net);
+        self
+    }
+
+    pub fn table(&self) -> &ColdTable {
+        &self.table
+    }
+
+    /// The stage of the last answer (`None` before the first).
+    pub fn last_stage(&self) -> Option<ColdStage> {
+        self.last
+    }
+
+    /// The table stage alone: candidates nearest `target` (tried nearest
+    /// the `current` joints first), refined; `None` when none converges
+    /// (then `out` holds the best tried).
+    fn table_stage(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        position_only: bool,
+        out: &mut [f64],
+    ) -> Option<PoseSolveInfo> {
+        let n = self.robot.dof();
+        let mut best = [(f32::INFINITY, u32::MAX); MAX_CANDIDATES];
+        let best = &mut best[..self.candidates];
+        let found = self
+            .table
+            .nearest(&features_of(target), position_only, best);
+        // Among the near poses, the branch nearest the current joints first
+        // (a redundant arm stays near where it is).
+        let far = |row: u32| -> f64 {
+            self.table
+                .joints(row as usize)
+                .iter()
+                .zip(current)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum()
+        };
+        best[..found].sort_unstable_by(|a, b| far(a.1).total_cmp(&far(b.1)));
+        let mut iterations = 0;
+        let mut q = [0.0; MAX_JOINTS];
+        for &(_, row) in &best[..found] {
+            q[..n].copy_from_slice(self.table.joints(row as usize));
+            let start = q;
+            let info = if position_only {
+                self.local
+                    .solve_into(target.translation, &start[..n], &mut q[..n])
+                    .map(|i| PoseSolveInfo {
+                        residual_m: i.residual,
+                        residual_rad: 0.0,
+                        iterations: i.iterations,
+                        converged: i.converged,
+                    })
+            } else {
+                self.local.solve_pose_into(target, &start[..n], &mut q[..n])
+            };
+            let Ok(info) = info else { continue };
+            iterations += info.iterations;
+            if info.converged {
+                out.copy_from_slice(&q[..n]);
+                return Some(PoseSolveInfo { iterations, ..info });
+            }
+        }
+        None
+    }
+}
+
+impl Solver for ColdStart {
+    fn name(&self) -> &str {
+        if self.warm.is_some() {
+            "cascade"
+        } else {
+            "cold"
+        }
+    }
+
+    fn dof(&self) -> usize {
+        self.robot.dof()
+    }
+
+    /// A position target: the table by position alone, then the fallback.
+    fn solve_into(
+        &mut self,
+        target: Vec3,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<SolveInfo, IkError> {
+        check_query(self.robot.dof(), target, current, out.len())?;
+        let pose = Pose::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], target);
+        if let Some(info) = self.table_stage(&pose, current, true, out) {
+            self.last = Some(ColdStage::Table);
+            return Ok(SolveInfo {
+                residual: info.residual_m,
+                iterations: info.iterations,
+                converged: true,
+            });
+        }
+        self.last = Some(ColdStage::Fallback);
+        self.fallback.solve_into(target, current, out)
+    }
+
+    fn solve_pose_into(
+        &mut self,
+        target: &Pose,
+        current: &[f64],
+        out: &mut [f64],
+    ) -> Result<PoseSolveInfo, IkError> {
+        let n = self.robot.dof();
+        check_pose_query(n, target, current, out.len())?;
+        if let Some(warm) = &mut self.warm
+            && warm.solve_pose_into(target, current, out).is_ok()
+        {
+            // The network's refined answer, refined further like a
+            // candidate: a near miss of the network is still the branch the
+            // arm is on, which the table would not know.
+            let mut start = [0.0; MAX_JOINTS];
+            start[..n].copy_from_slice(out);
+            if let Ok(info) = self.local.solve_pose_into(target, &start[..n], out)
+                && info.converged
+            {
+                self.last = Some(ColdStage::Warm);
+                return Ok(info);
+            }
+        }
+        if let Some(info) = self.table_stage(target, current, false, out) {
+            self.last = Some(ColdStage::Table);
+            return Ok(info);
+        }
+        self.last = Some(ColdStage::Fallback);
+        self.fallback.solve_pose_into(target, current, out)
+    }
+}
+
+/// How [`grow_table`] learns a table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableConfig {
+    /// Rows of the finished table.
+    pub rows: usize,
+    /// Share of `rows` drawn at random before the growth rounds.
+    pub initial_share: f64,
+    /// Probe poses per growth round.
+    pub probes_per_round: usize,
+    /// Held-out poses the finished table is measured on.
+    pub held_out: usize,
+    pub seed: u64,
+}
+
+impl Default for TableConfig {
+    fn default() -> Self {
+        TableConfig {
+            rows: 65_536,
+            initial_share: 0.5,
+            probes_per_round: 16_384,
+            held_out: 2_000,
+            seed: 0,
+        }
+    }
+}
+
+/// A grown table: its joints (row-major) and the share of held-out poses
+/// its candidates solved without the fallback.
+#[derive(Debug, Clone)]
+pub struct GrownTable {
+    pub joints: Vec<f64>,
+    pub held_out_success: f64,
+}
+
+/// Uniform joints inside the limits from stream `k` of `seed`.
+fn random_joints(robot: &Robot, seed: u64, k: u64, out: &mut [f64]) {
+    let mut rng = SplitMix64::new(nik_rng::derive_seed(seed, k));
+    for (i, q) in out.iter_mut().enumerate() {
+        let (lo, hi) = robot.limit(i);
+        *q = lo + (hi - lo) * rng.unit();
+    }
+}
+
+/// Stream tags of the table's random draws.
+const STREAM_INITIAL: u64 = 1 << 40;
+const STREAM_PROBE: u64 = 2 << 40;
+const STREAM_HELD_OUT: u64 = 3 << 40;
+
+/// Whether the table's candidates (no fallback) solve pose `k` of a stream,
+/// with the probe's own joints in `q`.
+fn table_solves(cold: &mut ColdStart, robot: &Robot, q: &[f64], current: &[f64]) -> bool {
+    let Ok(target) = robot.fk_pose(q) else {
+        return true;
+    };
+    let mut out = [0.0; MAX_JOINTS];
+    let n = robot.dof();
+    cold.table_stage(&target, current, false, &mut out[..n])
+        .is_some()
+}
+
+/// Learns a cold-start table for `robot` (see the module doc): the same
+/// config and seed give the same table, whatever the thread count.
+/// `on_round(rows, failures)` reports each growth round.
+pub fn grow_table(
+    robot: &Robot,
+    cfg: &TableConfig,
+    on_round: &mut dyn FnMut(usize, usize),
+) -> Result<GrownTable, IkError> {
+    let n = robot.dof();
+    if cfg.rows == 0 || n == 0 {
+        return Err(IkError::Config {
+            solver: "cold".into(),
+            field: "rows",
+            value: cfg.rows as f64,
+            message: "a cold-start table needs at least one row".into(),
+        });
+    }
+    let initial = ((cfg.rows as f64 * cfg.initial_share).round() as usize).clamp(1, cfg.rows);
+    let mut joints = vec![0.0; initial * n];
+    for (k, q) in joints.chunks_exact_mut(n).enumerate() {
+        random_joints(robot, cfg.seed ^ STREAM_INITIAL, k as u64, q);
+    }
+    let home = robot.home().to_vec();
+    let mut round = 0u64;
+    while joints.len() / n < cfg.rows && cfg.probes_per_round > 0 {
+        let cold = ColdStart::new(
+            robot,
+            ColdTable::new(robot, &joints)?,
+            COLD_CANDIDATES,
+            GlobalConfig::default(),
+        )?;
+        let first = round * cfg.probes_per_round as u64;
+        let failures: Vec<Vec<f64>> = (0..cfg.probes_per_round as u64)
+            .into_par_iter()
+            .map_init(
+                || cold.clone(),
+                |cold, k| {
+                    let mut q = vec![0.0; n];
+                    random_joints(robot, cfg.seed ^ STREAM_PROBE, first + k, &mut q);
+                    (!table_solves(cold, robot, &q, &home)).then_some(q)
+                },
+            )
+            .flatten()
+            .collect();
+        on_round(joints.len() / n, failures.len());
+        round += 1;
+        if failures.is_empty() {
+            break;
+        }
+        let room = cfg.rows - joints.len() / n;
+        for q in failures.into_iter().take(room) {
+            joints.extend_from_slice(&q);
+        }
+    }
+    // Grown to size without failures left: fill with random rows.
+    let mut k = initial as u64;
+    while joints.len() / n < cfg.rows {
+        let mut q = vec![0.0; n];
+        random_joints(robot, cfg.seed ^ STREAM_INITIAL, k, &mut q);
+        joints.extend_from_slice(&q);
+        k += 1;
+    }
+    let cold = ColdStart::new(
+        robot,
+        ColdTable::new(robot, &joints)?,
+        COLD_CANDIDATES,
+        GlobalConfig::default(),
+    )?;
+    let solved = (0..cfg.held_out as u64)
+        .into_par_iter()
+        .map_init(
+            || cold.clone(),
+            |cold, k| {
+                let mut q = vec![0.0; n];
+                random_joints(robot, cfg.seed ^ STREAM_HELD_OUT, k, &mut q);
+                usize::from(table_solves(cold, robot, &q, &home))
+            },
+        )
+        .sum::<usize>();
+    Ok(GrownTable {
+        joints,
+        held_out_success: if cfg.held_out == 0 {
+            1.0
+        } else {
+            solved as f64 / cfg.held_out as f64
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn six_axis() -> Robot {
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
+        Robot::from_urdf_file(std::path::Path::new(urdf), None, None).unwrap()
+    }
+
+    #[test]
+    fn nearest_rows_match_a_brute_force_scan() {
+        let robot = six_axis();
+        let n = robot.dof();
+        let mut joints = vec![0.0; 3000 * n];
+        for (k, q) in joints.chunks_exact_mut(n).enumerate() {
+            random_joints(&robot, 5, k as u64, q);
+        }
+        let table = ColdTable::new(&robot, &joints).unwrap();
+        assert_eq!(table.rows(), 3000);
+        for t in 0..50 {
+            let mut q = vec![0.0; n];
+            random_joints(&robot, 6, t, &mut q);
+            let f = features_of(&robot.fk_pose(&q).unwrap());
+            for position_only in [false, true] {
+                let dims = if position_only { 3 } else { 9 };
+                let mut best = [(0.0f32, 0u32); 6];
+                assert_eq!(table.nearest(&f, position_only, &mut best), 6);
+                let mut all: Vec<f32> = (0..table.rows())
+                    .map(|r| {
+                        (0..dims)
+                            .map(|i| (table.features[r * 9 + i] - f[i]).powi(2))
+                            .sum()
+                    })
+                    .collect();
+                all.sort_by(f32::total_cmp);
+                for (b, want) in best.iter().zip(&all) {
+                    assert_eq!(b.0, *want, "target {t}, position only {position_only}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! Pose networks and cold-start tables in model files (issue 14): the file
+//! round trip, the refusal of inconsistent files, the pose network's
+//! forward pass against the f64 reference (its q_in after the fifteen pose
+//! inputs), solvers that refuse the other kind of target, and the cold
+//! start's table stage.
+
+use std::path::Path;
+
+use nik_infer::testing::{random_model, random_model_for};
+use nik_infer::{
+    Activation, COLD_START_TENSOR, ColdStage, ColdStart, ColdStartMeta, ColdTable, Model,
+    NetSolver, OutputMode, Target, pose_features,
+};
+use nik_kinematics::{GlobalConfig, IkError, Robot, Solver};
+
+fn six_axis() -> Robot {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
+    Robot::from_urdf_file(Path::new(path), None, None).unwrap()
+}
+
+fn pose_model(mode: OutputMode) -> Model {
+    random_model_for(
+        &six_axis(),
+        Target::Pose,
+        &[32, 16],
+        Activation::Swish,
+        mode,
+        3,
+    )
+}
+
+fn with_table(mut model: Model, rows: usize) -> Model {
+    let n = model.robot().dof();
+    model.meta.cold_start = Some(ColdStartMeta {
+        rows,
+        seed: 1,
+        held_out_success: 0.5,
+    });
+    model.cold_start_joints = Some((0..rows * n).map(|i| (i % 7) as f32 * 0.1).collect());
+    model
+}
+
+#[test]
+fn a_pose_model_with_a_table_round_trips_and_old_files_stay_position_models() {
+    let model = with_table(pose_model(OutputMode::Residual), 5);
+    assert_eq!(model.inputs(), 15 + 6);
+    let bytes = model.to_bytes().unwrap();
+    let back = Model::from_bytes(&bytes, "m.nikm").unwrap();
+    assert_eq!(back, model);
+    assert_eq!(back.target(), Target::Pose);
+    let meta = serde_json::to_value(&model.meta).unwrap();
+    assert_eq!(meta["target"], "pose");
+    assert_eq!(meta["cold_start"]["rows"], 5);
+    assert!(String::from_utf8_lossy(&bytes).contains(COLD_START_TENSOR));
+
+    // A position model writes no `target` (the files before pose
+    // networks read as they did) and has no table.
+    let position = random_model(&six_axis(), &[8], Activation::Relu, OutputMode::Absolute, 1);
+    let bytes = position.to_bytes().unwrap();
+    let meta = serde_json::to_value(&position.meta).unwrap();
+    assert!(meta.get("target").is_none() && meta.get("cold_start").is_none());
+    let back = Model::from_bytes(&bytes, "p.nikm").unwrap();
+    assert_eq!(back.target(), Target::Position);
+    assert_eq!(back.cold_start_joints, None);
+}
+
+#[test]
+fn inconsistent_cold_start_tables_are_refused_by_name() {
+    let good = with_table(pose_model(OutputMode::Residual), 4);
+    let mut short = good.clone();
+    short.cold_start_joints.as_mut().unwrap().pop();
+    let e = short.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("cold_start.joints") && e.contains("4 x 6"),
+        "{e}"
+    );
+
+    let mut orphan = good.clone();
+    orphan.meta.cold_start = None;
+    let e = orphan.validate().unwrap_err().to_string();
+    assert!(e.contains("cold_start") && e.contains("missing"), "{e}");
+
+    let mut missing = good.clone();
+    missing.cold_start_joints = None;
+    let e = missing.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("cold_start.joints") && e.contains("missing"),
+        "{e}"
+    );
+
+    let mut nan = good.clone();
+    nan.cold_start_joints.as_mut().unwrap()[7] = f32::NAN;
+    let e = nan.validate().unwrap_err().to_string();
+    assert!(e.contains("value [1, 1] is NaN"), "{e}");
+
+    // A position model's input width for a pose target: named.
+    let mut wide = good;
+    wide.meta.target = Target::Position;
+    let e = wide.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("layer_sizes[0]") && e.contains("3 + 6 = 9"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_pose_network_matches_the_reference_with_its_joints_after_the_pose() {
+    let robot = six_axis();
+    for mode in [OutputMode::Residual, OutputMode::Absolute] {
+        let model = pose_model(mode);
+        let mut net = NetSolver::for_robot(&model, &robot, 0).unwrap();
+        for k in 0..20 {
+            let q: Vec<f64> = robot
+                .limits()
+                .enumerate()
+                .map(|(i, (lo, hi))| lo + (hi - lo) * (((k * 7 + i * 3) % 11) as f64 / 11.0))
+                .collect();
+            let target = robot.fk_pose(&q).unwrap();
+            let current: Vec<f64> = q.iter().map(|v| v + 0.03).collect();
+            let mut input = pose_features(&target, &robot.fk_pose(&current).unwrap()).to_vec();
+            input.extend(&current);
+            let mut want = model.forward_reference(&input);
+            robot.clamp(&mut want);
+            let (got, info) = net.solve_pose(&target, &current).unwrap();
+            for (a, b) in got.iter().zip(&want) {
+                assert!((a - b).abs() < 1e-4, "{mode} pose {k}: {got:?} vs {want:?}");
+            }
+            let reached = robot.fk_pose(&got).unwrap();
+            let miss = nik_kinematics::distance(reached.translation, target.translation);
+            assert!((info.residual_m - miss).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn each_network_refuses_the_kind_of_target_it_never_saw() {
+    let robot = six_axis();
+    let mut pose_net = NetSolver::for_robot(&pose_model(OutputMode::Residual), &robot, 2).unwrap();
+    let e = pose_net.solve([0.3, 0.2, 0.5], robot.home()).unwrap_err();
+    assert!(matches!(e, IkError::NotApplicable { .. }), "{e}");
+    assert!(e.to_string().contains("orientation"), "{e}");
+
+    let position = random_model(&robot, &[8], Activation::Relu, OutputMode::Residual, 2);
+    let mut position_net = NetSolver::for_robot(&position, &robot, 2).unwrap();
+    let target = robot.fk_pose(robot.home()).unwrap();
+    let e = position_net.solve_pose(&target, robot.home()).unwrap_err();
+    assert!(e.to_string().contains("positions only"), "{e}");
+
+    // `cold` needs a table.
+    let e = ColdStart::from_model(&position, &robot, GlobalConfig::default()).unwrap_err();
+    assert!(e.to_string().contains("--cold-start"), "{e}");
+}
+
+#[test]
+fn a_table_holding_a_solution_answers_from_the_table() {
+    let robot = six_axis();
+    let n = robot.dof();
+    let solution = [0.4, -0.3, 0.6, 0.2, -0.5, 0.1];
+    let target = robot.fk_pose(&solution).unwrap();
+    // The solution slightly off, among joint vectors far from it.
+    let mut joints: Vec<f64> = solution.iter().map(|v| v + 0.02).collect();
+    for k in 0..50 {
+        joints.extend((0..n).map(|i| -1.0 + ((k * 5 + i) % 9) as f64 * 0.2));
+    }
+    let table = ColdTable::new(&robot, &joints).unwrap();
+    assert_eq!(table.rows(), 51);
+    let mut cold = ColdStart::new(&robot, table, 2, GlobalConfig::default()).unwrap();
+    let (q, info) = cold.solve_pose(&target, robot.home()).unwrap();
+    assert!(info.converged, "{info:?}");
+    assert_eq!(cold.last_stage(), Some(ColdStage::Table));
+    let reached = robot.fk_pose(&q).unwrap();
+    assert!(nik_kinematics::distance(reached.translation, target.translation) <= 1e-5);
+    assert!(robot.within_limits(&q, 0.0));
+    // Candidates beyond the allowed range are refused at construction.
+    let table = ColdTable::new(&robot, &joints).unwrap();
+    let e = ColdStart::new(&robot, table, 0, GlobalConfig::default()).unwrap_err();
+    assert!(e.to_string().contains("candidates"), "{e}");
+}
