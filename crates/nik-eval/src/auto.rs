@@ -81,6 +81,74 @@ pub fn matches_preset(robot: &Robot) -> bool {
 /// CSV path (a home pose at full stretch or against a limit is the usual
 /// cause).
 pub fn auto_path(robot: &Robot, shape: Shape) -> Result<Path, EvalError> {
+    derive_path(robot, shape, robot.home(), "", |path| {
+        check_reachable(robot, path)
+    })
+}
+
+/// Seeded joint vectors tried after home as the centre of pose paths.
+pub const POSE_PATH_CENTRES: usize = 16;
+
+/// [`auto_path`] for pose tracking: the same shapes, planes and sizes, each
+/// point with one tool orientation, the first size and plane whose every
+/// pose the exact pose solver tracks continuously
+/// ([`check_pose_reachable`]). The centre and the orientation are the tool
+/// pose of home, or where home is singular for it (a stretched arm, a
+/// wrist at a limit) of the first of [`POSE_PATH_CENTRES`] seeded joint
+/// vectors inside the limits for which every shape in `shapes` works.
+/// Returns the paths, the orientation and the centre's joints. An arm of
+/// fewer than six joints can rarely hold one orientation along a plane
+/// curve: the error then says so.
+pub fn auto_pose_paths(
+    robot: &Robot,
+    shapes: &[Shape],
+) -> Result<(Vec<Path>, nik_kinematics::Mat3, Vec<f64>), EvalError> {
+    let note = if robot.dof() < 6 {
+        format!(
+            "; with {} joints the tool can hold one orientation only on a curve of few \
+             directions, so a plane path with a fixed orientation is seldom reachable",
+            robot.dof()
+        )
+    } else {
+        String::new()
+    };
+    let mut centres = vec![robot.home().to_vec()];
+    let mut rng = nik_rng::SplitMix64::new(0);
+    for _ in 0..POSE_PATH_CENTRES {
+        centres.push(
+            robot
+                .limits()
+                .map(|(lo, hi)| lo + (hi - lo) * (0.2 + 0.6 * rng.unit()))
+                .collect(),
+        );
+    }
+    let mut last = None;
+    'centres: for q in &centres {
+        let orientation = robot.fk_pose(q)?.rotation;
+        let mut paths = Vec::with_capacity(shapes.len());
+        for &shape in shapes {
+            match derive_path(robot, shape, q, &note, |path| {
+                check_pose_reachable(robot, path, &orientation)
+            }) {
+                Ok(path) => paths.push(path),
+                Err(e) => {
+                    last = Some(e);
+                    continue 'centres;
+                }
+            }
+        }
+        return Ok((paths, orientation, q.clone()));
+    }
+    Err(last.expect("home is always tried"))
+}
+
+fn derive_path(
+    robot: &Robot,
+    shape: Shape,
+    at: &[f64],
+    note: &str,
+    check: impl Fn(&Path) -> Result<(), String>,
+) -> Result<Path, EvalError> {
     let fail = |reason: String| EvalError::NoAutoPath {
         robot: robot.name().to_string(),
         shape: shape.name().to_string(),
@@ -92,7 +160,7 @@ pub fn auto_path(robot: &Robot, shape: Shape) -> Result<Path, EvalError> {
     }
     let n = robot.dof();
     let mut jac = vec![0.0; 3 * n];
-    let centre = robot.fk_jacobian(robot.home(), &mut jac)?;
+    let centre = robot.fk_jacobian(at, &mut jac)?;
     let mut m = [[0.0; 3]; 3];
     for (r, row) in m.iter_mut().enumerate() {
         for (c, cell) in row.iter_mut().enumerate() {
@@ -106,7 +174,7 @@ pub fn auto_path(robot: &Robot, shape: Shape) -> Result<Path, EvalError> {
         let size = AUTO_SIZE_FRACTION * reach * factor;
         for (a, b) in planes {
             let mut path = shape_path(shape, centre, size, axes[a], axes[b], SPEC_POINTS);
-            match check_reachable(robot, &path) {
+            match check(&path) {
                 Ok(()) => {
                     path.name = shape.name().to_string();
                     return Ok(path);
@@ -117,7 +185,7 @@ pub fn auto_path(robot: &Robot, shape: Shape) -> Result<Path, EvalError> {
     }
     Err(fail(format!(
         "no size down to {:.0} % of {:.0} % of the reach {reach:.3} m and no principal \
-         plane around the home tool point {centre:?} works (last try, {last})",
+         plane around the home tool point {centre:?} works (last try, {last}){note}",
         AUTO_SHRINK[AUTO_SHRINK.len() - 1] * 100.0,
         AUTO_SIZE_FRACTION * 100.0,
     )))
@@ -152,6 +220,65 @@ pub fn check_reachable(robot: &Robot, path: &Path) -> Result<(), String> {
         if step > AUTO_MAX_STEP {
             return Err(format!(
                 "the joints jump {step:.3} rad between points {k} and {}",
+                k + 1
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`check_reachable`] for poses: every point with the tool orientation
+/// `orientation`, tracked by [`PoseDls`](nik_kinematics::PoseDls) from the
+/// exact start, to [`AUTO_TOLERANCE`] in m and rad, inside the limits, no
+/// joint moving more than [`AUTO_MAX_STEP`] between points.
+pub fn check_pose_reachable(
+    robot: &Robot,
+    path: &Path,
+    orientation: &nik_kinematics::Mat3,
+) -> Result<(), String> {
+    let mut dls = nik_kinematics::PoseDls::new(
+        robot.clone(),
+        nik_kinematics::PoseDlsConfig {
+            position_tolerance: AUTO_TOLERANCE,
+            orientation_tolerance: AUTO_TOLERANCE,
+            ..nik_kinematics::PoseDlsConfig::default()
+        },
+    );
+    let t = crate::track::track_pose_with(
+        robot,
+        &mut dls,
+        path,
+        orientation,
+        crate::track::FAILURE_TOLERANCE_M,
+        crate::track::FAILURE_TOLERANCE_RAD,
+    )
+    .map_err(|e| e.to_string())?;
+    let bad = t
+        .errors_m
+        .iter()
+        .zip(&t.orientation_errors_rad)
+        .enumerate()
+        .find(|(_, (e, a))| {
+            e.is_nan() || **e > AUTO_TOLERANCE || a.is_nan() || **a > AUTO_TOLERANCE
+        });
+    if let Some((k, (e, a))) = bad {
+        return Err(format!(
+            "pose {k} at {:?} missed by {e:.3e} m, {a:.3e} rad",
+            path.points[k]
+        ));
+    }
+    if let Some(k) = t.joints.iter().position(|q| !robot.within_limits(q, 0.0)) {
+        return Err(format!("pose {k} needs joints outside the limits"));
+    }
+    for (k, w) in t.joints.windows(2).enumerate() {
+        let step = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if step > AUTO_MAX_STEP {
+            return Err(format!(
+                "the joints jump {step:.3} rad between poses {k} and {}",
                 k + 1
             ));
         }

@@ -21,8 +21,8 @@ mod path;
 mod track;
 
 pub use auto::{
-    AUTO_MAX_STEP, AUTO_SHRINK, AUTO_SIZE_FRACTION, AUTO_TOLERANCE, auto_path, check_reachable,
-    matches_preset, path_for,
+    AUTO_MAX_STEP, AUTO_SHRINK, AUTO_SIZE_FRACTION, AUTO_TOLERANCE, POSE_PATH_CENTRES, auto_path,
+    auto_pose_paths, check_pose_reachable, check_reachable, matches_preset, path_for,
 };
 pub use batch::{
     Answer, BatchSummary, Target, answers_csv, median, percentile, read_targets, solve_batch,
@@ -82,6 +82,22 @@ pub fn paths_named(robot: &Robot, spec: &str) -> Result<Vec<Path>, EvalError> {
     Err(EvalError::UnknownPath {
         name: spec.to_string(),
     })
+}
+
+/// [`paths_named`] for pose tracking: the shapes derived by
+/// [`auto_pose_paths`] with their orientation, or a CSV file's points with
+/// the tool orientation of home. Returns the paths and the orientation.
+pub fn pose_paths_named(robot: &Robot, spec: &str) -> Result<(Vec<Path>, Mat3), EvalError> {
+    let shapes: Vec<Shape> = if spec == "all" {
+        Shape::ALL.to_vec()
+    } else if let Ok(shape) = spec.parse::<Shape>() {
+        vec![shape]
+    } else {
+        let orientation = robot.fk_pose(robot.home())?.rotation;
+        return Ok((paths_named(robot, spec)?, orientation));
+    };
+    let (paths, orientation, _) = auto_pose_paths(robot, &shapes)?;
+    Ok((paths, orientation))
 }
 
 /// One path tracked by one solver.

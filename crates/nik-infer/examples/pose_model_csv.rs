@@ -16,7 +16,7 @@
 //!   `nik ik --solver net+refine` runs, more steps allowed so that a rare
 //!   slow one still counts: `refine` in the line), and `nik-net` (warm, the
 //!   network alone: mean and max position (mm) and orientation (deg)
-//!   errors).
+//!   errors; its success is the share within 1 mm and 0.5°).
 //!
 //! Every solve is timed alone; success is judged by nik's FK (position and
 //! orientation within the tolerances, joints inside the limits).
@@ -201,7 +201,11 @@ fn main() {
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
-    let within = mm.iter().filter(|&&e| e <= 1.0).count();
+    let within = mm
+        .iter()
+        .zip(&deg)
+        .filter(|&(&e, &a)| e <= 1.0 && a <= 0.5)
+        .count();
     line(
         "nik-net",
         "warm",

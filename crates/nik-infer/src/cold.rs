@@ -143,10 +143,17 @@ impl ColdTable {
         (c[0] * GRID + c[1]) * GRID + c[2]
     }
 
-    /// The `best.len()` rows nearest `target` (features), nearest first,
-    /// written into `best` as `(squared distance, row)`; returns how many
-    /// were found (fewer only when the table is smaller). `position_only`
-    /// ignores the orientation. Allocates nothing.
+    /// The `best.len()` rows nearest `target` (features) among those in its
+    /// grid cell and the 26 around it, nearest first, written into `best`
+    /// as `(squared distance, row)`; farther rings of cells are scanned
+    /// only until that many rows are seen (or the nearer rings hold a row
+    /// certainly nearer than anything beyond them). Returns how many were
+    /// found (fewer only when the table is smaller). Approximate on
+    /// purpose: the exact search scanned rings until the orientation part
+    /// of the distance was covered, hundreds of cells, and doubled the
+    /// median cold solve (measured on the benchmark's 1000 poses: 11–18 µs
+    /// exact, 6.2–6.7 µs with this, the same success and table share).
+    /// `position_only` ignores the orientation. Allocates nothing.
     pub(crate) fn nearest(
         &self,
         target: &[f32; 9],
@@ -197,12 +204,13 @@ impl ColdTable {
                 }
             }
             // Everything outside the rings scanned is at least `ring`
-            // cells away along some axis.
+            // cells away along some axis: beyond ring 1, stop as soon as k
+            // rows are seen.
             let cell_size = (0..3)
                 .map(|a| 1.0 / self.inv_cell[a])
                 .fold(f64::INFINITY, f64::min) as f32;
             let reach = ring as f32 * cell_size;
-            if found >= k && best[k - 1].0 <= reach * reach {
+            if found >= k && (ring >= 1 || best[k - 1].0 <= reach * reach) {
                 break;
             }
         }
@@ -588,7 +596,7 @@ mod tests {
     }
 
     #[test]
-    fn nearest_rows_match_a_brute_force_scan() {
+    fn nearest_rows_match_a_brute_force_scan_of_the_cells_around_the_target() {
         let robot = six_axis();
         let n = robot.dof();
         let mut joints = vec![0.0; 3000 * n];
@@ -597,24 +605,41 @@ mod tests {
         }
         let table = ColdTable::new(&robot, &joints).unwrap();
         assert_eq!(table.rows(), 3000);
+        let cell_of = |f: &[f32]| table.coords([f[0] as f64, f[1] as f64, f[2] as f64]);
         for t in 0..50 {
             let mut q = vec![0.0; n];
             random_joints(&robot, 6, t, &mut q);
             let f = features_of(&robot.fk_pose(&q).unwrap());
+            let centre = cell_of(&f);
             for position_only in [false, true] {
                 let dims = if position_only { 3 } else { 9 };
                 let mut best = [(0.0f32, 0u32); 6];
                 assert_eq!(table.nearest(&f, position_only, &mut best), 6);
-                let mut all: Vec<f32> = (0..table.rows())
+                // The oracle: every row of the 3x3x3 block of cells.
+                let mut block: Vec<f32> = (0..table.rows())
+                    .filter(|&r| {
+                        let c = cell_of(&table.features[r * 9..r * 9 + 3]);
+                        (0..3).all(|a| c[a].abs_diff(centre[a]) <= 1)
+                    })
                     .map(|r| {
                         (0..dims)
                             .map(|i| (table.features[r * 9 + i] - f[i]).powi(2))
                             .sum()
                     })
                     .collect();
-                all.sort_by(f32::total_cmp);
-                for (b, want) in best.iter().zip(&all) {
+                if block.len() < 6 {
+                    continue; // the search widened: not this oracle's case
+                }
+                block.sort_by(f32::total_cmp);
+                for (b, want) in best.iter().zip(&block) {
                     assert_eq!(b.0, *want, "target {t}, position only {position_only}");
+                }
+                for &(d, row) in &best {
+                    let r = row as usize;
+                    let exact: f32 = (0..dims)
+                        .map(|i| (table.features[r * 9 + i] - f[i]).powi(2))
+                        .sum();
+                    assert_eq!(d, exact);
                 }
             }
         }

@@ -29,7 +29,7 @@ use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
 mod common;
-use common::{nik_bin, repo_file};
+use common::{nik, nik_bin, repo_file};
 
 /// DDS tests run one at a time: they time things and share two cores.
 fn serial() -> std::sync::MutexGuard<'static, ()> {
@@ -668,6 +668,83 @@ fn ik_node_builds_a_urdf_arm_from_robot_description_and_reaches_pose_targets() {
     assert!(ik.contains("; 10 pose targets"), "{all}");
     // Each target reached before the next: one `reached` line each, whose
     // joints (`nik fk` again) put the tool on the target pose.
+    let reached = reached_joints(&mock);
+    assert_eq!(reached.len(), targets.len(), "{all}");
+    for (k, (q, (p, o))) in reached.iter().zip(&targets).enumerate() {
+        let (rp, ro) = common::fk_pose(&urdf, q);
+        let dp = rp
+            .iter()
+            .zip(p)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let dr = quaternion_angle(&ro, o);
+        assert!(
+            dp < 1e-4 && dr < 1e-3,
+            "target {k}: reached {q:?}, off by {dp:.2e} m and {dr:.2e} rad\n{all}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
+fn a_pose_network_answers_far_pose_targets_with_its_cold_start() {
+    let _guard = serial();
+    need_netns();
+    let work = tempfile::tempdir().unwrap();
+    let urdf = repo_file("robots/six-axis.urdf");
+    // A briefly trained pose network with a cold-start table.
+    let data = work.path().join("d.csv");
+    let model = work.path().join("pose.nikm");
+    nik()
+        .args(["dataset", &urdf, "--random", "1000", "--pose", "--out"])
+        .arg(&data)
+        .assert()
+        .success();
+    nik()
+        .args(["train", &urdf, "--epochs", "2", "--hidden", "16", "-q"])
+        .args(["--cold-start", "--cold-start-rows", "4096", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&model)
+        .assert()
+        .success();
+    // Three poses far from the arm's home and from each other: nothing
+    // near them to start from but the table.
+    let goals = [
+        [2.0, 1.2, -1.5, 2.2, -1.0, 1.5],
+        [-2.0, -0.8, 1.8, -1.5, 1.2, -2.0],
+        [1.0, -1.2, 0.5, -2.5, 1.6, 0.8],
+    ];
+    let targets: Vec<(Vec<f64>, Vec<f64>)> =
+        goals.iter().map(|q| common::fk_pose(&urdf, q)).collect();
+    let mut script = format!(
+        "$NIK ros2 mock-arm '{urdf}' --loopback-only > mock.log 2>&1 &\nM=$!\nsleep 3\n\
+         $NIK ros2 ik '{urdf}' --model \"$MODEL\" --loopback-only --max-joint-velocity 4 > ik.log 2>&1 &\nI=$!\n"
+    );
+    for (p, o) in &targets {
+        script += &format!(
+            "$NIK ros2 target {} --orientation {} --loopback-only || exit 91\nsleep 4\n",
+            p.iter()
+                .map(|v| format!("{v:.17}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            common::csv(o)
+        );
+    }
+    script += "kill -INT $I $M; wait $I $M\n";
+    let (ok, log) = in_netns_with(&script, work.path(), &model);
+    let (mock, ik) = (read(work.path(), "mock.log"), read(work.path(), "ik.log"));
+    let all = format!("{log}\n--- mock.log\n{mock}\n--- ik.log\n{ik}");
+    assert!(ok, "{all}");
+    assert!(
+        ik.contains("solving pose targets with the learned pose cascade"),
+        "{all}"
+    );
+    assert!(
+        ik.contains("3 targets, 0 superseded, 0 rejected, 3 trajectories sent"),
+        "{all}"
+    );
     let reached = reached_joints(&mock);
     assert_eq!(reached.len(), targets.len(), "{all}");
     for (k, (q, (p, o))) in reached.iter().zip(&targets).enumerate() {

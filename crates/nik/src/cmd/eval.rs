@@ -87,7 +87,20 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         ..SolverSettings::default()
     };
     let mut solvers = solvers::build_all(&kinds, &robot, model.as_ref(), &settings)?;
-    let paths = nik_eval::paths_named(&robot, &args.path).context("--path")?;
+    // A pose network tracks poses: the path points with one tool
+    // orientation, on paths the exact pose solver tracks.
+    let pose = model
+        .as_ref()
+        .is_some_and(|m| m.target() == nik_infer::Target::Pose);
+    let (paths, pose_orientation) = if pose {
+        let (paths, r) = nik_eval::pose_paths_named(&robot, &args.path).context("--path")?;
+        (paths, Some(r))
+    } else {
+        (
+            nik_eval::paths_named(&robot, &args.path).context("--path")?,
+            None,
+        )
+    };
     let inputs = [
         args.robot.file(),
         args.model.file(),
@@ -98,20 +111,9 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         out.create_dir_all(dir)
             .with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    // A pose network tracks poses: the path points with the tool
-    // orientation of the home pose, held fixed.
-    let evaluations = match &model {
-        Some(m) if m.target() == nik_infer::Target::Pose => {
-            let home = robot.fk_pose(robot.home())?;
-            nik_eval::evaluate_all_poses(
-                &robot,
-                &mut solvers,
-                &paths,
-                &home.rotation,
-                args.tolerance,
-            )?
-        }
-        _ => nik_eval::evaluate_all(&robot, &mut solvers, &paths, args.tolerance)?,
+    let evaluations = match &pose_orientation {
+        Some(r) => nik_eval::evaluate_all_poses(&robot, &mut solvers, &paths, r, args.tolerance)?,
+        None => nik_eval::evaluate_all(&robot, &mut solvers, &paths, args.tolerance)?,
     };
     let rows: Vec<nik_eval::Metrics> = evaluations.iter().map(|e| e.metrics.clone()).collect();
     if args.json {
