@@ -208,10 +208,16 @@ pub fn check_reachable(robot: &Robot, path: &Path) -> Result<(), String> {
             path.points[k]
         ));
     }
-    if let Some(k) = t.joints.iter().position(|q| !robot.within_limits(q, 0.0)) {
-        return Err(format!("point {k} needs joints outside the limits"));
+    check_joints(robot, &t.joints, "point")
+}
+
+/// Every tracked joint vector inside the limits and no joint moving more
+/// than [`AUTO_MAX_STEP`] between consecutive `what`s (points, poses).
+fn check_joints(robot: &Robot, joints: &[Vec<f64>], what: &str) -> Result<(), String> {
+    if let Some(k) = joints.iter().position(|q| !robot.within_limits(q, 0.0)) {
+        return Err(format!("{what} {k} needs joints outside the limits"));
     }
-    for (k, w) in t.joints.windows(2).enumerate() {
+    for (k, w) in joints.windows(2).enumerate() {
         let step = w[0]
             .iter()
             .zip(&w[1])
@@ -219,7 +225,7 @@ pub fn check_reachable(robot: &Robot, path: &Path) -> Result<(), String> {
             .fold(0.0, f64::max);
         if step > AUTO_MAX_STEP {
             return Err(format!(
-                "the joints jump {step:.3} rad between points {k} and {}",
+                "the joints jump {step:.3} rad between {what}s {k} and {}",
                 k + 1
             ));
         }
@@ -267,23 +273,7 @@ pub fn check_pose_reachable(
             path.points[k]
         ));
     }
-    if let Some(k) = t.joints.iter().position(|q| !robot.within_limits(q, 0.0)) {
-        return Err(format!("pose {k} needs joints outside the limits"));
-    }
-    for (k, w) in t.joints.windows(2).enumerate() {
-        let step = w[0]
-            .iter()
-            .zip(&w[1])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        if step > AUTO_MAX_STEP {
-            return Err(format!(
-                "the joints jump {step:.3} rad between poses {k} and {}",
-                k + 1
-            ));
-        }
-    }
-    Ok(())
+    check_joints(robot, &t.joints, "pose")
 }
 
 /// Unit eigenvectors of a symmetric 3×3 matrix by decreasing eigenvalue
