@@ -174,7 +174,7 @@ pub(crate) fn check_meta(meta: &ModelMeta, path: &str) -> Result<(), ModelError>
     if sizes[0] != width + dof {
         let encoding = match meta.target {
             Target::Position => "x, y, z, q_in...",
-            Target::Pose => "x, y, z, two rotation columns, q_in...",
+            Target::Pose => "x, y, z, two rotation columns, the tool's error at q_in, q_in...",
         };
         return Err(invalid(
             path,

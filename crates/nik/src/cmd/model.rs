@@ -53,6 +53,23 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
                 "  layers {:?}, activation {}, output {}",
                 meta.layer_sizes, meta.activation, meta.output_mode
             );
+            println!(
+                "  target {} (inputs: {})",
+                meta.target,
+                match meta.target {
+                    nik_infer::Target::Position => "x, y, z, q_in",
+                    nik_infer::Target::Pose =>
+                        "x, y, z, two rotation columns, the tool's error at q_in, q_in",
+                }
+            );
+            if let Some(cold) = &meta.cold_start {
+                println!(
+                    "  cold-start table {} rows (seed {}; its candidates solved {:.2} % of held-out poses)",
+                    cold.rows,
+                    cold.seed,
+                    100.0 * cold.held_out_success
+                );
+            }
             println!("  seed {}", meta.seed);
             // A model from before SPEC 3.1 reads as nik's protocol (the
             // record's default); a random initialisation has no record.
