@@ -53,10 +53,7 @@ pub fn metrics(
     let max = if e.is_empty() {
         f64::NAN
     } else {
-        // fold with f64::max would drop a NaN error; a NaN must show.
-        e.iter()
-            .copied()
-            .fold(0.0, |m: f64, v| if v.is_nan() || v > m { v } else { m })
+        max_keeping_nan(e)
     };
     let fraction = |limit: f64| e.iter().filter(|&&v| v < limit).count() as f64 / n;
     let max_step = tracking
@@ -84,15 +81,17 @@ pub fn metrics(
         failures: tracking.failures,
         mean_deg: (!turns.is_empty())
             .then(|| turns.iter().sum::<f64>() / turns.len() as f64 * 180.0 / PI),
-        max_deg: (!turns.is_empty()).then(|| {
-            turns
-                .iter()
-                .copied()
-                .fold(0.0, |m: f64, v| if v.is_nan() || v > m { v } else { m })
-                * 180.0
-                / PI
-        }),
+        max_deg: (!turns.is_empty()).then(|| max_keeping_nan(turns) * 180.0 / PI),
     }
+}
+
+/// The largest of non-negative `values` (0 for none); a NaN among them is
+/// the answer (`f64::max` would drop it, and a NaN error must show).
+fn max_keeping_nan(values: &[f64]) -> f64 {
+    values
+        .iter()
+        .copied()
+        .fold(0.0, |m: f64, v| if v.is_nan() || v > m { v } else { m })
 }
 
 /// Formats a figure: scientific notation outside `[1e-3, 1e6)`, else four

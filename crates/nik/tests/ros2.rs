@@ -604,6 +604,30 @@ fn reached_joints(log: &str) -> Vec<Vec<f64>> {
 }
 
 /// The angle between two unit quaternions, rad.
+/// Each `reached` joint vector (checked by `nik fk`) puts the tool on its
+/// target pose, within 0.1 mm and 1 mrad.
+fn assert_reached_poses(
+    urdf: &str,
+    reached: &[Vec<f64>],
+    targets: &[(Vec<f64>, Vec<f64>)],
+    all: &str,
+) {
+    for (k, (q, (p, o))) in reached.iter().zip(targets).enumerate() {
+        let (rp, ro) = common::fk_pose(urdf, q);
+        let dp = rp
+            .iter()
+            .zip(p)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let dr = quaternion_angle(&ro, o);
+        assert!(
+            dp < 1e-4 && dr < 1e-3,
+            "target {k}: reached {q:?}, off by {dp:.2e} m and {dr:.2e} rad\n{all}"
+        );
+    }
+}
+
 fn quaternion_angle(a: &[f64], b: &[f64]) -> f64 {
     let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
     2.0 * dot.abs().min(1.0).acos()
@@ -670,20 +694,7 @@ fn ik_node_builds_a_urdf_arm_from_robot_description_and_reaches_pose_targets() {
     // joints (`nik fk` again) put the tool on the target pose.
     let reached = reached_joints(&mock);
     assert_eq!(reached.len(), targets.len(), "{all}");
-    for (k, (q, (p, o))) in reached.iter().zip(&targets).enumerate() {
-        let (rp, ro) = common::fk_pose(&urdf, q);
-        let dp = rp
-            .iter()
-            .zip(p)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let dr = quaternion_angle(&ro, o);
-        assert!(
-            dp < 1e-4 && dr < 1e-3,
-            "target {k}: reached {q:?}, off by {dp:.2e} m and {dr:.2e} rad\n{all}"
-        );
-    }
+    assert_reached_poses(&urdf, &reached, &targets, &all);
 }
 
 #[test]
@@ -747,20 +758,7 @@ fn a_pose_network_answers_far_pose_targets_with_its_cold_start() {
     );
     let reached = reached_joints(&mock);
     assert_eq!(reached.len(), targets.len(), "{all}");
-    for (k, (q, (p, o))) in reached.iter().zip(&targets).enumerate() {
-        let (rp, ro) = common::fk_pose(&urdf, q);
-        let dp = rp
-            .iter()
-            .zip(p)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let dr = quaternion_angle(&ro, o);
-        assert!(
-            dp < 1e-4 && dr < 1e-3,
-            "target {k}: reached {q:?}, off by {dp:.2e} m and {dr:.2e} rad\n{all}"
-        );
-    }
+    assert_reached_poses(&urdf, &reached, &targets, &all);
 }
 
 #[test]
