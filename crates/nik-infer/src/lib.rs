@@ -40,10 +40,11 @@ pub use cold::{
     ORIENTATION_WEIGHT_M, TableConfig, grow_table,
 };
 pub use model::{
-    Activation, COLD_START_TENSOR, ColdStartMeta, Dense, FORMAT_VERSION, LossKind, METADATA_KEY,
-    MODEL_EXTENSION, Model, ModelError, ModelMeta, Normalisation, OptimizerKind, OutputMode,
-    POSE_FEATURES, Protocol, Schedule, Target, TrainDevice, TrainRows, TrainingMetrics,
-    TrainingRecord, bias_name, glorot_limit, pose_features, weight_name,
+    Activation, COLD_START_TENSOR, ColdStartMeta, Dense, ERROR_LEVER_M, FORMAT_VERSION, LossKind,
+    METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta, Normalisation, OptimizerKind,
+    OutputMode, POSE_FEATURES, Protocol, SCALED_POSE_FEATURES, Schedule, Target, TrainDevice,
+    TrainRows, TrainingMetrics, TrainingRecord, bias_name, encode_pose, glorot_limit,
+    pose_features, scaled_pose_features, weight_name,
 };
 pub use network::{Kernel, Network, Scratch};
 pub use nik_names::{Named, ParseNameError};
@@ -52,7 +53,7 @@ pub use onnx::{
 };
 pub use rng::SplitMix64;
 pub use solver::{
-    NetSolver, POSE_FALLBACK_ITERATIONS, REFINE_DAMPING, REFINE_MAX_STEP,
+    NetSolver, POSE_FALLBACK_ITERATIONS, POSE_NET_PASSES, REFINE_DAMPING, REFINE_MAX_STEP,
     REFINE_ORIENTATION_TOLERANCE, REFINE_POSE_TOLERANCE_M, REFINE_TOLERANCE,
 };
 pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, build};

@@ -72,7 +72,7 @@ type ForwardFn = unsafe fn(&[Packed], *const f32, usize, *mut f32, *mut f32, usi
 ///
 /// The input normalisation is folded into the first layer and the output
 /// de-normalisation into the last, so a query is only the dense layers
-/// and activations (plus `q_in` in residual mode). Weights are re-laid out
+/// and activations (plus `q_in` in residual and scaled mode). Weights are re-laid out
 /// in vector panels for the kernel chosen at construction.
 #[derive(Clone)]
 pub struct Network {
@@ -80,7 +80,7 @@ pub struct Network {
     layers: Vec<Packed>,
     inputs: usize,
     outputs: usize,
-    residual: bool,
+    mode: OutputMode,
     target: Target,
     /// Floats per row of the layer buffers: the widest padded layer.
     stride: usize,
@@ -97,7 +97,7 @@ impl fmt::Debug for Network {
         f.debug_struct("Network")
             .field("kernel", &self.kernel)
             .field("layer_sizes", &widths)
-            .field("residual", &self.residual)
+            .field("mode", &self.mode)
             .finish()
     }
 }
@@ -248,7 +248,7 @@ impl Network {
             inputs: folded[0].inputs,
             outputs: folded[last].outputs,
             layers,
-            residual: model.meta.output_mode == OutputMode::Residual,
+            mode: model.meta.output_mode,
             target: model.meta.target,
             stride,
             single,
@@ -266,6 +266,11 @@ impl Network {
     /// What the network reaches, which decides its input encoding.
     pub fn target(&self) -> Target {
         self.target
+    }
+
+    /// How its outputs become joints (with the target, the encoding).
+    pub fn output_mode(&self) -> OutputMode {
+        self.mode
     }
 
     /// Values per output row: `dof` joints.
@@ -311,14 +316,22 @@ impl Network {
 
     #[inline]
     fn finish_row(&self, res: &[f32], input: &[f32], output: &mut [f32]) {
-        if self.residual {
-            // q_in are the last `outputs` inputs, after the target's encoding.
-            let q_in = &input[self.inputs - self.outputs..];
-            for ((o, &r), &q) in output.iter_mut().zip(res).zip(q_in) {
-                *o = r + q;
+        // q_in are the last `outputs` inputs, after the target's encoding
+        // (whose last value is the error size of a scaled network).
+        let q_in = &input[self.inputs - self.outputs..];
+        match self.mode {
+            OutputMode::Absolute => output.copy_from_slice(&res[..self.outputs]),
+            OutputMode::Residual => {
+                for ((o, &r), &q) in output.iter_mut().zip(res).zip(q_in) {
+                    *o = r + q;
+                }
             }
-        } else {
-            output.copy_from_slice(&res[..self.outputs]);
+            OutputMode::Scaled => {
+                let size = input[self.inputs - self.outputs - 1];
+                for ((o, &r), &q) in output.iter_mut().zip(res).zip(q_in) {
+                    *o = r * size + q;
+                }
+            }
         }
     }
 

@@ -7,7 +7,9 @@
 //! with the normalisation folded into the first and last as in
 //! [`crate::Network`] -> the hidden activation (`Relu`, `Tanh`, `Sigmoid`;
 //! swish is `Sigmoid` then `Mul`) -> in residual mode `Add` of
-//! `Slice(input, w .. w + dof, axis 1)` -> `joints` `[N, dof]`.
+//! `Slice(input, w .. w + dof, axis 1)`, in scaled mode the same after a
+//! `Mul` by `Slice(input, w - 1 .. w, axis 1)` (the error size) ->
+//! `joints` `[N, dof]`.
 //! IR version 8, opset 17.
 
 use std::path::Path;
@@ -187,7 +189,8 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
     let dof = model.outputs();
     let layers = folded_layers(model);
     let last = layers.len() - 1;
-    let residual = model.meta.output_mode == OutputMode::Residual;
+    let residual = model.meta.output_mode.is_step();
+    let scaled = model.meta.output_mode == OutputMode::Scaled;
 
     let mut graph = Pb::default();
     let mut x = ONNX_INPUT.to_string();
@@ -241,7 +244,24 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
             x = a;
         }
     }
+    if scaled {
+        graph.msg(
+            field::GRAPH_NODE,
+            node(
+                "Slice",
+                "error_size",
+                &[ONNX_INPUT, "size_starts", "slice_starts", "slice_axes"],
+                &["error_size"],
+                &[],
+            ),
+        );
+        graph.msg(
+            field::GRAPH_NODE,
+            node("Mul", "scale", &["delta", "error_size"], &["step"], &[]),
+        );
+    }
     if residual {
+        let step = if scaled { "step" } else { "delta" };
         graph.msg(
             field::GRAPH_NODE,
             node(
@@ -254,7 +274,7 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
         );
         graph.msg(
             field::GRAPH_NODE,
-            node("Add", "residual", &["delta", "q_in"], &[ONNX_OUTPUT], &[]),
+            node("Add", "residual", &[step, "q_in"], &[ONNX_OUTPUT], &[]),
         );
     }
     graph.str(field::GRAPH_NAME, "nik_ik");
@@ -281,6 +301,12 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
         );
         graph.msg(field::GRAPH_INITIALIZER, tensor_i64("slice_axes", &[1]));
     }
+    if scaled {
+        graph.msg(
+            field::GRAPH_INITIALIZER,
+            tensor_i64("size_starts", &[width - 1]),
+        );
+    }
     graph.msg(field::GRAPH_INPUT, value_info(ONNX_INPUT, inputs));
     graph.msg(field::GRAPH_OUTPUT, value_info(ONNX_OUTPUT, dof));
 
@@ -305,9 +331,12 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
                 "nik IK network for robot `{}`: input [N, {inputs}] = {}, q_in (rad); \
                  output [N, {dof}] joints (rad)",
                 model.robot().name(),
-                match model.target() {
-                    crate::Target::Position => "x, y, z (m)",
-                    crate::Target::Pose =>
+                match (model.target(), model.meta.output_mode) {
+                    (crate::Target::Position, _) => "x, y, z (m)",
+                    (crate::Target::Pose, OutputMode::Scaled) =>
+                        "the 16 scaled pose features of docs/MODEL_FORMAT.md (target position, \
+                         two rotation columns, the direction and size of the tool's error at q_in)",
+                    (crate::Target::Pose, _) =>
                         "the 15 pose features of docs/MODEL_FORMAT.md (target position, \
                          two rotation columns, the tool's error at q_in)",
                 }

@@ -5,7 +5,7 @@ use nik_kinematics::{
     SolveInfo, Solver, Vec3, check_pose_query, check_query, distance, transform::angle_between,
 };
 
-use crate::model::{Model, Target, pose_features};
+use crate::model::{ERROR_LEVER_M, Model, SCALED_POSE_FEATURES, Target, encode_pose};
 use crate::network::{Network, Scratch};
 
 /// Tolerance of the refinement, m: far below what a few steps reach from
@@ -24,9 +24,18 @@ pub const REFINE_ORIENTATION_TOLERANCE: f64 = 1e-10;
 /// Iterations of the exact pose solver a pose refinement falls back to,
 /// from the current joints, when the network's answer did not converge.
 pub const POSE_FALLBACK_ITERATIONS: usize = 100;
+/// Most passes of a pose network alone (`net`): each pass starts from the
+/// last one's answer, as a tracking arm starts each step from where it is;
+/// the passes stop at the first that does not shrink the error. Measured
+/// on the derived paths (docs/BENCHMARKS.md): one pass of a scaled UR5
+/// network misses by 0.35-0.72 mm mean, four by 0.10-0.18 mm; Panda's
+/// star path, which runs a joint into its limit for a stretch the network
+/// leaves only slowly, needs eight to come under 1 mm mean.
+pub const POSE_NET_PASSES: usize = 8;
 
-/// The learned solver: one network query from `(target, current joints)`,
-/// clamped to the limits, then `refine_steps` limit-aware damped
+/// The learned solver: one network query from `(target, current joints)`
+/// (up to [`POSE_NET_PASSES`] for a pose network alone), clamped to the
+/// limits, then `refine_steps` limit-aware damped
 /// Gauss–Newton steps on the analytic Jacobian (nik-kinematics' [`Dls`],
 /// started from the network's answer). `solve_into` allocates nothing.
 #[derive(Debug, Clone)]
@@ -42,6 +51,8 @@ pub struct NetSolver {
     refine_pose: Option<(PoseDls<Robot>, PoseDls<Robot>)>,
     target: Target,
     refine_steps: usize,
+    /// Most passes of a pose network alone ([`POSE_NET_PASSES`] unless set).
+    passes: usize,
 }
 
 impl NetSolver {
@@ -81,13 +92,13 @@ impl NetSolver {
     /// A solver over an already prepared network (e.g. on a chosen kernel).
     ///
     /// # Panics
-    /// If the network's sizes do not fit `robot` (`target.width() + dof`
+    /// If the network's sizes do not fit `robot` (`target.width(mode) + dof`
     /// in, `dof` out).
     pub fn from_network(network: Network, robot: &Robot, refine_steps: usize) -> NetSolver {
         let n = robot.dof();
         let target = network.target();
         assert!(
-            network.inputs() == target.width() + n && network.outputs() == n,
+            network.inputs() == target.width(network.output_mode()) + n && network.outputs() == n,
             "NetSolver: a {} -> {} network does not fit robot `{}` with {n} joints",
             network.inputs(),
             network.outputs(),
@@ -140,7 +151,16 @@ impl NetSolver {
             refine_pose,
             target,
             refine_steps,
+            passes: POSE_NET_PASSES,
         }
+    }
+
+    /// The same solver with at most `passes` passes of a pose network
+    /// alone (at least 1; a position network and `net+refine` always run
+    /// one).
+    pub fn with_passes(mut self, passes: usize) -> NetSolver {
+        self.passes = passes.max(1);
+        self
     }
 
     /// What the network reaches: positions or full poses.
@@ -245,42 +265,76 @@ impl Solver for NetSolver {
             });
         }
         check_pose_query(n, target, current, out.len())?;
-        let features = pose_features(target, &self.robot.fk_pose(current)?);
-        self.predict(&features, current, out);
-        match &mut self.refine_pose {
-            Some((refine, exact)) => {
-                let mut start = [0.0; MAX_JOINTS];
-                start[..n].copy_from_slice(out);
-                let info = refine.solve_pose_into(target, &start[..n], out)?;
-                if info.converged {
-                    return Ok(info);
-                }
-                // A network answer the steps did not bring home (near a
-                // limit or a singular pose): the exact solver from the
-                // current joints, kept only when it does better.
-                let mut other = [0.0; MAX_JOINTS];
-                let second = exact.solve_pose_into(target, current, &mut other[..n])?;
-                let iterations = info.iterations + second.iterations;
-                let merit = |i: &PoseSolveInfo| i.residual_m.powi(2) + i.residual_rad.powi(2);
-                if second.converged || merit(&second) < merit(&info) {
-                    out.copy_from_slice(&other[..n]);
-                    Ok(PoseSolveInfo {
-                        iterations,
-                        ..second
-                    })
-                } else {
-                    Ok(PoseSolveInfo { iterations, ..info })
-                }
-            }
-            None => {
-                let reached = self.robot.fk_pose(out)?;
-                Ok(PoseSolveInfo {
-                    residual_m: distance(reached.translation, target.translation),
-                    residual_rad: angle_between(&target.rotation, &reached.rotation),
-                    iterations: 0,
-                    converged: true,
-                })
-            }
+        let mut features = [0.0; SCALED_POSE_FEATURES];
+        let mode = self.network.output_mode();
+        let width = encode_pose(target, &self.robot.fk_pose(current)?, mode, &mut features);
+        self.predict(&features[..width], current, out);
+        let Some((refine, exact)) = &mut self.refine_pose else {
+            return self.more_passes(target, out);
+        };
+        let mut start = [0.0; MAX_JOINTS];
+        start[..n].copy_from_slice(out);
+        let info = refine.solve_pose_into(target, &start[..n], out)?;
+        if info.converged {
+            return Ok(info);
         }
+        // A network answer the steps did not bring home (near a
+        // limit or a singular pose): the exact solver from the
+        // current joints, kept only when it does better.
+        let mut other = [0.0; MAX_JOINTS];
+        let second = exact.solve_pose_into(target, current, &mut other[..n])?;
+        let iterations = info.iterations + second.iterations;
+        let merit = |i: &PoseSolveInfo| i.residual_m.powi(2) + i.residual_rad.powi(2);
+        if second.converged || merit(&second) < merit(&info) {
+            out.copy_from_slice(&other[..n]);
+            Ok(PoseSolveInfo {
+                iterations,
+                ..second
+            })
+        } else {
+            Ok(PoseSolveInfo { iterations, ..info })
+        }
+    }
+}
+
+impl NetSolver {
+    /// Passes of the network alone after its first answer (in `out`), each
+    /// from the last answer, while they shrink the tool's error (position
+    /// and orientation weighed by [`ERROR_LEVER_M`]); `out` ends as the
+    /// best answer.
+    fn more_passes(&mut self, target: &Pose, out: &mut [f64]) -> Result<PoseSolveInfo, IkError> {
+        let n = out.len();
+        let error = |reached: &Pose| {
+            (
+                distance(reached.translation, target.translation),
+                angle_between(&target.rotation, &reached.rotation),
+            )
+        };
+        let size = |(m, rad): (f64, f64)| m.hypot(ERROR_LEVER_M * rad);
+        let mut reached = self.robot.fk_pose(out)?;
+        let mut best = error(&reached);
+        let mut passes = 1;
+        let (mut from, mut next) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
+        let mut features = [0.0; SCALED_POSE_FEATURES];
+        while passes < self.passes && size(best) > 0.0 {
+            from[..n].copy_from_slice(out);
+            let width = encode_pose(target, &reached, self.network.output_mode(), &mut features);
+            self.predict(&features[..width], &from[..n], &mut next[..n]);
+            let tried = self.robot.fk_pose(&next[..n])?;
+            let err = error(&tried);
+            passes += 1;
+            // A NaN error (a non-finite answer) ends the passes too.
+            if size(err).partial_cmp(&size(best)) != Some(std::cmp::Ordering::Less) {
+                break;
+            }
+            out.copy_from_slice(&next[..n]);
+            (reached, best) = (tried, err);
+        }
+        Ok(PoseSolveInfo {
+            residual_m: best.0,
+            residual_rad: best.1,
+            iterations: passes,
+            converged: true,
+        })
     }
 }

@@ -44,7 +44,7 @@ pub fn random_model_for(
 ) -> Model {
     let dof = robot.dof();
     let mut rng = SplitMix64::new(seed);
-    let mut layer_sizes = vec![target.width() + dof];
+    let mut layer_sizes = vec![target.width(output_mode) + dof];
     layer_sizes.extend(hidden.iter().map(|&h| h.max(1)));
     layer_sizes.push(dof);
     let layers = layer_sizes
@@ -67,9 +67,9 @@ pub fn random_model_for(
     let reach: f64 = robot.summed_reach().max(0.05);
     let mid = |(lo, hi): (f64, f64)| 0.5 * (lo + hi);
     let half = |(lo, hi): (f64, f64)| (0.5 * (hi - lo)).max(0.1);
-    let mut input_mean = vec![0.0f32; target.width()];
+    let mut input_mean = vec![0.0f32; target.width(output_mode)];
     let mut input_std = vec![(0.5 * reach) as f32; 3];
-    input_std.resize(target.width(), 0.6);
+    input_std.resize(target.width(output_mode), 0.6);
     for lim in robot.limits() {
         input_mean.push(mid(lim) as f32);
         input_std.push(half(lim) as f32);
@@ -80,12 +80,15 @@ pub fn random_model_for(
             robot.limits().map(|l| half(l) as f32).collect(),
         ),
         OutputMode::Residual => (vec![0.0; dof], vec![0.05; dof]),
+        // rad per metre of error
+        OutputMode::Scaled => (vec![0.0; dof], vec![1.0; dof]),
     };
     Model {
         meta: ModelMeta {
             format_version: FORMAT_VERSION,
             nik_version: env!("CARGO_PKG_VERSION").to_string(),
             robot: robot.clone(),
+            urdf_sha256: None,
             target,
             layer_sizes,
             activation,

@@ -10,8 +10,8 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use nik_infer::{
-    Activation, Dense, FORMAT_VERSION, Model, ModelError, OutputMode, SplitMix64, bias_name,
-    weight_name,
+    Activation, Dense, FORMAT_VERSION, Model, ModelError, OutputMode, SplitMix64, Target,
+    bias_name, weight_name,
 };
 use nik_kinematics::preset;
 use safetensors::{Dtype, SafeTensors, View};
@@ -118,7 +118,7 @@ fn save_load_round_trips_exactly() {
     let mut seed = 0;
     for robot in common::robots() {
         for act in Activation::ALL {
-            for mode in OutputMode::ALL {
+            for mode in Target::Position.output_modes().iter().copied() {
                 seed += 1;
                 let model = nik_infer::testing::random_model(&robot, &[7, 33], act, mode, seed);
                 let path = dir.path().join(format!("m{seed}.nikm"));
@@ -497,6 +497,17 @@ fn bad_metadata_is_a_clean_error_naming_the_field() {
             v.as_object_mut().unwrap().remove("seed");
         }),
         &["`seed`", "missing"],
+    );
+    // The URDF's hash is 64 hex digits, or absent.
+    assert_err(
+        &edit(&|v| v["urdf_sha256"] = json!("abc")),
+        &["urdf_sha256", "64 hexadecimal"],
+    );
+    assert_err(&edit(&|v| v["urdf_sha256"] = json!(7)), &["urdf_sha256"]);
+    // Scaled outputs need a pose network's inputs.
+    assert_err(
+        &edit(&|v| v["output_mode"] = json!("scaled")),
+        &["output_mode", "pose network"],
     );
     assert_err(
         &edit(&|v| v["activation"] = json!("gelu")),

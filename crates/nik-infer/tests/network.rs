@@ -4,7 +4,7 @@
 mod common;
 
 use common::{random_input, robots, to_f32};
-use nik_infer::{Activation, Kernel, Network, OutputMode, Scratch, SplitMix64};
+use nik_infer::{Activation, Kernel, Network, OutputMode, Scratch, SplitMix64, Target};
 
 const TOL: f64 = 1e-5;
 
@@ -52,7 +52,7 @@ fn every_kernel_matches_the_reference() {
     for robot in robots() {
         for &hidden in SHAPES {
             for act in Activation::ALL {
-                for mode in OutputMode::ALL {
+                for mode in Target::Position.output_modes().iter().copied() {
                     seed += 1;
                     let model = nik_infer::testing::random_model(&robot, hidden, act, mode, seed);
                     let mut rng = SplitMix64::new(1000 + seed);

@@ -12,7 +12,7 @@ use std::collections::HashMap;
 
 use nik_infer::{
     Activation, Network, ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, OutputMode,
-    SplitMix64, export_onnx, onnx_bytes,
+    SplitMix64, Target, export_onnx, onnx_bytes,
 };
 use nik_kinematics::preset;
 
@@ -330,13 +330,37 @@ fn queries(robot: &nik_kinematics::Robot, n: usize, seed: u64) -> Vec<Vec<f64>> 
         .collect()
 }
 
+/// Pose network inputs (the encoding of `mode`, then the joints) for
+/// random targets from joints 0.05 rad off, f32-exact.
+fn pose_queries(
+    robot: &nik_kinematics::Robot,
+    mode: OutputMode,
+    n: usize,
+    seed: u64,
+) -> Vec<Vec<f64>> {
+    let mut rng = SplitMix64::new(seed);
+    (0..n)
+        .map(|_| {
+            let q: Vec<f64> = robot.limits().map(|(lo, hi)| rng.uniform(lo, hi)).collect();
+            let current: Vec<f64> = q.iter().map(|v| v + rng.uniform(-0.05, 0.05)).collect();
+            let target = robot.fk_pose(&q).unwrap();
+            let reached = robot.fk_pose(&current).unwrap();
+            let mut features = [0.0; nik_infer::SCALED_POSE_FEATURES];
+            let width = nik_infer::encode_pose(&target, &reached, mode, &mut features);
+            let mut x = features[..width].to_vec();
+            x.extend(&current);
+            x.iter().map(|&v| v as f32 as f64).collect()
+        })
+        .collect()
+}
+
 #[test]
 fn the_exported_graph_computes_the_model() {
     let mut seed = 0;
     for robot in [preset("sim").unwrap(), common::five_joint()] {
         let dof = robot.dof();
         for act in Activation::ALL {
-            for mode in OutputMode::ALL {
+            for mode in Target::Position.output_modes().iter().copied() {
                 seed += 1;
                 let model = nik_infer::testing::random_model(&robot, &[32, 17], act, mode, seed);
                 let g = decode(&onnx_bytes(&model).unwrap());
@@ -410,15 +434,35 @@ fn write_check_files(dir: &std::path::Path) -> usize {
     std::fs::create_dir_all(dir).unwrap();
     let mut written = 0;
     let mut seed = 100;
-    for robot in [preset("sim").unwrap(), common::five_joint()] {
+    let six_axis = nik_kinematics::Robot::from_urdf_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/six-axis.urdf"),
+        None,
+        None,
+    )
+    .unwrap();
+    let arms = [
+        (preset("sim").unwrap(), Target::Position),
+        (common::five_joint(), Target::Position),
+        (six_axis, Target::Pose),
+    ];
+    for (robot, target) in arms {
         for act in Activation::ALL {
-            for mode in OutputMode::ALL {
+            for &mode in target.output_modes() {
                 seed += 1;
-                let model =
-                    nik_infer::testing::random_model(&robot, &[128, 128, 64], act, mode, seed);
-                let name = format!("{}_{act}_{mode}", robot.name());
+                let model = nik_infer::testing::random_model_for(
+                    &robot,
+                    target,
+                    &[128, 128, 64],
+                    act,
+                    mode,
+                    seed,
+                );
+                let name = format!("{}_{target}_{act}_{mode}", robot.name());
                 export_onnx(&model, &dir.join(format!("{name}.onnx"))).unwrap();
-                let rows = queries(&robot, 64, seed);
+                let rows = match target {
+                    Target::Position => queries(&robot, 64, seed),
+                    Target::Pose => pose_queries(&robot, mode, 64, seed),
+                };
                 let net = Network::new(&model);
                 let flat: Vec<f32> = rows.iter().flatten().map(|&v| v as f32).collect();
                 let mut engine = vec![0.0f32; rows.len() * net.outputs()];
@@ -454,7 +498,8 @@ fn writes_onnx_runtime_check_files() {
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| tmp.path().to_path_buf());
     let n = write_check_files(&dir);
-    assert_eq!(n, 2 * Activation::ALL.len() * OutputMode::ALL.len());
+    let modes = Target::Position.output_modes().len() * 2 + Target::Pose.output_modes().len();
+    assert_eq!(n, Activation::ALL.len() * modes);
     for ext in ["onnx", "json"] {
         let count = std::fs::read_dir(&dir)
             .unwrap()

@@ -9,7 +9,7 @@ use std::path::Path;
 use nik_infer::testing::{random_model, random_model_for};
 use nik_infer::{
     Activation, COLD_START_TENSOR, ColdStage, ColdStart, ColdStartMeta, ColdTable, Model,
-    NetSolver, OutputMode, Target, pose_features,
+    NetSolver, OutputMode, SCALED_POSE_FEATURES, Target, encode_pose,
 };
 use nik_kinematics::{GlobalConfig, IkError, Robot, Solver};
 
@@ -103,23 +103,48 @@ fn inconsistent_cold_start_tables_are_refused_by_name() {
     );
 }
 
+/// The reference's inputs for `target` from `current` (the pose encoding
+/// of `mode`, then the joints).
+fn reference_input(
+    robot: &Robot,
+    mode: OutputMode,
+    target: &nik_kinematics::Pose,
+    current: &[f64],
+) -> Vec<f64> {
+    let mut features = [0.0; SCALED_POSE_FEATURES];
+    let width = encode_pose(
+        target,
+        &robot.fk_pose(current).unwrap(),
+        mode,
+        &mut features,
+    );
+    let mut input = features[..width].to_vec();
+    input.extend(current);
+    input
+}
+
+fn probe_joints(robot: &Robot, k: usize) -> Vec<f64> {
+    robot
+        .limits()
+        .enumerate()
+        .map(|(i, (lo, hi))| lo + (hi - lo) * (((k * 7 + i * 3) % 11) as f64 / 11.0))
+        .collect()
+}
+
 #[test]
 fn the_pose_network_matches_the_reference_with_its_joints_after_the_pose() {
     let robot = six_axis();
-    for mode in [OutputMode::Residual, OutputMode::Absolute] {
+    for &mode in Target::Pose.output_modes() {
         let model = pose_model(mode);
-        let mut net = NetSolver::for_robot(&model, &robot, 0).unwrap();
+        let mut net = NetSolver::for_robot(&model, &robot, 0)
+            .unwrap()
+            .with_passes(1);
         for k in 0..20 {
-            let q: Vec<f64> = robot
-                .limits()
-                .enumerate()
-                .map(|(i, (lo, hi))| lo + (hi - lo) * (((k * 7 + i * 3) % 11) as f64 / 11.0))
-                .collect();
+            let q = probe_joints(&robot, k);
             let target = robot.fk_pose(&q).unwrap();
             let current: Vec<f64> = q.iter().map(|v| v + 0.03).collect();
-            let mut input = pose_features(&target, &robot.fk_pose(&current).unwrap()).to_vec();
-            input.extend(&current);
-            let mut want = model.forward_reference(&input);
+            let mut want =
+                model.forward_reference(&reference_input(&robot, mode, &target, &current));
             robot.clamp(&mut want);
             let (got, info) = net.solve_pose(&target, &current).unwrap();
             for (a, b) in got.iter().zip(&want) {
@@ -128,6 +153,92 @@ fn the_pose_network_matches_the_reference_with_its_joints_after_the_pose() {
             let reached = robot.fk_pose(&got).unwrap();
             let miss = nik_kinematics::distance(reached.translation, target.translation);
             assert!((info.residual_m - miss).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn a_scaled_network_steps_in_proportion_to_the_error_and_not_at_all_without_one() {
+    let robot = six_axis();
+    let model = pose_model(OutputMode::Scaled);
+    for k in 0..10 {
+        let q = probe_joints(&robot, k);
+        let target = robot.fk_pose(&q).unwrap();
+        // At the target: no error, no step, whatever the weights.
+        let at = model.forward_reference(&reference_input(&robot, OutputMode::Scaled, &target, &q));
+        for (a, b) in at.iter().zip(&q) {
+            assert_eq!(a, b, "pose {k}: a step without an error");
+        }
+        // Along one joint: the error's direction barely turns between
+        // 1e-4 and 1e-6 rad, so the step shrinks with it, about 100-fold.
+        let step = |h: f64| {
+            let mut from = q.clone();
+            from[1] += h;
+            let out = model.forward_reference(&reference_input(
+                &robot,
+                OutputMode::Scaled,
+                &target,
+                &from,
+            ));
+            out.iter()
+                .zip(&from)
+                .map(|(o, f)| (o - f).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let (big, small) = (step(1e-4), step(1e-6));
+        assert!(big > 0.0, "pose {k}: no step");
+        assert!(
+            (small / big - 0.01).abs() < 0.002,
+            "pose {k}: steps {big:e} and {small:e}"
+        );
+    }
+}
+
+#[test]
+fn passes_of_a_pose_network_alone_keep_the_best_answer_and_say_how_many_ran() {
+    let robot = six_axis();
+    for &mode in Target::Pose.output_modes() {
+        let model = pose_model(mode);
+        let mut one = NetSolver::for_robot(&model, &robot, 0)
+            .unwrap()
+            .with_passes(1);
+        let mut four = NetSolver::for_robot(&model, &robot, 0).unwrap();
+        let size = |m: f64, rad: f64| m.hypot(nik_infer::ERROR_LEVER_M * rad);
+        for k in 0..20 {
+            let q = probe_joints(&robot, k);
+            let target = robot.fk_pose(&q).unwrap();
+            let current: Vec<f64> = q.iter().map(|v| v - 0.02).collect();
+            let (first, a) = one.solve_pose(&target, &current).unwrap();
+            let (best, b) = four.solve_pose(&target, &current).unwrap();
+            assert_eq!(a.iterations, 1);
+            assert!(
+                (1..=nik_infer::POSE_NET_PASSES).contains(&b.iterations),
+                "{b:?}"
+            );
+            assert!(size(b.residual_m, b.residual_rad) <= size(a.residual_m, a.residual_rad));
+            // The second pass is the reference from the first answer; kept
+            // only when it is better.
+            let mut second =
+                model.forward_reference(&reference_input(&robot, mode, &target, &first));
+            robot.clamp(&mut second);
+            let r = robot.fk_pose(&second).unwrap();
+            let err = size(
+                nik_kinematics::distance(r.translation, target.translation),
+                nik_kinematics::transform::angle_between(&target.rotation, &r.rotation),
+            );
+            if err < size(a.residual_m, a.residual_rad) && b.iterations == 2 {
+                for (x, y) in best.iter().zip(&second) {
+                    assert!((x - y).abs() < 1e-4, "{mode} pose {k}");
+                }
+            }
+            if err >= size(a.residual_m, a.residual_rad) {
+                assert_eq!(
+                    b.iterations, 2,
+                    "{mode} pose {k}: a pass that did not help ends them"
+                );
+                assert_eq!(best, first);
+            }
         }
     }
 }

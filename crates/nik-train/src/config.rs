@@ -95,6 +95,13 @@ pub const NIK_FRESH_EPS: [f64; 4] = [0.2, 0.02, 0.02, 0.02];
 pub const NIK_POSITION_LOSS: f64 = 100.0;
 /// Most weights a network may have (80 MB of f32 per copy).
 pub const MAX_WEIGHTS: usize = 20_000_000;
+/// The output mode of a `nik` pose network unless one is asked for:
+/// scaled. Measured on UR5 (200,000 targets x 5 rows, nik's recipe):
+/// residual outputs missed the derived paths by 1.2-1.9 mm and 0.45-0.63°
+/// mean, scaled ones by 0.35-0.72 mm and 0.09-0.19° in one pass, and they
+/// keep converging over further passes instead of stalling near 1 mm
+/// (docs/BENCHMARKS.md).
+pub const POSE_OUTPUT_MODE: OutputMode = OutputMode::Scaled;
 /// The seed's hidden layers.
 pub const DEFAULT_HIDDEN: [usize; 3] = [128, 128, 64];
 

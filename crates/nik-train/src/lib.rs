@@ -27,6 +27,9 @@
 //!   kinematics every epoch (mostly small perturbations, the steps a
 //!   tracking arm takes), a loss on the reached tool position beside the
 //!   joint loss, one-cycle over the whole budget without early stopping.
+//!   A pose network's step is scaled by the size of the tool's error
+//!   instead ([`POSE_OUTPUT_MODE`], `OutputMode::Scaled`), and its
+//!   position loss gains the orientation error, both relative to that size.
 //!   The experiments that chose it are in docs/BENCHMARKS.md.
 //!
 //! # What a run does
@@ -90,7 +93,7 @@ mod validation;
 pub use config::{
     DEFAULT_BATCH, DEFAULT_EPOCHS, DEFAULT_HIDDEN, DEFAULT_MIN_DELTA, DEFAULT_PATIENCE,
     DEFAULT_VAL_FRACTION, LossKind, MAX_WEIGHTS, NIK_FRESH_EPS, NIK_POSITION_LOSS, OptimizerKind,
-    Protocol, Schedule, TrainConfig, TrainDevice, TrainRows,
+    POSE_OUTPUT_MODE, Protocol, Schedule, TrainConfig, TrainDevice, TrainRows,
 };
 pub use error::TrainError;
 pub use history::{HISTORY_HEADER, history_csv, write_history_csv};

@@ -25,7 +25,8 @@ pub(crate) struct PositionLoss<'a> {
     pub(crate) target: Target,
     pub(crate) weight: f64,
     /// Length that makes the position error comparable to a standardised
-    /// joint error: the arm's reach times the mean output std.
+    /// joint error: the arm's reach times the mean output std (times the
+    /// row's error size for a scaled network).
     pub(crate) scale: f64,
 }
 
@@ -35,18 +36,35 @@ impl PositionLoss<'_> {
     /// have no forward kinematics (non-finite) contributes nothing.
     pub(crate) fn row(&self, x: &[f32], out: &[f32], grad: &mut [f32], grad_scale: f64) -> f64 {
         let n = out.len();
-        let width = self.target.width();
+        let width = self.target.width(self.mode);
         let mut q = [0.0f64; MAX_JOINTS];
         let mut jac = [0.0f64; 6 * MAX_JOINTS];
         let input =
             |c: usize| x[c] as f64 * self.norm.input_std[c] as f64 + self.norm.input_mean[c] as f64;
+        // d q / d out: the output std, times the error size when scaled.
+        let mut dq_dout = [0.0f64; MAX_JOINTS];
+        let size = match self.mode {
+            OutputMode::Scaled => input(width - 1),
+            _ => 1.0,
+        };
         for j in 0..n {
-            q[j] = out[j] as f64 * self.norm.output_std[j] as f64 + self.norm.output_mean[j] as f64;
-            if self.mode == OutputMode::Residual {
-                q[j] += input(width + j);
-            }
+            let step =
+                out[j] as f64 * self.norm.output_std[j] as f64 + self.norm.output_mean[j] as f64;
+            dq_dout[j] = self.norm.output_std[j] as f64 * size;
+            q[j] = match self.mode {
+                OutputMode::Absolute => step,
+                OutputMode::Residual => input(width + j) + step,
+                OutputMode::Scaled => input(width + j) + size * step,
+            };
         }
-        let k = self.weight / (self.scale * self.scale);
+        // A scaled network's step is measured in the error size, and so is
+        // its miss: the loss weighs each row's error relative to it.
+        let length = match self.mode {
+            OutputMode::Scaled if size < 1e-12 => return 0.0,
+            OutputMode::Scaled => self.scale * size,
+            _ => self.scale,
+        };
+        let k = self.weight / (length * length);
         let (p, turn) = match self.target {
             Target::Position => match self.robot.fk_jacobian(&q[..n], &mut jac[..3 * n]) {
                 Ok(p) => (p, None),
@@ -84,7 +102,7 @@ impl PositionLoss<'_> {
             if let Some(t) = turn {
                 dq -= 2.0 * k * lever2 * (0..3).map(|i| jac[(3 + i) * n + j] * t[i]).sum::<f64>();
             }
-            *g += (grad_scale * dq * self.norm.output_std[j] as f64) as f32;
+            *g += (grad_scale * dq * dq_dout[j]) as f32;
         }
         if let Some(t) = turn {
             loss += k * lever2 * (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
@@ -96,7 +114,7 @@ impl PositionLoss<'_> {
     /// rows of `x` (normalised inputs) and `out` (outputs), row-major.
     pub(crate) fn loss_and_gradient(&self, x: &[f32], out: &[f32], grad: &mut Vec<f32>) -> f64 {
         let n = self.norm.output_mean.len();
-        let inputs = self.target.width() + n;
+        let inputs = self.target.width(self.mode) + n;
         grad.clear();
         grad.resize(out.len(), 0.0);
         x.chunks_exact(inputs)
@@ -166,22 +184,15 @@ mod tests {
         }
     }
 
-    #[test]
-    fn pose_loss_gradient_matches_finite_differences_near_the_target() {
-        // The orientation term's gradient uses d log(R_t R^T) = -J_w dq,
-        // exact as the error goes to 0: rows whose joints are near (0.02
-        // rad) a solution of their target, on a 6-joint chain.
+    /// Four rows of the six-axis chain whose joints are near (0.02 rad) a
+    /// solution of their target: normalised-as-raw inputs of `mode`'s
+    /// encoding, and outputs near the answer (`std` the output std) plus
+    /// noise.
+    fn rows_near_solutions(mode: OutputMode, std: f64, seed: u64) -> (Robot, Vec<f32>, Vec<f32>) {
         let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
         let robot = Robot::from_urdf_file(std::path::Path::new(urdf), None, None).unwrap();
-        let n = robot.dof();
-        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let norm = Normalisation {
-            input_mean: vec![0.0; 15 + n],
-            input_std: vec![1.0; 15 + n],
-            output_mean: vec![0.0; n],
-            output_std: vec![0.05; n],
-        };
         let (mut x, mut out) = (Vec::new(), Vec::new());
         for _ in 0..4 {
             let q: Vec<f64> = robot
@@ -190,16 +201,68 @@ mod tests {
                 .collect();
             let tool = robot.fk_pose(&q).unwrap();
             let q_in: Vec<f64> = q.iter().map(|&v| v + 0.02 * (unit() - 0.5)).collect();
-            let features = nik_infer::pose_features(&tool, &robot.fk_pose(&q_in).unwrap());
-            x.extend(features.iter().map(|&v| v as f32));
+            let mut features = [0.0; nik_infer::SCALED_POSE_FEATURES];
+            let w =
+                nik_infer::encode_pose(&tool, &robot.fk_pose(&q_in).unwrap(), mode, &mut features);
+            // The step's unit: radians, or the error size when scaled.
+            let unit_step = if mode == OutputMode::Scaled {
+                features[w - 1]
+            } else {
+                1.0
+            };
+            assert!(unit_step > 0.0);
+            x.extend(features[..w].iter().map(|&v| v as f32));
             x.extend(q_in.iter().map(|&v| v as f32));
-            // Residual outputs: (q - q_in) / std, so the answer is near q.
             out.extend(
                 q.iter()
                     .zip(&q_in)
-                    .map(|(a, b)| ((a - b) / 0.05 + 0.1 * (unit() - 0.5)) as f32),
+                    .map(|(a, b)| ((a - b) / (unit_step * std) + 0.1 * (unit() - 0.5)) as f32),
             );
         }
+        (robot, x, out)
+    }
+
+    /// The analytic gradient of `pos` at `(x, out)` against central
+    /// differences of step 1e-2; returns the loss and the gradient.
+    fn check_against_finite_differences(
+        pos: &PositionLoss,
+        x: &[f32],
+        out: &[f32],
+    ) -> (f64, Vec<f32>) {
+        let mut g = Vec::new();
+        let l0 = pos.loss_and_gradient(x, out, &mut g);
+        assert!(l0 > 0.0);
+        let h = 1e-2f32;
+        let mut scratch = Vec::new();
+        for i in 0..out.len() {
+            let (mut plus, mut minus) = (out.to_vec(), out.to_vec());
+            plus[i] += h;
+            minus[i] -= h;
+            let fd = (pos.loss_and_gradient(x, &plus, &mut scratch)
+                - pos.loss_and_gradient(x, &minus, &mut scratch))
+                / (plus[i] - minus[i]) as f64;
+            assert!(
+                (g[i] as f64 - fd).abs() <= 2e-2 * fd.abs().max(1e-2),
+                "{} output {i}: analytic {} vs finite difference {fd}",
+                pos.mode,
+                g[i]
+            );
+        }
+        (l0, g)
+    }
+
+    #[test]
+    fn pose_loss_gradient_matches_finite_differences_near_the_target() {
+        // The orientation term's gradient uses d log(R_t R^T) = -J_w dq,
+        // exact as the error goes to 0.
+        let (robot, x, out) = rows_near_solutions(OutputMode::Residual, 0.05, 4);
+        let n = robot.dof();
+        let norm = Normalisation {
+            input_mean: vec![0.0; 15 + n],
+            input_std: vec![1.0; 15 + n],
+            output_mean: vec![0.0; n],
+            output_std: vec![0.05; n],
+        };
         let pos = PositionLoss {
             robot: &robot,
             norm: &norm,
@@ -208,24 +271,7 @@ mod tests {
             weight: 1.0,
             scale: 0.01,
         };
-        let mut g = Vec::new();
-        let l0 = pos.loss_and_gradient(&x, &out, &mut g);
-        assert!(l0 > 0.0);
-        let h = 1e-2f32;
-        let mut scratch = Vec::new();
-        for i in 0..out.len() {
-            let (mut plus, mut minus) = (out.clone(), out.clone());
-            plus[i] += h;
-            minus[i] -= h;
-            let fd = (pos.loss_and_gradient(&x, &plus, &mut scratch)
-                - pos.loss_and_gradient(&x, &minus, &mut scratch))
-                / (plus[i] - minus[i]) as f64;
-            assert!(
-                (g[i] as f64 - fd).abs() <= 2e-2 * fd.abs().max(1e-2),
-                "output {i}: analytic {} vs finite difference {fd}",
-                g[i]
-            );
-        }
+        let (l0, g) = check_against_finite_differences(&pos, &x, &out);
         // Without the orientation term the gradient differs: it counts.
         let position_only = PositionLoss {
             target: Target::Position,
@@ -252,5 +298,35 @@ mod tests {
                 .zip(&g3)
                 .any(|(a, b)| (a - b).abs() > 1e-3 * a.abs().max(1.0))
         );
+    }
+
+    #[test]
+    fn scaled_loss_gradient_matches_finite_differences() {
+        // joints = q_in + s * (output * std + mean), s the error size the
+        // inputs carry; the loss is measured relative to s.
+        let (robot, x, out) = rows_near_solutions(OutputMode::Scaled, 2.0, 5);
+        let n = robot.dof();
+        let w = nik_infer::SCALED_POSE_FEATURES;
+        let norm = Normalisation {
+            input_mean: vec![0.0; w + n],
+            input_std: vec![1.0; w + n],
+            output_mean: vec![0.0; n],
+            output_std: vec![2.0; n],
+        };
+        let pos = PositionLoss {
+            robot: &robot,
+            norm: &norm,
+            mode: OutputMode::Scaled,
+            target: Target::Pose,
+            weight: 1.0,
+            scale: 1.0,
+        };
+        check_against_finite_differences(&pos, &x, &out);
+        // A row without an error (s = 0) adds nothing: its step is zero.
+        let mut still = x[..w + n].to_vec();
+        still[w - 1] = 0.0;
+        let mut g0 = Vec::new();
+        assert_eq!(pos.loss_and_gradient(&still, &out[..n], &mut g0), 0.0);
+        assert!(g0.iter().all(|&v| v == 0.0));
     }
 }

@@ -4,7 +4,7 @@
 //! epoch.
 
 use nik_data::{Dataset, DatasetConfig, Sampling};
-use nik_infer::{Normalisation, OutputMode, Target, pose_features};
+use nik_infer::{Normalisation, OutputMode, SCALED_POSE_FEATURES, Target, encode_pose};
 use nik_kinematics::transform::quat_to_mat;
 use nik_kinematics::{Pose, Robot};
 use rand::{Rng, SeedableRng};
@@ -100,22 +100,25 @@ pub(crate) fn target_of(data: &Dataset) -> Target {
 }
 
 /// The network's inputs for row `i` (before normalisation): the target's
-/// encoding ([`pose_features`] for a pose, with the tool `robot` reaches
-/// at `q_in`), then `q_in`.
+/// encoding (for a pose, [`encode_pose`] of `mode` with the tool `robot`
+/// reaches at `q_in`), then `q_in`.
 pub(crate) fn network_input(
     robot: &Robot,
     data: &Dataset,
+    mode: OutputMode,
     i: usize,
 ) -> Result<Vec<f64>, TrainError> {
     let r = data.row(i);
-    let mut x = Vec::with_capacity(target_of(data).width() + data.dof());
+    let mut x = Vec::with_capacity(target_of(data).width(mode) + data.dof());
     match data.quaternion(i) {
         Some(q) => {
             let target = Pose::new(quat_to_mat(q), [r[0], r[1], r[2]]);
             let reached = robot
                 .fk_pose(data.inputs(i))
                 .map_err(|e| TrainError::Kinematics(e.to_string()))?;
-            x.extend(pose_features(&target, &reached));
+            let mut features = [0.0; SCALED_POSE_FEATURES];
+            let width = encode_pose(&target, &reached, mode, &mut features);
+            x.extend(&features[..width]);
         }
         None => x.extend(&r[..3]),
     }
@@ -123,12 +126,19 @@ pub(crate) fn network_input(
     Ok(x)
 }
 
-/// The target of the network for row `i` (before standardisation).
-fn raw_target(data: &Dataset, i: usize, mode: OutputMode, j: usize) -> f64 {
-    let q = data.targets(i)[j];
+/// The target of the network for row `i` (before standardisation), whose
+/// inputs are `x` (before normalisation).
+fn raw_target(data: &Dataset, i: usize, x: &[f64], mode: OutputMode, j: usize) -> f64 {
+    let (q, q_in) = (data.targets(i)[j], data.inputs(i)[j]);
     match mode {
         OutputMode::Absolute => q,
-        OutputMode::Residual => q - data.inputs(i)[j],
+        OutputMode::Residual => q - q_in,
+        OutputMode::Scaled => {
+            // The error size, last of the target's encoding; none means the
+            // current joints are an answer, and the step is zero.
+            let size = x[x.len() - data.dof() - 1];
+            if size > 0.0 { (q - q_in) / size } else { 0.0 }
+        }
     }
 }
 
@@ -140,7 +150,17 @@ pub(crate) fn prepare(
     let rows = data.rows();
     let dof = data.dof();
     let target = target_of(data);
-    let inputs = target.width() + dof;
+    let mode = cfg.output_mode;
+    if mode == OutputMode::Scaled && target == Target::Position {
+        return Err(TrainError::Config {
+            field: "output_mode",
+            value: "scaled".into(),
+            reason: "scaled outputs need a pose dataset (nik dataset --pose): their step is \
+                     measured in the tool's error, which a position network's inputs lack"
+                .into(),
+        });
+    }
+    let inputs = target.width(mode) + dof;
     let n_val = (rows as f64 * cfg.val_fraction).round() as usize;
     if n_val == 0 || n_val >= rows {
         return Err(TrainError::TooFewRows {
@@ -166,10 +186,9 @@ pub(crate) fn prepare(
     };
     let train_inputs: Vec<Vec<f64>> = train_rows
         .iter()
-        .map(|&i| network_input(robot, data, i))
+        .map(|&i| network_input(robot, data, mode, i))
         .collect::<Result<_, _>>()?;
     let (input_mean, input_std) = column_stats(inputs, constant, train_inputs.iter().cloned());
-    let mode = cfg.output_mode;
     let (output_mean, output_std) = match cfg.protocol {
         // The seed's network outputs radians: the loss (Huber's delta
         // included) is in radians.
@@ -179,7 +198,8 @@ pub(crate) fn prepare(
             constant,
             train_rows
                 .iter()
-                .map(|&i| (0..dof).map(|j| raw_target(data, i, mode, j)).collect()),
+                .zip(&train_inputs)
+                .map(|(&i, x)| (0..dof).map(|j| raw_target(data, i, x, mode, j)).collect()),
         ),
     };
     let norm = Normalisation {
@@ -215,19 +235,16 @@ fn normalise(
     rows: impl ExactSizeIterator<Item = usize>,
 ) -> Result<(Vec<f32>, Vec<f32>), TrainError> {
     let dof = data.dof();
-    let inputs = target_of(data).width() + dof;
+    let inputs = target_of(data).width(mode) + dof;
     let mut x = Vec::with_capacity(rows.len() * inputs);
     let mut y = Vec::with_capacity(rows.len() * dof);
     for i in rows {
-        for ((&v, &m), &s) in network_input(robot, data, i)?
-            .iter()
-            .zip(&norm.input_mean)
-            .zip(&norm.input_std)
-        {
+        let raw = network_input(robot, data, mode, i)?;
+        for ((&v, &m), &s) in raw.iter().zip(&norm.input_mean).zip(&norm.input_std) {
             x.push(((v - m as f64) / s as f64) as f32);
         }
         for j in 0..dof {
-            let t = raw_target(data, i, mode, j);
+            let t = raw_target(data, i, &raw, mode, j);
             y.push(((t - norm.output_mean[j] as f64) / norm.output_std[j] as f64) as f32);
         }
     }
@@ -235,6 +252,11 @@ fn normalise(
 }
 
 impl Prepared {
+    /// Input `c` of a normalised input row `x`, back in its own units.
+    pub(crate) fn raw_input(&self, x: &[f32], c: usize) -> f64 {
+        x[c] as f64 * self.norm.input_std[c] as f64 + self.norm.input_mean[c] as f64
+    }
+
     /// Replaces the training rows by `rows` fresh ones for `epoch`: target
     /// joints uniform inside the limits, each perturbed by one of
     /// `eps` (rows split evenly between them, SPEC 2's perturbation),

@@ -306,6 +306,7 @@ fn train_in_pool(
             format_version: FORMAT_VERSION,
             nik_version: env!("CARGO_PKG_VERSION").to_string(),
             robot: robot.clone(),
+            urdf_sha256: None,
             target: prep.target,
             layer_sizes: sizes,
             activation: cfg.activation,
@@ -471,11 +472,15 @@ mod tests {
         ];
         for (robot, data, target) in cases {
             let dof = robot.dof();
-            let sizes = vec![target.width() + dof, 128, 128, 64, dof];
-            for (mode, act) in [
+            let mut runs = vec![
                 (OutputMode::Residual, Activation::Swish),
                 (OutputMode::Absolute, Activation::Tanh),
-            ] {
+            ];
+            if target == nik_infer::Target::Pose {
+                runs.push((OutputMode::Scaled, Activation::Swish));
+            }
+            for (mode, act) in runs {
+                let sizes = vec![target.width(mode) + dof, 128, 128, 64, dof];
                 let cfg = TrainConfig {
                     output_mode: mode,
                     activation: act,
@@ -496,13 +501,18 @@ mod tests {
                 );
                 let y = to_vec(mlp.forward(act, false, x).into_data());
                 let mut burn_worst = 0.0f64;
+                let inputs = sizes[0];
                 for (k, &row) in prep.val_rows.iter().enumerate() {
+                    let size =
+                        prep.raw_input(&prep.val_x[k * inputs..(k + 1) * inputs], inputs - dof - 1);
                     for j in 0..dof {
-                        let mut q = y[k * dof + j] as f64 * prep.norm.output_std[j] as f64
+                        let step = y[k * dof + j] as f64 * prep.norm.output_std[j] as f64
                             + prep.norm.output_mean[j] as f64;
-                        if mode == OutputMode::Residual {
-                            q += data.inputs(row)[j];
-                        }
+                        let q = match mode {
+                            OutputMode::Absolute => step,
+                            OutputMode::Residual => data.inputs(row)[j] + step,
+                            OutputMode::Scaled => data.inputs(row)[j] + size * step,
+                        };
                         burn_worst = burn_worst.max((q - joints[k * dof + j]).abs());
                     }
                 }
@@ -515,6 +525,7 @@ mod tests {
                         format_version: FORMAT_VERSION,
                         nik_version: "test".into(),
                         robot: robot.clone(),
+                        urdf_sha256: None,
                         target,
                         layer_sizes: sizes.clone(),
                         activation: act,
@@ -537,7 +548,7 @@ mod tests {
                 let inputs_f64: Vec<Vec<f64>> = prep
                     .val_rows
                     .iter()
-                    .map(|&row| crate::rows::network_input(&robot, &data, row).unwrap())
+                    .map(|&row| crate::rows::network_input(&robot, &data, mode, row).unwrap())
                     .collect();
                 let mut worst = 0.0f64;
                 for (k, input) in inputs_f64.iter().enumerate() {

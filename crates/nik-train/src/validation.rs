@@ -48,12 +48,19 @@ pub(crate) fn evaluate(
         loss_total += loss_gradient(cfg.loss, pred, y, 1.0, &mut scratch[..rows * dof]);
         for (k, &row) in prep.val_rows[start..end].iter().enumerate() {
             let (q_in, q_true) = (data.inputs(row), data.targets(row));
+            // A scaled network's error size: the input before q_in.
+            let size = prep.raw_input(
+                &prep.val_x[(start + k) * inputs..][..inputs],
+                inputs - dof - 1,
+            );
             for j in 0..dof {
-                let mut q = pred[k * dof + j] as f64 * norm.output_std[j] as f64
+                let step = pred[k * dof + j] as f64 * norm.output_std[j] as f64
                     + norm.output_mean[j] as f64;
-                if cfg.output_mode == OutputMode::Residual {
-                    q += q_in[j];
-                }
+                let q = match cfg.output_mode {
+                    OutputMode::Absolute => step,
+                    OutputMode::Residual => q_in[j] + step,
+                    OutputMode::Scaled => q_in[j] + step * size,
+                };
                 abs_total += (q - q_true[j]).abs();
                 if let Some(js) = joints.as_mut() {
                     js.push(q);

@@ -18,6 +18,19 @@ pub fn is_urdf(name_or_path: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }
 
+/// SHA-256 (hex) of the file behind a URDF ROBOT argument; `None` for
+/// any other robot. What a model records of the file it was trained on.
+pub fn urdf_sha256(name_or_path: &str) -> Result<Option<String>> {
+    use sha2::{Digest, Sha256};
+    if !is_urdf(name_or_path) {
+        return Ok(None);
+    }
+    let bytes =
+        std::fs::read(name_or_path).with_context(|| format!("cannot read {name_or_path}"))?;
+    let digest = Sha256::digest(&bytes);
+    Ok(Some(digest.iter().map(|b| format!("{b:02x}")).collect()))
+}
+
 /// Loads a preset, a TOML robot file or a URDF file (the chain from
 /// `ends.base` to `ends.tip`), with the argument in the error. `--base`
 /// and `--tip` with a DH robot are refused, naming the flag.
@@ -101,11 +114,17 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
-    /// The model, if one is given, bound to `robot`.
-    pub fn load(&self, robot: &Robot) -> Result<Option<Model>> {
+    /// The model, if one is given, bound to `robot` (loaded from `arg`).
+    pub fn load(&self, robot: &Robot, arg: &RobotArg) -> Result<Option<Model>> {
         self.model
             .as_deref()
-            .map(|m| crate::solvers::load_model(m, Some(robot), self.allow_other_robot))
+            .map(|m| {
+                crate::solvers::load_model(
+                    m,
+                    Some((robot, Some(arg.robot.as_str()))),
+                    self.allow_other_robot,
+                )
+            })
             .transpose()
     }
 

@@ -11,10 +11,14 @@ use nik_kinematics::{Robot, Solver};
 /// geometry (DH table, base rotation, tool) too, unless
 /// `allow_other_robot` — then it answers for `robot` with a warning, and
 /// every residual is computed on `robot`.
-pub fn load_model(path: &str, robot: Option<&Robot>, allow_other_robot: bool) -> Result<Model> {
+pub fn load_model(
+    path: &str,
+    robot: Option<(&Robot, Option<&str>)>,
+    allow_other_robot: bool,
+) -> Result<Model> {
     let model = Model::load(std::path::Path::new(path))
         .with_context(|| format!("cannot load model {path}"))?;
-    if let Some(robot) = robot {
+    if let Some((robot, source)) = robot {
         let trained = model.robot();
         if trained.dof() != robot.dof() {
             bail!(
@@ -34,6 +38,17 @@ pub fn load_model(path: &str, robot: Option<&Robot>, allow_other_robot: bool) ->
                  residuals on `{}`",
                 robot.name(),
                 robot.name()
+            );
+        } else if let (Some(recorded), Some(source)) = (&model.meta.urdf_sha256, source)
+            && let Some(now) = crate::args::urdf_sha256(source)?
+            && now != *recorded
+        {
+            // The chain is what the network learned, and it is the same.
+            tracing::info!(
+                "model {path} was trained on a URDF file of SHA-256 {recorded}; {source} is \
+                 {now}, but its chain from `{}` to `{}` is the same: using the model",
+                robot.chain().map_or("?", |c| c.base_link()),
+                robot.chain().map_or("?", |c| c.tip_link())
             );
         }
     }

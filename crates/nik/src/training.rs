@@ -42,7 +42,9 @@ pub struct TrainSettings {
     /// Hidden layer widths, comma-separated (default 128,128,64).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
-    /// residual (predict q - q_in) or absolute (default: the protocol's).
+    /// residual (predict q - q_in), absolute, or scaled (pose networks:
+    /// q - q_in in units of the tool's error; default: the protocol's, and
+    /// under nik scaled for a pose dataset).
     #[arg(long)]
     pub output_mode: Option<OutputMode>,
     /// true: SPEC 3 early stopping; false: train the whole epoch budget
@@ -69,6 +71,20 @@ pub struct TrainSettings {
 }
 
 impl TrainSettings {
+    /// [`TrainSettings::config`] for a dataset of `target`s: under nik, a
+    /// pose network's output mode is [`nik_train::POSE_OUTPUT_MODE`] unless
+    /// one is given.
+    pub fn config_for(&self, threads: usize, target: nik_infer::Target) -> TrainConfig {
+        let cfg = self.config(threads);
+        match (self.output_mode, self.protocol, target) {
+            (None, Protocol::Nik, nik_infer::Target::Pose) => TrainConfig {
+                output_mode: nik_train::POSE_OUTPUT_MODE,
+                ..cfg
+            },
+            _ => cfg,
+        }
+    }
+
     /// The protocol's config with every given setting applied.
     pub fn config(&self, threads: usize) -> TrainConfig {
         let d = TrainConfig::for_protocol(self.protocol);
@@ -117,12 +133,17 @@ pub struct TrainOptions {
 
 impl TrainOptions {
     pub fn config(&self, threads: usize) -> TrainConfig {
+        self.config_for(threads, nik_infer::Target::Position)
+    }
+
+    /// The config for a dataset of `target`s ([`TrainSettings::config_for`]).
+    pub fn config_for(&self, threads: usize, target: nik_infer::Target) -> TrainConfig {
         TrainConfig {
             optimizer: self.optimizer,
             activation: self.activation,
             loss: self.loss,
             seed: self.seed,
-            ..self.settings.config(threads)
+            ..self.settings.config_for(threads, target)
         }
     }
 }

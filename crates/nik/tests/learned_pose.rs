@@ -94,7 +94,18 @@ fn the_pose_dataset_and_model_say_what_they_are() {
     }
     let m = Model::load(model).unwrap();
     assert_eq!(m.target(), Target::Pose);
-    assert_eq!(m.meta.layer_sizes, [21, 32, 32, 6]);
+    // nik's pose networks scale their step by the tool's error: 16 pose
+    // inputs (docs/MODEL_FORMAT.md), then the joints.
+    assert_eq!(m.meta.output_mode, nik_infer::OutputMode::Scaled);
+    assert_eq!(m.meta.layer_sizes, [22, 32, 32, 6]);
+    // The file records the URDF's SHA-256 (checked against coreutils).
+    let sum = std::process::Command::new("sha256sum")
+        .arg(six_axis())
+        .output()
+        .unwrap();
+    let sum = String::from_utf8(sum.stdout).unwrap();
+    let sum = sum.split_whitespace().next().unwrap();
+    assert_eq!(m.meta.urdf_sha256.as_deref(), Some(sum));
     let cold = m.meta.cold_start.as_ref().unwrap();
     assert_eq!(cold.rows, 4096);
     assert!(cold.held_out_success > 0.5, "{cold:?}");
@@ -102,6 +113,12 @@ fn the_pose_dataset_and_model_say_what_they_are() {
     assert!(metrics.val_orientation_error_deg_mean.is_some());
     let shown = stdout_of(nik().args(["model", "show", model.to_str().unwrap()]));
     assert!(shown.contains("robot six-axis (6 joints)"), "{shown}");
+    assert!(
+        shown.contains(&format!(
+            "chain world -> tool0 of a URDF file of SHA-256 {sum}"
+        )),
+        "{shown}"
+    );
 }
 
 #[test]
@@ -240,6 +257,49 @@ fn a_model_is_refused_for_another_chain_and_for_the_other_kind_of_target() {
         .stderr(predicates::str::contains(
             "trained for robot `six-axis` with 6 joints",
         ));
+    // Another file with the same chain (a comment added): used, and said.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    let commented = dir.path().join("commented.urdf");
+    std::fs::write(
+        &commented,
+        text.replace("</robot>", "<!-- edited -->\n</robot>"),
+    )
+    .unwrap();
+    let commented = commented.to_str().unwrap();
+    nik()
+        .args(["ik", commented, "--model", m, "--solver", "cold"])
+        .env("NIK_LOG", "info")
+        .args(["--target", &csv(&p), "--orientation", &csv(&o)])
+        .assert()
+        .success()
+        .stderr(predicates::str::contains(
+            "but its chain from `world` to `tool0` is the same: using the model",
+        ));
+    // The same file with one joint moved 1 mm: another chain, refused.
+    let moved = dir.path().join("moved.urdf");
+    assert!(text.contains(r#"<origin xyz="0 0 0.400" rpy="0 0 0"/>"#));
+    std::fs::write(
+        &moved,
+        text.replace(
+            r#"<origin xyz="0 0 0.400" rpy="0 0 0"/>"#,
+            r#"<origin xyz="0 0 0.401" rpy="0 0 0"/>"#,
+        ),
+    )
+    .unwrap();
+    nik()
+        .args([
+            "ik",
+            moved.to_str().unwrap(),
+            "--model",
+            m,
+            "--solver",
+            "cold",
+        ])
+        .args(["--target", &csv(&p), "--orientation", &csv(&o)])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("--allow-other-robot"));
     // Another arm of six joints: refused by its geometry.
     let panda_like = repo_file("crates/nik-kinematics/tests/fixtures/ur5.urdf");
     nik()

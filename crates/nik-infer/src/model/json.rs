@@ -66,6 +66,7 @@ pub(crate) fn parse_meta(json: &str, path: &str) -> Result<ModelMeta, ModelError
         format_version: take(&mut obj, "", "format_version", path)?,
         nik_version: take(&mut obj, "", "nik_version", path)?,
         robot: take(&mut obj, "", "robot", path)?,
+        urdf_sha256: take_optional(&mut obj, "urdf_sha256", path)?,
         target: take_optional(&mut obj, "target", path)?.unwrap_or_default(),
         layer_sizes: take(&mut obj, "", "layer_sizes", path)?,
         activation: take(&mut obj, "", "activation", path)?,

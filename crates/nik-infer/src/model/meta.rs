@@ -29,6 +29,10 @@ pub struct ModelMeta {
     pub nik_version: String,
     /// The full robot definition (serialises as its `RobotSpec`).
     pub robot: Robot,
+    /// SHA-256 (hex) of the URDF file the robot's chain was read from,
+    /// when it was read from one (the chain itself is `robot`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_sha256: Option<String>,
     /// What the network reaches: a position (absent from the file, the
     /// only kind before pose networks) or a full pose.
     #[serde(default, skip_serializing_if = "Target::is_position")]

@@ -27,7 +27,10 @@ pub use training::{
     LossKind, OptimizerKind, Protocol, Schedule, TrainDevice, TrainRows, TrainingMetrics,
     TrainingRecord,
 };
-pub use vocab::{Activation, OutputMode, POSE_FEATURES, Target, pose_features};
+pub use vocab::{
+    Activation, ERROR_LEVER_M, OutputMode, POSE_FEATURES, SCALED_POSE_FEATURES, Target,
+    encode_pose, pose_features, scaled_pose_features,
+};
 
 use nik_kinematics::Robot;
 
@@ -89,7 +92,7 @@ impl Model {
         self.meta.target
     }
 
-    /// Number of network inputs (`target().width() + dof`).
+    /// Number of network inputs (`target().width(mode) + dof`).
     pub fn inputs(&self) -> usize {
         self.meta.layer_sizes.first().copied().unwrap_or(0)
     }
@@ -130,8 +133,11 @@ impl Model {
         let dof = self.outputs();
         for (j, v) in x.iter_mut().enumerate() {
             *v = *v * norm.output_std[j] as f64 + norm.output_mean[j] as f64;
-            if self.meta.output_mode == OutputMode::Residual {
-                *v += input[self.meta.target.width() + j];
+            let width = self.meta.target.width(self.meta.output_mode);
+            match self.meta.output_mode {
+                OutputMode::Absolute => {}
+                OutputMode::Residual => *v += input[width + j],
+                OutputMode::Scaled => *v = *v * input[width - 1] + input[width + j],
             }
         }
         debug_assert_eq!(x.len(), dof);

@@ -2,7 +2,7 @@
 //! before every write.
 
 use super::error::{invalid, tensor_err};
-use super::vocab::Target;
+use super::vocab::{OutputMode, Target};
 use super::{
     COLD_START_TENSOR, FORMAT_VERSION, IN_MEMORY, Model, ModelError, ModelMeta, bias_name,
     weight_name,
@@ -170,12 +170,27 @@ pub(crate) fn check_meta(meta: &ModelMeta, path: &str) -> Result<(), ModelError>
             format!("{sizes:?}: a layer cannot have zero units"),
         ));
     }
-    let width = meta.target.width();
+    if let Some(hash) = &meta.urdf_sha256
+        && !(hash.len() == 64 && hash.bytes().all(|b| b.is_ascii_hexdigit()))
+    {
+        return Err(invalid(
+            path,
+            "urdf_sha256",
+            format!("{hash:?} is not a SHA-256 (64 hexadecimal digits)"),
+        ));
+    }
+    if meta.output_mode == OutputMode::Scaled && meta.target == Target::Position {
+        return Err(invalid(
+            path,
+            "output_mode",
+            "`scaled` outputs need a pose network (its inputs carry the size of the tool's \
+             error); this one's target is `position`"
+                .to_string(),
+        ));
+    }
+    let width = meta.target.width(meta.output_mode);
     if sizes[0] != width + dof {
-        let encoding = match meta.target {
-            Target::Position => "x, y, z, q_in...",
-            Target::Pose => "x, y, z, two rotation columns, the tool's error at q_in, q_in...",
-        };
+        let encoding = meta.target.encoding(meta.output_mode);
         return Err(invalid(
             path,
             "layer_sizes[0]",

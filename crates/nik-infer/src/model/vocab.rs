@@ -42,12 +42,27 @@ pub enum OutputMode {
     Absolute,
     /// `joints = q_in + de-normalised network output`.
     Residual,
+    /// `joints = q_in + s * de-normalised network output`, `s` the size of
+    /// the tool's error at `q_in` (the last value of
+    /// [`scaled_pose_features`]); pose networks only. The step is then zero
+    /// exactly where the error is, and as precise relative to a 10 µm error
+    /// as to a 10 mm one, so passes of the network from its own answer
+    /// converge instead of stalling at the network's absolute precision.
+    Scaled,
 }
 
 nik_names::named!(OutputMode, "output mode" {
     Absolute => "absolute",
     Residual => "residual",
+    Scaled => "scaled",
 });
+
+impl OutputMode {
+    /// Whether the output is a step from `q_in` (residual or scaled).
+    pub fn is_step(self) -> bool {
+        self != OutputMode::Absolute
+    }
+}
 
 /// What the network is asked to reach, which decides its inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -72,17 +87,47 @@ impl Target {
         *self == Target::Position
     }
 
-    /// Network inputs that describe the target (before the joints).
-    pub const fn width(self) -> usize {
+    /// Network inputs that describe the target (before the joints) for a
+    /// network whose outputs are `mode`'s.
+    pub const fn width(self, mode: OutputMode) -> usize {
+        match (self, mode) {
+            (Target::Position, _) => 3,
+            (Target::Pose, OutputMode::Scaled) => SCALED_POSE_FEATURES,
+            (Target::Pose, _) => POSE_FEATURES,
+        }
+    }
+
+    /// The output modes a network of this target can have (scaled needs
+    /// the error size only a pose network's inputs carry).
+    pub fn output_modes(self) -> &'static [OutputMode] {
         match self {
-            Target::Position => 3,
-            Target::Pose => POSE_FEATURES,
+            Target::Position => &[OutputMode::Absolute, OutputMode::Residual],
+            Target::Pose => &OutputMode::ALL,
+        }
+    }
+
+    /// The encoding's inputs, in words (for messages).
+    pub fn encoding(self, mode: OutputMode) -> &'static str {
+        match (self, mode) {
+            (Target::Position, _) => "x, y, z, q_in...",
+            (Target::Pose, OutputMode::Scaled) => {
+                "x, y, z, two rotation columns, the direction and size of the tool's error at q_in, q_in..."
+            }
+            (Target::Pose, _) => "x, y, z, two rotation columns, the tool's error at q_in, q_in...",
         }
     }
 }
 
 /// Values of a pose target's network encoding.
 pub const POSE_FEATURES: usize = 15;
+/// Values of a pose target's encoding for [`OutputMode::Scaled`].
+pub const SCALED_POSE_FEATURES: usize = 16;
+/// Lever that makes the tool's orientation error a length in the size of
+/// the error, m per rad (0.1 m: 0.5° weighs like 0.9 mm). Training's
+/// orientation loss weighs the two errors the same way.
+pub const ERROR_LEVER_M: f64 = 0.1;
+/// Errors smaller than this, m, are no error: the step is zero.
+const SMALLEST_ERROR_M: f64 = 1e-15;
 
 /// A pose network's inputs before the joints: the target position `x, y,
 /// z`; the first two columns of its rotation (`r00, r10, r20, r01, r11,
@@ -113,4 +158,40 @@ pub fn pose_features(target: &Pose, reached: &Pose) -> [f64; POSE_FEATURES] {
         e[1],
         e[2],
     ]
+}
+
+/// The encoding of a pose target for an [`OutputMode::Scaled`] network:
+/// the target position and two rotation columns (as [`pose_features`]),
+/// then the tool's error at the current joints as a unit direction
+/// (`(e_p, lever e_R) / s`, 6 values) and its size `s = |(e_p, lever
+/// e_R)|` in metres ([`ERROR_LEVER_M`]). Zero error gives a zero direction.
+pub fn scaled_pose_features(target: &Pose, reached: &Pose) -> [f64; SCALED_POSE_FEATURES] {
+    let f = pose_features(target, reached);
+    let mut e = [0.0; 6];
+    e[..3].copy_from_slice(&f[9..12]);
+    for (dst, &v) in e[3..].iter_mut().zip(&f[12..15]) {
+        *dst = ERROR_LEVER_M * v;
+    }
+    let size = e.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut out = [0.0; SCALED_POSE_FEATURES];
+    out[..9].copy_from_slice(&f[..9]);
+    if size > SMALLEST_ERROR_M {
+        for (dst, &v) in out[9..15].iter_mut().zip(&e) {
+            *dst = v / size;
+        }
+        out[15] = size;
+    }
+    out
+}
+
+/// A pose target's encoding for a network with `mode` outputs, written
+/// into `out` (its first [`Target::width`] values); returns that width.
+pub fn encode_pose(target: &Pose, reached: &Pose, mode: OutputMode, out: &mut [f64]) -> usize {
+    if mode == OutputMode::Scaled {
+        out[..SCALED_POSE_FEATURES].copy_from_slice(&scaled_pose_features(target, reached));
+        SCALED_POSE_FEATURES
+    } else {
+        out[..POSE_FEATURES].copy_from_slice(&pose_features(target, reached));
+        POSE_FEATURES
+    }
 }

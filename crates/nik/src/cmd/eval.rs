@@ -74,7 +74,7 @@ pub struct EvalArgs {
 
 pub fn eval(args: EvalArgs) -> Result<()> {
     let robot = args.robot.load()?;
-    let model = args.model.load(&robot)?;
+    let model = args.model.load(&robot, &args.robot)?;
     let kinds: Vec<SolverKind> = if !args.solver.is_empty() {
         args.solver.clone()
     } else if model.is_some() {

@@ -246,7 +246,7 @@ fn position_solver(
 ) -> Result<Box<dyn Solver + Send>> {
     let dls = dls_config(args)?;
     let model = match (&args.model.model, kind.needs_model()) {
-        (Some(_), true) => args.model.load(robot)?,
+        (Some(_), true) => args.model.load(robot, &args.robot)?,
         (Some(_), false) => {
             bail!("--model is used by cold, net, net+refine and cascade, not by {kind}")
         }
@@ -292,7 +292,7 @@ fn pose_solver(args: &IkArgs, kin: &Robot, kind: SolverKind) -> Result<Box<dyn S
         ..local
     };
     if kind.needs_model() {
-        let Some(model) = args.model.load(kin)? else {
+        let Some(model) = args.model.load(kin, &args.robot)? else {
             bail!("--solver {kind} needs --model");
         };
         if model.target() == Target::Position && kind != SolverKind::Cold {

@@ -49,6 +49,14 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
                 meta.robot.name(),
                 meta.robot.dof()
             );
+            if let Some(chain) = meta.robot.chain() {
+                println!(
+                    "  chain {} -> {} of a URDF file of SHA-256 {}",
+                    chain.base_link(),
+                    chain.tip_link(),
+                    meta.urdf_sha256.as_deref().unwrap_or("(not recorded)")
+                );
+            }
             println!(
                 "  layers {:?}, activation {}, output {}",
                 meta.layer_sizes, meta.activation, meta.output_mode
@@ -56,11 +64,9 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
             println!(
                 "  target {} (inputs: {})",
                 meta.target,
-                match meta.target {
-                    nik_infer::Target::Position => "x, y, z, q_in",
-                    nik_infer::Target::Pose =>
-                        "x, y, z, two rotation columns, the tool's error at q_in, q_in",
-                }
+                meta.target
+                    .encoding(meta.output_mode)
+                    .trim_end_matches("...")
             );
             if let Some(cold) = &meta.cold_start {
                 println!(

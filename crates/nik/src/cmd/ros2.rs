@@ -186,7 +186,7 @@ impl MotionArgs {
         let config = self.config();
         match &self.model {
             Some(path) => {
-                let model = load_model(path, Some(robot), self.allow_other_robot)?;
+                let model = load_model(path, Some((robot, None)), self.allow_other_robot)?;
                 if model.target() == nik_infer::Target::Pose {
                     // A pose network: pose targets go to its cascade (the
                     // cold start needs no joint-state guess), to the exact

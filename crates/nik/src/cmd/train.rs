@@ -40,8 +40,7 @@ const MAX_COLD_START_ROWS: usize = 1 << 22;
 
 pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
     let robot = args.robot.load()?;
-    let cfg = args.options.config(threads);
-    cfg.validate()?;
+    args.options.config(threads).validate()?;
     if args.cold_start && !(1..=MAX_COLD_START_ROWS).contains(&args.cold_start_rows) {
         anyhow::bail!(
             "--cold-start-rows {}: must be 1 to {MAX_COLD_START_ROWS}",
@@ -57,6 +56,12 @@ pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
     }
     let data = nik_data::load(&args.data)
         .with_context(|| format!("cannot read {}", args.data.display()))?;
+    let target = if data.is_pose() {
+        nik_infer::Target::Pose
+    } else {
+        nik_infer::Target::Position
+    };
+    let cfg = args.options.config_for(threads, target);
     let mut outcome = train_with_progress(&robot, &data, &cfg, quiet)?;
     if args.cold_start {
         grow_cold_start(
@@ -67,6 +72,7 @@ pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
             quiet,
         )?;
     }
+    outcome.model.meta.urdf_sha256 = crate::args::urdf_sha256(&args.robot.robot)?;
     let written = save_outcome(&mut out, &outcome, &args.out)?;
     out.commit()?;
     info!(
