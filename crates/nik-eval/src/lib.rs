@@ -86,18 +86,26 @@ pub fn paths_named(robot: &Robot, spec: &str) -> Result<Vec<Path>, EvalError> {
 
 /// [`paths_named`] for pose tracking: the shapes derived by
 /// [`auto_pose_paths`] with their orientation, or a CSV file's points with
-/// the tool orientation of home. Returns the paths and the orientation.
-pub fn pose_paths_named(robot: &Robot, spec: &str) -> Result<(Vec<Path>, Mat3), EvalError> {
+/// the tool orientation of home. Returns the paths, the orientation and
+/// the joints whose tool pose is the paths' centre and orientation (home
+/// for a CSV file).
+pub fn pose_paths_named(
+    robot: &Robot,
+    spec: &str,
+) -> Result<(Vec<Path>, Mat3, Vec<f64>), EvalError> {
     let shapes: Vec<Shape> = if spec == "all" {
         Shape::ALL.to_vec()
     } else if let Ok(shape) = spec.parse::<Shape>() {
         vec![shape]
     } else {
         let orientation = robot.fk_pose(robot.home())?.rotation;
-        return Ok((paths_named(robot, spec)?, orientation));
+        return Ok((
+            paths_named(robot, spec)?,
+            orientation,
+            robot.home().to_vec(),
+        ));
     };
-    let (paths, orientation, _) = auto_pose_paths(robot, &shapes)?;
-    Ok((paths, orientation))
+    auto_pose_paths(robot, &shapes)
 }
 
 /// One path tracked by one solver.

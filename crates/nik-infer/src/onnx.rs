@@ -2,7 +2,8 @@
 //! fields; field numbers from onnx.proto), so no protobuf dependency.
 //!
 //! Graph: `input` `[N, w + dof]` float (`w` = 3 for a position network, the
-//! 15 pose features for a pose network, docs/MODEL_FORMAT.md) -> one `Gemm`
+//! 15 pose features for a pose network, 16 for a scaled one,
+//! docs/MODEL_FORMAT.md) -> one `Gemm`
 //! (transB = 1) per layer,
 //! with the normalisation folded into the first and last as in
 //! [`crate::Network`] -> the hidden activation (`Relu`, `Tanh`, `Sigmoid`;

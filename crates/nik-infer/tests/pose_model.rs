@@ -1,6 +1,6 @@
 //! Pose networks and cold-start tables in model files (issue 14): the file
 //! round trip, the refusal of inconsistent files, the pose network's
-//! forward pass against the f64 reference (its q_in after the fifteen pose
+//! forward pass against the f64 reference (its q_in after the 15 or 16 pose
 //! inputs), solvers that refuse the other kind of target, and the cold
 //! start's table stage.
 

@@ -155,8 +155,8 @@ pub(crate) fn prepare(
         return Err(TrainError::Config {
             field: "output_mode",
             value: "scaled".into(),
-            reason: "scaled outputs need a pose dataset (nik dataset --pose): their step is \
-                     measured in the tool's error, which a position network's inputs lack"
+            reason: "needs a pose dataset (nik dataset --pose): a scaled step is measured \
+                     in the tool's error, which a position network's inputs lack"
                 .into(),
         });
     }

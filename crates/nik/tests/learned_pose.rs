@@ -325,6 +325,35 @@ fn a_model_is_refused_for_another_chain_and_for_the_other_kind_of_target() {
         .stderr(predicates::str::contains(
             "needs the target's orientation with model",
         ));
+    // Scaled outputs for a position dataset: refused before training,
+    // nothing written.
+    let dir = tempfile::tempdir().unwrap();
+    let position_data = dir.path().join("p.csv");
+    nik()
+        .args(["dataset", "sim", "--grid", "4", "--out"])
+        .arg(&position_data)
+        .assert()
+        .success();
+    let scaled = dir.path().join("scaled.nikm");
+    nik()
+        .args([
+            "train",
+            "sim",
+            "--output-mode",
+            "scaled",
+            "--epochs",
+            "1",
+            "--data",
+        ])
+        .arg(&position_data)
+        .arg("--out")
+        .arg(&scaled)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains(
+            "`output_mode` = scaled needs a pose dataset",
+        ));
+    assert!(!scaled.exists());
     let (_, _, position_model) = common::trained();
     nik()
         .args([
@@ -422,4 +451,24 @@ fn eval_of_a_pose_network_tracks_poses_and_reports_degrees() {
     assert!(cascade["max_deg"].as_f64().unwrap() < 0.01, "{cascade}");
     let net = &lines[0];
     assert!(net["mean_mm"].as_f64().unwrap() > cascade["mean_mm"].as_f64().unwrap());
+    // It says which joints' tool pose the derived paths are around.
+    let out = nik()
+        .args(["eval", &six_axis(), "--model", model.to_str().unwrap()])
+        .args(["--solver", "net", "--path", "circle"])
+        .env("NIK_LOG", "info")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    let line = err
+        .lines()
+        .find(|l| l.contains("pose paths around the tool pose of"))
+        .unwrap_or_else(|| panic!("{err}"));
+    let joints = line.split('[').nth(1).unwrap().split(']').next().unwrap();
+    let centre: Vec<f64> = joints.split(", ").map(|v| v.parse().unwrap()).collect();
+    let robot = robot();
+    assert_eq!(centre.len(), robot.dof(), "{line}");
+    for ((lo, hi), q) in robot.limits().zip(&centre) {
+        assert!((lo..=hi).contains(q), "{line}");
+    }
 }

@@ -72,8 +72,9 @@ pub enum Target {
     #[default]
     Position,
     /// A full tool pose: the [`POSE_FEATURES`] values of [`pose_features`]
-    /// (the target, and how far the current joints' tool is from it), then
-    /// `q_in…`.
+    /// (the target, and how far the current joints' tool is from it; a
+    /// scaled network's [`SCALED_POSE_FEATURES`] of
+    /// [`scaled_pose_features`]), then `q_in…`.
     Pose,
 }
 

@@ -93,7 +93,21 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         .as_ref()
         .is_some_and(|m| m.target() == nik_infer::Target::Pose);
     let (paths, pose_orientation) = if pose {
-        let (paths, r) = nik_eval::pose_paths_named(&robot, &args.path).context("--path")?;
+        let (paths, r, centre) =
+            nik_eval::pose_paths_named(&robot, &args.path).context("--path")?;
+        let which = if centre == robot.home() {
+            "home"
+        } else {
+            "a seeded joint vector (paths around home's were not all trackable)"
+        };
+        tracing::info!(
+            "pose paths around the tool pose of {which}: joints [{}] rad",
+            centre
+                .iter()
+                .map(|v| format!("{v:.6}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         (paths, Some(r))
     } else {
         (
