@@ -100,6 +100,8 @@ pub struct SolverSettings {
     pub global: GlobalConfig,
     /// The cascade accepts an answer this close to the target, m.
     pub cascade_max_error: f64,
+    /// Most passes of a pose network alone (`net`, [`NetSolver::with_passes`]).
+    pub net_passes: usize,
 }
 
 impl Default for SolverSettings {
@@ -109,6 +111,7 @@ impl Default for SolverSettings {
             dls: DlsConfig::default(),
             global: GlobalConfig::default(),
             cascade_max_error: CASCADE_MAX_ERROR_M,
+            net_passes: crate::POSE_NET_PASSES,
         }
     }
 }
@@ -183,7 +186,7 @@ pub fn build(
             let model = model.ok_or(BuildError::NeedsModel(kind))?;
             Box::new(ColdStart::from_model(model, robot, settings.global)?)
         }
-        SolverKind::Net => Box::new(net(0)?),
+        SolverKind::Net => Box::new(net(0)?.with_passes(settings.net_passes)),
         SolverKind::NetRefine => Box::new(net(settings.refine.max(1))?),
         SolverKind::Cascade if model.is_some_and(|m| m.target() == Target::Pose) => {
             let model = model.ok_or(BuildError::NeedsModel(kind))?;

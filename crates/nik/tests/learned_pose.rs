@@ -451,6 +451,33 @@ fn eval_of_a_pose_network_tracks_poses_and_reports_degrees() {
     assert!(cascade["max_deg"].as_f64().unwrap() < 0.01, "{cascade}");
     let net = &lines[0];
     assert!(net["mean_mm"].as_f64().unwrap() > cascade["mean_mm"].as_f64().unwrap());
+    // --net-passes bounds the network's passes: one pass tracks otherwise
+    // than up to eight; none is refused.
+    let passes = |n: &str| {
+        common::json_lines_of(nik().args([
+            "eval",
+            &six_axis(),
+            "--model",
+            model.to_str().unwrap(),
+            "--solver",
+            "net",
+            "--path",
+            "circle",
+            "--net-passes",
+            n,
+            "--json",
+        ]))[0]["mean_mm"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(passes("8"), net["mean_mm"].as_f64().unwrap());
+    assert_ne!(passes("1"), passes("8"));
+    nik()
+        .args(["eval", &six_axis(), "--model", model.to_str().unwrap()])
+        .args(["--net-passes", "0"])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("--net-passes"));
     // It says which joints' tool pose the derived paths are around.
     let out = nik()
         .args(["eval", &six_axis(), "--model", model.to_str().unwrap()])

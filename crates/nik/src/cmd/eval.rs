@@ -59,6 +59,11 @@ pub struct EvalArgs {
     /// Refinement steps of net+refine (and of the cascade's network).
     #[arg(long, default_value_t = DEFAULT_REFINE)]
     refine: usize,
+    /// Most passes of a pose network alone (`net`), each from the last
+    /// answer, stopping at the first that does not shrink the error.
+    #[arg(long, value_name = "N", default_value_t = nik_infer::POSE_NET_PASSES,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+    net_passes: usize,
     /// An answer missing its point by more than this counts as a failure,
     /// for every solver, m.
     #[arg(long, default_value_t = nik_eval::FAILURE_TOLERANCE_M, value_name = "M")]
@@ -84,6 +89,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     };
     let settings = SolverSettings {
         refine: args.refine,
+        net_passes: args.net_passes,
         ..SolverSettings::default()
     };
     let mut solvers = solvers::build_all(&kinds, &robot, model.as_ref(), &settings)?;
