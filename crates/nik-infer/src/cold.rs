@@ -218,7 +218,16 @@ impl ColdTable {
     }
 }
 
+/// Self-motion steps towards the current joints after a redundant arm's
+/// cold answer ([`PoseDls::nearer`]). Measured on Panda (300 random poses,
+/// random current joints): the mean joint distance to the current joints
+/// 4.42 rad without, 4.17 / 4.13 / 4.11 rad after 2 / 4 / 8 steps, the
+/// median solve 12 / 27 / 32 / 47 µs: four keep nearly all of the gain.
+pub const NEARER_STEPS: usize = 4;
+
 /// IK from the table's candidates, refined; [`Global`] when none converges.
+/// A redundant arm's answer then moves along its self-motion towards the
+/// current joints.
 ///
 /// Optionally a warm stage first: a pose network (net+refine) from the
 /// current joints, the cascade's first stage, kept when it converges.
@@ -428,12 +437,27 @@ impl Solver for ColdStart {
                 return Ok(info);
             }
         }
-        if let Some(info) = self.table_stage(target, current, false, out) {
-            self.last = Some(ColdStage::Table);
+        let info = match self.table_stage(target, current, false, out) {
+            Some(info) => {
+                self.last = Some(ColdStage::Table);
+                info
+            }
+            None => {
+                self.last = Some(ColdStage::Fallback);
+                self.fallback.solve_pose_into(target, current, out)?
+            }
+        };
+        if !info.converged {
             return Ok(info);
         }
-        self.last = Some(ColdStage::Fallback);
-        self.fallback.solve_pose_into(target, current, out)
+        // A redundant arm's answer slides along its self-motion towards the
+        // current joints (the preferred posture): of the poses' many
+        // solutions, the one nearest where the arm is.
+        let (nearer, iterations) = self.local.nearer(target, current, out, NEARER_STEPS);
+        Ok(PoseSolveInfo {
+            iterations: info.iterations + iterations,
+            ..nearer.unwrap_or(info)
+        })
     }
 }
 

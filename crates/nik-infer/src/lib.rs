@@ -36,7 +36,7 @@ pub mod testing;
 
 pub use batch::{PredictError, Predictions, predict_rows};
 pub use cold::{
-    COLD_CANDIDATES, ColdStage, ColdStart, ColdTable, GrownTable, MAX_CANDIDATES,
+    COLD_CANDIDATES, ColdStage, ColdStart, ColdTable, GrownTable, MAX_CANDIDATES, NEARER_STEPS,
     ORIENTATION_WEIGHT_M, TableConfig, grow_table,
 };
 pub use model::{

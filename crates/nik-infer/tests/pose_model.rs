@@ -287,3 +287,57 @@ fn a_table_holding_a_solution_answers_from_the_table() {
     let e = ColdStart::new(&robot, table, 0, GlobalConfig::default()).unwrap_err();
     assert!(e.to_string().contains("candidates"), "{e}");
 }
+
+/// A redundant arm's cold answer slides towards the current joints: on
+/// Panda (7 joints), with no table so `Global` answers first, the cold
+/// start reaches the same poses (checked by FK) no farther from the
+/// current joints than `Global` alone, and nearer on average.
+#[test]
+fn a_redundant_arms_cold_answer_is_nearer_the_current_joints_than_the_restarts_answer() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../nik-kinematics/tests/fixtures/panda.urdf"
+    );
+    let robot = Robot::from_urdf_file(Path::new(urdf), None, Some("panda_hand_tcp")).unwrap();
+    let config = GlobalConfig::default();
+    let mut cold = ColdStart::new(
+        &robot,
+        ColdTable::new(&robot, &[]).unwrap(),
+        nik_infer::COLD_CANDIDATES,
+        config,
+    )
+    .unwrap();
+    let mut global = nik_kinematics::Global::new(robot.clone(), config).unwrap();
+    let far = |a: &[f64], b: &[f64]| -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (mut nearer_sum, mut global_sum, mut cases) = (0.0, 0.0, 0);
+    for k in 0..40 {
+        let q = probe_joints(&robot, k);
+        let target = robot.fk_pose(&q).unwrap();
+        let current = probe_joints(&robot, k + 17);
+        let (a, ia) = cold.solve_pose(&target, &current).unwrap();
+        let (b, ib) = global.solve_pose(&target, &current).unwrap();
+        if !(ia.converged && ib.converged) {
+            continue;
+        }
+        let reached = robot.fk_pose(&a).unwrap();
+        assert!(nik_kinematics::distance(reached.translation, target.translation) <= 1e-5);
+        assert!(
+            nik_kinematics::transform::angle_between(&reached.rotation, &target.rotation) <= 1e-4
+        );
+        assert!(far(&a, &current) <= far(&b, &current) + 1e-9, "pose {k}");
+        nearer_sum += far(&a, &current);
+        global_sum += far(&b, &current);
+        cases += 1;
+    }
+    assert!(cases >= 30, "{cases}");
+    assert!(
+        nearer_sum < 0.99 * global_sum,
+        "{nearer_sum} vs {global_sum}"
+    );
+}

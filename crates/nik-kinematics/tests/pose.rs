@@ -414,3 +414,198 @@ fn a_warm_run_stalled_on_a_folded_elbow_limit_steps_off_it() {
         }
     }
 }
+
+/// The 6 rows of the pose Jacobian at `q` by forward differences of FK
+/// (position, then the world rotation vector), an oracle independent of
+/// the chain's analytic Jacobian.
+fn jacobian_rows(chain: &Chain, q: &[f64]) -> Vec<Vec<f64>> {
+    let h = 1e-6;
+    let p0 = chain.fk_pose(q).unwrap();
+    let mut rows = vec![vec![0.0; q.len()]; 6];
+    for i in 0..q.len() {
+        let mut qp = q.to_vec();
+        qp[i] += h;
+        let p = chain.fk_pose(&qp).unwrap();
+        let w = nik_kinematics::transform::orientation_error(&p.rotation, &p0.rotation);
+        for (r, row) in rows.iter_mut().enumerate() {
+            row[i] = if r < 3 {
+                (p.translation[r] - p0.translation[r]) / h
+            } else {
+                w[r - 3] / h
+            };
+        }
+    }
+    rows
+}
+
+/// `v` with the span of `rows` projected out (Gram–Schmidt).
+fn without_rows(v: &[f64], rows: &[Vec<f64>]) -> Vec<f64> {
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    for row in rows {
+        let mut u = row.clone();
+        for b in &basis {
+            let d = dot(&u, b);
+            u.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+        }
+        let len = dot(&u, &u).sqrt();
+        u.iter_mut().for_each(|x| *x /= len);
+        basis.push(u);
+    }
+    let mut out = v.to_vec();
+    for b in &basis {
+        let d = dot(&out, b);
+        out.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+    }
+    out
+}
+
+/// `PoseDls::nearer` on Panda (7 joints): from a solution far from a
+/// preferred posture, the moves keep the pose (checked by FK), never end
+/// farther, and end where the self-motion cannot bring the joints nearer:
+/// the part of `preferred - q` the pose does not see, computed here from
+/// a finite-difference Jacobian and an SVD-free projection of our own, is
+/// small unless a limit stops it.
+#[test]
+fn nearer_slides_a_redundant_solution_along_its_self_motion_to_the_preferred_posture() {
+    let chain = panda("panda_hand_tcp");
+    let n = chain.dof();
+    let cfg = PoseDlsConfig {
+        position_tolerance: 1e-9,
+        orientation_tolerance: 1e-9,
+        ..PoseDlsConfig::default()
+    };
+    let solver = PoseDls::new(chain.clone(), cfg);
+    let mut rng = Rng(31);
+    let (mut before, mut after, mut at_optimum, mut cases) = (0.0, 0.0, 0, 0);
+    for _ in 0..40 {
+        let q0 = rng.within(&chain);
+        let target = chain.fk_pose(&q0).unwrap();
+        // A preferred posture 0.4 rad from the solution, joint by joint
+        // (inside the limits).
+        let preferred: Vec<f64> = q0
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let (lo, hi) = chain.limits(i);
+                (v + 0.8 * (rng.unit() - 0.5)).clamp(lo, hi)
+            })
+            .collect();
+        let far = |q: &[f64]| -> f64 {
+            q.iter()
+                .zip(&preferred)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut q = q0.clone();
+        let (kept, _) = solver.nearer(&target, &preferred, &mut q, 50);
+        let reached = chain.fk_pose(&q).unwrap();
+        assert!(
+            distance(reached.translation, target.translation) <= 1e-9,
+            "{q:?}"
+        );
+        assert!(
+            angle_between(&reached.rotation, &target.rotation) <= 1e-9,
+            "{q:?}"
+        );
+        assert!(chain.limit_violation(&q, 0.0).is_none());
+        assert!(far(&q) <= far(&q0) + 1e-12);
+        if kept.is_some() {
+            assert!(far(&q) < far(&q0));
+        }
+        cases += 1;
+        before += far(&q0);
+        after += far(&q);
+        // First-order optimality: preferred - q has no part along the
+        // self-motion (the null space of the 6x7 Jacobian).
+        let d: Vec<f64> = preferred.iter().zip(&q).map(|(a, b)| a - b).collect();
+        let null = without_rows(&d, &jacobian_rows(&chain, &q));
+        let on_limit = (0..n).any(|i| {
+            let (lo, hi) = chain.limits(i);
+            q[i] - lo < 1e-6 || hi - q[i] < 1e-6
+        });
+        let residual = null.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !on_limit && residual <= 0.02 * far(&q).max(1e-3) {
+            at_optimum += 1;
+        }
+    }
+    // Only the self-motion part of `preferred - q` can go (one direction
+    // of seven: about a seventh of the squared distance), and the moves
+    // mostly end at a local optimum of the distance along it.
+    assert!(after < 0.97 * before, "mean distance {before} -> {after}");
+    assert!(
+        at_optimum * 10 >= cases * 7,
+        "{at_optimum} of {cases} at a local optimum"
+    );
+}
+
+#[test]
+fn nearer_leaves_an_arm_without_self_motion_alone() {
+    let chain = six_axis();
+    let solver = PoseDls::new(chain.clone(), PoseDlsConfig::default());
+    let q0 = vec![0.3, -0.2, 0.5, 0.1, 0.4, -0.3];
+    let target = chain.fk_pose(&q0).unwrap();
+    let mut q = q0.clone();
+    let (kept, iterations) = solver.nearer(&target, &[0.0; 6], &mut q, 10);
+    assert!(kept.is_none());
+    assert_eq!((q, iterations), (q0, 0));
+}
+
+/// A preferred posture that is itself a solution on the same self-motion
+/// (another solution of the pose, found by the solver from a start 0.3 rad
+/// along the null direction): `nearer` slides all the way to it.
+#[test]
+fn nearer_reaches_a_preferred_posture_on_the_same_self_motion() {
+    let chain = panda("panda_hand_tcp");
+    let n = chain.dof();
+    let cfg = PoseDlsConfig {
+        position_tolerance: 1e-10,
+        orientation_tolerance: 1e-10,
+        ..PoseDlsConfig::default()
+    };
+    let mut solver = PoseDls::new(chain.clone(), cfg);
+    let mut rng = Rng(32);
+    let (mut reached, mut cases) = (0, 0);
+    for _ in 0..30 {
+        let q0 = rng.within(&chain);
+        let target = chain.fk_pose(&q0).unwrap();
+        // The self-motion direction at q0: a random vector with the rows of
+        // the Jacobian projected out.
+        let random: Vec<f64> = (0..n).map(|_| rng.unit() - 0.5).collect();
+        let null = without_rows(&random, &jacobian_rows(&chain, &q0));
+        let len = null.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let start: Vec<f64> = q0
+            .iter()
+            .zip(&null)
+            .map(|(a, b)| a + 0.3 * b / len)
+            .collect();
+        if chain.limit_violation(&start, 0.0).is_some() {
+            continue;
+        }
+        let (preferred, info) = solver.solve_pose(&target, &start).unwrap();
+        let gap = |q: &[f64]| -> f64 {
+            q.iter()
+                .zip(&preferred)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        if !info.converged || gap(&q0) < 0.1 {
+            continue;
+        }
+        cases += 1;
+        let mut q = q0.clone();
+        solver.nearer(&target, &preferred, &mut q, 50);
+        let p = chain.fk_pose(&q).unwrap();
+        assert!(distance(p.translation, target.translation) <= 1e-10);
+        if gap(&q) < 0.02 * gap(&q0) {
+            reached += 1;
+        }
+    }
+    assert!(cases >= 15, "{cases} cases");
+    assert!(
+        reached * 10 >= cases * 8,
+        "{reached} of {cases} reached the preferred posture"
+    );
+}

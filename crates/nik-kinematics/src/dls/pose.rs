@@ -2,11 +2,21 @@
 
 use super::lm::{bad_config, check_run, lm};
 use super::position::DlsConfig;
+use super::step::step;
+use crate::MAX_JOINTS;
 use crate::Vec3;
 use crate::error::IkError;
 use crate::kinematics::Kinematics;
 use crate::solver::{PoseSolveInfo, SolveInfo, Solver, check_pose_query, check_query};
 use crate::transform::Pose;
+
+/// Damping of the self-motion projection of [`PoseDls::nearer`]: small
+/// against `J J^T` away from singularities, so the projection is nearly
+/// exact, and still a bound on it near them.
+const NULL_DAMPING: f64 = 1e-8;
+/// Iterations of each re-solve after a self-motion step: a step of at most
+/// `max_step` along the self-motion leaves the pose a few mm off.
+const NULL_RESOLVE_ITERATIONS: usize = 20;
 
 /// Settings of the pose solver [`PoseDls`] (and of each run of
 /// [`crate::Global`]).
@@ -148,6 +158,113 @@ impl<K: Kinematics> PoseDls<K> {
         cap: Option<usize>,
     ) -> PoseSolveInfo {
         lm(&self.kin, target, None, &self.settings(cap), start, out)
+    }
+
+    /// Moves `q`, a solution of `target`, along the arm's self-motion
+    /// towards `preferred` (a redundant arm's current joints or preferred
+    /// posture): at most `steps` times, the part of `preferred - q` the
+    /// pose does not see (`(I - J⁺J)`, J weighted as the solver weighs the
+    /// rows; at most `max_step` long), then this solver from there to put
+    /// the pose back; a step is kept when that converges nearer to
+    /// `preferred`, else it is halved (twice) before the moves stop. `q`
+    /// stays a solution throughout. Returns the last kept re-solve (`None`
+    /// when no step was kept, e.g. on an arm with no self-motion) and the
+    /// iterations spent. Allocates nothing.
+    pub fn nearer(
+        &self,
+        target: &Pose,
+        preferred: &[f64],
+        q: &mut [f64],
+        steps: usize,
+    ) -> (Option<PoseSolveInfo>, usize) {
+        let n = self.kin.dof();
+        let (mut kept, mut iterations) = (None, 0);
+        if n <= 6 || preferred.len() != n || q.len() != n {
+            return (kept, iterations);
+        }
+        let c = &self.config;
+        let weights = [
+            c.position_weight,
+            c.position_weight,
+            c.position_weight,
+            c.orientation_weight,
+            c.orientation_weight,
+            c.orientation_weight,
+        ];
+        let frozen = [false; MAX_JOINTS];
+        let far = |q: &[f64]| -> f64 {
+            q.iter()
+                .zip(preferred)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut jac = [0.0; 6 * MAX_JOINTS];
+        let (mut d, mut seen, mut trial, mut out) = (
+            [0.0; MAX_JOINTS],
+            [0.0; MAX_JOINTS],
+            [0.0; MAX_JOINTS],
+            [0.0; MAX_JOINTS],
+        );
+        for _ in 0..steps {
+            let now = far(q);
+            if now < 1e-12 || self.kin.fk_pose_jacobian(q, &mut jac[..6 * n]).is_err() {
+                break;
+            }
+            for i in 0..n {
+                d[i] = preferred[i] - q[i];
+            }
+            // The weighted task-space image of d, and its pre-image in the
+            // row space: d minus that is the self-motion part.
+            let mut e = [0.0; 6];
+            for (r, v) in e.iter_mut().enumerate() {
+                *v = weights[r] * (0..n).map(|i| jac[r * n + i] * d[i]).sum::<f64>();
+            }
+            step(
+                &jac[..6 * n],
+                n,
+                6,
+                &weights,
+                &frozen[..n],
+                &e,
+                NULL_DAMPING,
+                &mut seen[..n],
+            );
+            let mut null = [0.0; MAX_JOINTS];
+            for i in 0..n {
+                null[i] = d[i] - seen[i];
+            }
+            let len = null[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+            if len < 1e-12 {
+                break;
+            }
+            let mut scale = (c.max_step / len).min(1.0);
+            let mut moved = false;
+            for _ in 0..3 {
+                for i in 0..n {
+                    trial[i] = q[i] + scale * null[i];
+                }
+                self.kin.clamp(&mut trial[..n]);
+                let info = self.run_pose(
+                    target,
+                    &trial[..n],
+                    &mut out[..n],
+                    Some(NULL_RESOLVE_ITERATIONS),
+                );
+                iterations += info.iterations;
+                if info.converged && far(&out[..n]) < now - 1e-12 {
+                    q.copy_from_slice(&out[..n]);
+                    kept = Some(info);
+                    moved = true;
+                    break;
+                }
+                scale *= 0.5;
+            }
+            if !moved {
+                break;
+            }
+        }
+        (kept, iterations)
     }
 
     /// The core takes this config itself (no copy into other settings).
