@@ -110,32 +110,15 @@ pub fn track_with(
     failure_tolerance_m: f64,
 ) -> Result<Tracking, EvalError> {
     check_path(robot, solver, path, failure_tolerance_m)?;
-    let n = robot.dof();
     let first = path.points[0];
     let len = path.points.len();
-    let mut joints = Vec::with_capacity(len);
-    joints.push(start_joints(robot, first)?);
-    let mut out = [0.0; MAX_JOINTS];
-    let mut failures = 0;
-    let mut solve_seconds = 0.0;
-    for &p in &path.points[1..] {
-        let prev = joints.last().expect("the start is in");
-        let t0 = Instant::now();
-        let result = solver.solve_into(p, prev, &mut out[..n]);
-        solve_seconds += t0.elapsed().as_secs_f64();
-        let q = if result.is_ok() && out[..n].iter().all(|v| v.is_finite()) {
-            let mut q = out[..n].to_vec();
-            robot.clamp(&mut q);
-            if distance(robot.fk(&q)?, p) > failure_tolerance_m {
-                failures += 1;
-            }
-            q
-        } else {
-            failures += 1;
-            prev.clone()
-        };
-        joints.push(q);
-    }
+    let (joints, failures, solve_seconds) = closed_loop(
+        robot,
+        &path.points,
+        start_joints(robot, first)?,
+        |p, prev, out| solver.solve_into(p, prev, out).is_ok(),
+        |q, p| Ok(distance(robot.fk(q)?, p) > failure_tolerance_m),
+    )?;
     let mut achieved = Vec::with_capacity(len);
     let mut errors_m = Vec::with_capacity(len);
     for (q, &p) in joints.iter().zip(&path.points) {
@@ -210,36 +193,19 @@ pub fn track_pose_with(
     }
     // The position checks (tolerance, joint count, points) are track_with's.
     check_path(robot, solver, path, failure_tolerance_m)?;
-    let n = robot.dof();
     let pose_at = |p: Vec3| Pose::new(*orientation, p);
     let len = path.points.len();
-    let mut joints = Vec::with_capacity(len);
-    joints.push(start_joints_pose(robot, &pose_at(path.points[0]))?);
-    let mut out = [0.0; MAX_JOINTS];
-    let mut failures = 0;
-    let mut solve_seconds = 0.0;
-    for &p in &path.points[1..] {
-        let prev = joints.last().expect("the start is in");
-        let target = pose_at(p);
-        let t0 = Instant::now();
-        let result = solver.solve_pose_into(&target, prev, &mut out[..n]);
-        solve_seconds += t0.elapsed().as_secs_f64();
-        let q = if result.is_ok() && out[..n].iter().all(|v| v.is_finite()) {
-            let mut q = out[..n].to_vec();
-            robot.clamp(&mut q);
-            let reached = robot.fk_pose(&q)?;
-            if distance(reached.translation, p) > failure_tolerance_m
-                || angle_between(&reached.rotation, orientation) > failure_tolerance_rad
-            {
-                failures += 1;
-            }
-            q
-        } else {
-            failures += 1;
-            prev.clone()
-        };
-        joints.push(q);
-    }
+    let (joints, failures, solve_seconds) = closed_loop(
+        robot,
+        &path.points,
+        start_joints_pose(robot, &pose_at(path.points[0]))?,
+        |p, prev, out| solver.solve_pose_into(&pose_at(p), prev, out).is_ok(),
+        |q, p| {
+            let reached = robot.fk_pose(q)?;
+            Ok(distance(reached.translation, p) > failure_tolerance_m
+                || angle_between(&reached.rotation, orientation) > failure_tolerance_rad)
+        },
+    )?;
     let mut achieved = Vec::with_capacity(len);
     let mut errors_m = Vec::with_capacity(len);
     let mut orientation_errors_rad = Vec::with_capacity(len);
@@ -258,6 +224,45 @@ pub fn track_pose_with(
         solve_seconds,
         solves: len - 1,
     })
+}
+
+/// The closed loop of every tracking (SPEC 4): from `start`, each later
+/// point solved from the previous joints by `solve` (true when it
+/// answered), the answer clamped; an unanswered point or a non-finite
+/// answer keeps the previous joints and fails, a kept answer fails when
+/// `misses` says so. Returns the joints, the failures and the seconds
+/// spent in `solve` alone.
+fn closed_loop(
+    robot: &Robot,
+    points: &[Vec3],
+    start: Vec<f64>,
+    mut solve: impl FnMut(Vec3, &[f64], &mut [f64]) -> bool,
+    mut misses: impl FnMut(&[f64], Vec3) -> Result<bool, EvalError>,
+) -> Result<(Vec<Vec<f64>>, usize, f64), EvalError> {
+    let n = robot.dof();
+    let mut joints = Vec::with_capacity(points.len());
+    joints.push(start);
+    let mut out = [0.0; MAX_JOINTS];
+    let (mut failures, mut solve_seconds) = (0, 0.0);
+    for &p in &points[1..] {
+        let prev = joints.last().expect("the start is in");
+        let t0 = Instant::now();
+        let answered = solve(p, prev, &mut out[..n]);
+        solve_seconds += t0.elapsed().as_secs_f64();
+        let q = if answered && out[..n].iter().all(|v| v.is_finite()) {
+            let mut q = out[..n].to_vec();
+            robot.clamp(&mut q);
+            if misses(&q, p)? {
+                failures += 1;
+            }
+            q
+        } else {
+            failures += 1;
+            prev.clone()
+        };
+        joints.push(q);
+    }
+    Ok((joints, failures, solve_seconds))
 }
 
 /// The checks of every tracking: a finite positive tolerance, a solver for

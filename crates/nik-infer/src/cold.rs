@@ -401,7 +401,7 @@ impl Solver for ColdStart {
         out: &mut [f64],
     ) -> Result<SolveInfo, IkError> {
         check_query(self.robot.dof(), target, current, out.len())?;
-        let pose = Pose::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], target);
+        let pose = Pose::new(nik_kinematics::transform::IDENTITY, target);
         if let Some(info) = self.table_stage(&pose, current, true, out) {
             self.last = Some(ColdStage::Table);
             return Ok(SolveInfo {

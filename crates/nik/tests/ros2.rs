@@ -603,6 +603,24 @@ fn reached_joints(log: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Script lines sending each pose target (full-precision position, then
+/// orientation) and waiting `sleep` seconds for the arm to get there.
+fn pose_target_lines(targets: &[(Vec<f64>, Vec<f64>)], sleep: &str) -> String {
+    targets
+        .iter()
+        .map(|(p, o)| {
+            format!(
+                "$NIK ros2 target {} --orientation {} --loopback-only || exit 91\nsleep {sleep}\n",
+                p.iter()
+                    .map(|v| format!("{v:.17}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                common::csv(o)
+            )
+        })
+        .collect()
+}
+
 /// The angle between two unit quaternions, rad.
 /// Each `reached` joint vector (checked by `nik fk`) puts the tool on its
 /// target pose, within 0.1 mm and 1 mrad.
@@ -655,16 +673,7 @@ fn ik_node_builds_a_urdf_arm_from_robot_description_and_reaches_pose_targets() {
         "$NIK ros2 mock-arm '{urdf}' --loopback-only > mock.log 2>&1 &\nM=$!\nsleep 3\n\
          $NIK ros2 ik --robot-description --loopback-only --max-joint-velocity 2 > ik.log 2>&1 &\nI=$!\n"
     );
-    for (p, o) in &targets {
-        script += &format!(
-            "$NIK ros2 target {} --orientation {} --loopback-only || exit 91\nsleep 2.5\n",
-            p.iter()
-                .map(|v| format!("{v:.17}"))
-                .collect::<Vec<_>>()
-                .join(" "),
-            common::csv(o)
-        );
-    }
+    script += &pose_target_lines(&targets, "2.5");
     script += "kill -INT $I $M; wait $I $M\n";
     let (ok, log) = in_netns(&script, work.path());
     let (mock, ik) = (read(work.path(), "mock.log"), read(work.path(), "ik.log"));
@@ -733,16 +742,7 @@ fn a_pose_network_answers_far_pose_targets_with_its_cold_start() {
         "$NIK ros2 mock-arm '{urdf}' --loopback-only > mock.log 2>&1 &\nM=$!\nsleep 3\n\
          $NIK ros2 ik '{urdf}' --model \"$MODEL\" --loopback-only --max-joint-velocity 4 > ik.log 2>&1 &\nI=$!\n"
     );
-    for (p, o) in &targets {
-        script += &format!(
-            "$NIK ros2 target {} --orientation {} --loopback-only || exit 91\nsleep 4\n",
-            p.iter()
-                .map(|v| format!("{v:.17}"))
-                .collect::<Vec<_>>()
-                .join(" "),
-            common::csv(o)
-        );
-    }
+    script += &pose_target_lines(&targets, "4");
     script += "kill -INT $I $M; wait $I $M\n";
     let (ok, log) = in_netns_with(&script, work.path(), &model);
     let (mock, ik) = (read(work.path(), "mock.log"), read(work.path(), "ik.log"));
