@@ -50,13 +50,118 @@ impl Default for GlobalConfig {
     }
 }
 
+/// The widest prismatic travel the runs step in plain metres, m: a turn's
+/// worth, since their `max_step` is sized for radians.
+const PRISMATIC_SPAN: f64 = std::f64::consts::TAU;
+
+/// `K` with each prismatic joint wider than [`PRISMATIC_SPAN`] measured in
+/// units of `range / PRISMATIC_SPAN` m. The runs' `max_step` is radian
+/// sized, and a start spread over a 100 m travel would otherwise spend
+/// every iteration of a short run crossing it; scaled, such a joint is
+/// crossed in as few steps as a revolute one. Scales are 1 (exact, the
+/// wrapper then a no-op) for every other joint. A joint is prismatic
+/// when its Jacobian column has no angular part (a rotation always has a
+/// unit one), which every [`Kinematics`] answers.
+#[derive(Debug, Clone)]
+struct Scaled<K> {
+    kin: K,
+    scale: [f64; MAX_JOINTS],
+    identity: bool,
+}
+
+impl<K: Kinematics> Scaled<K> {
+    fn new(kin: K) -> Scaled<K> {
+        let n = kin.dof().min(MAX_JOINTS);
+        let q: Vec<f64> = (0..n)
+            .map(|i| {
+                let (lo, hi) = kin.limits(i);
+                0.5 * (lo + hi)
+            })
+            .collect();
+        let mut jac = vec![0.0; 6 * n];
+        let ok = kin.fk_pose_jacobian(&q, &mut jac).is_ok();
+        let mut scale = [1.0; MAX_JOINTS];
+        for (i, s) in scale.iter_mut().enumerate().take(n) {
+            let (lo, hi) = kin.limits(i);
+            let prismatic = ok && (3..6).all(|r| jac[r * n + i] == 0.0);
+            if prismatic && hi - lo > PRISMATIC_SPAN {
+                *s = (hi - lo) / PRISMATIC_SPAN;
+            }
+        }
+        let identity = scale.iter().all(|&s| s == 1.0);
+        Scaled {
+            kin,
+            scale,
+            identity,
+        }
+    }
+
+    /// Joint values to scaled ones (`n` at most [`MAX_JOINTS`]).
+    fn to_scaled(&self, q: &[f64], u: &mut [f64]) {
+        for ((u, q), s) in u.iter_mut().zip(q).zip(&self.scale) {
+            *u = q / s;
+        }
+    }
+
+    /// Scaled values back to joint values, clamped into the limits
+    /// (a round trip may move the last bit past one).
+    fn to_joints(&self, u: &mut [f64]) {
+        for (u, s) in u.iter_mut().zip(&self.scale) {
+            *u *= s;
+        }
+        self.kin.clamp(u);
+    }
+
+    fn joints(&self, u: &[f64]) -> ([f64; MAX_JOINTS], usize) {
+        let mut q = [0.0; MAX_JOINTS];
+        let n = u.len().min(MAX_JOINTS);
+        for i in 0..n {
+            q[i] = u[i] * self.scale[i];
+        }
+        (q, n)
+    }
+}
+
+impl<K: Kinematics> Kinematics for Scaled<K> {
+    fn dof(&self) -> usize {
+        self.kin.dof()
+    }
+    fn limits(&self, i: usize) -> (f64, f64) {
+        let (lo, hi) = self.kin.limits(i);
+        (lo / self.scale[i], hi / self.scale[i])
+    }
+    fn fk_pose(&self, u: &[f64]) -> Result<Pose, IkError> {
+        if self.identity || u.is_empty() || u.len() > MAX_JOINTS {
+            return self.kin.fk_pose(u);
+        }
+        let (q, n) = self.joints(u);
+        self.kin.fk_pose(&q[..n])
+    }
+    fn fk_pose_jacobian(&self, u: &[f64], jac: &mut [f64]) -> Result<Pose, IkError> {
+        if self.identity || u.is_empty() || u.len() > MAX_JOINTS {
+            return self.kin.fk_pose_jacobian(u, jac);
+        }
+        let (q, n) = self.joints(u);
+        let pose = self.kin.fk_pose_jacobian(&q[..n], jac)?;
+        // d/du = s d/dq, column by column.
+        for row in jac.chunks_exact_mut(n) {
+            for (v, s) in row.iter_mut().zip(&self.scale) {
+                *v *= s;
+            }
+        }
+        Ok(pose)
+    }
+}
+
 /// Restarted [`PoseDls`]. The starts are a Latin hypercube over the joint
 /// limits (each joint's range cut into `restarts` equal strata, one start
 /// per stratum, strata shuffled per joint), drawn once from `seed` when
-/// the solver is made: the same seed gives the same answers.
+/// the solver is made: the same seed gives the same answers. The runs
+/// step prismatic joints of long travel in scaled units (see
+/// [`Global::new`]).
 #[derive(Debug, Clone)]
 pub struct Global<K: Kinematics = crate::Chain> {
-    local: PoseDls<K>,
+    local: PoseDls<Scaled<K>>,
     restarts: usize,
     restart_iterations: usize,
     /// `restarts` rows of `dof` joint values.
@@ -64,6 +169,11 @@ pub struct Global<K: Kinematics = crate::Chain> {
 }
 
 impl<K: Kinematics> Global<K> {
+    /// The starts are drawn over the limits of `kin`. Prismatic joints of
+    /// more than 2π m travel are stepped in units of `travel / 2π` m, so
+    /// that a run's radian sized `max_step` crosses them in a few
+    /// iterations (answers and `starts` are in metres all the same).
+    ///
     /// # Errors
     ///
     /// Settings that cannot work ([`PoseDlsConfig::validate`]).
@@ -86,7 +196,7 @@ impl<K: Kinematics> Global<K> {
             }
         }
         Ok(Global {
-            local: PoseDls::new(kin, config.local),
+            local: PoseDls::new(Scaled::new(kin), config.local),
             restarts: r,
             restart_iterations: config.restart_iterations.max(1),
             starts,
@@ -94,7 +204,7 @@ impl<K: Kinematics> Global<K> {
     }
 
     pub fn kinematics(&self) -> &K {
-        self.local.kinematics()
+        &self.local.kinematics().kin
     }
 
     /// The iteration cap of a run: `None` (the configured one) for the
@@ -109,8 +219,9 @@ impl<K: Kinematics> Global<K> {
             .chunks_exact(self.local.kinematics().dof().max(1))
     }
 
-    /// Runs `run` from the current joints, then each start, until one
-    /// converges; the best by (converged, merit) otherwise.
+    /// Runs `run` (in scaled joints) from the current joints, then each
+    /// start, until one converges; the best by (converged, merit)
+    /// otherwise.
     fn search(
         &self,
         current: &[f64],
@@ -119,20 +230,25 @@ impl<K: Kinematics> Global<K> {
         better: impl Fn(&PoseSolveInfo, &PoseSolveInfo) -> bool,
     ) -> PoseSolveInfo {
         let n = out.len();
-        let mut best = run(current, out, false);
+        let scaled = self.local.kinematics();
+        let mut start = [0.0; MAX_JOINTS];
+        scaled.to_scaled(current, &mut start[..n]);
+        let mut best = run(&start[..n], out, false);
         let mut iterations = best.iterations;
         let mut q = [0.0; MAX_JOINTS];
         for k in 0..self.restarts {
             if best.converged {
                 break;
             }
-            let info = run(&self.starts[k * n..(k + 1) * n], &mut q[..n], true);
+            scaled.to_scaled(&self.starts[k * n..(k + 1) * n], &mut start[..n]);
+            let info = run(&start[..n], &mut q[..n], true);
             iterations += info.iterations;
             if info.converged || better(&info, &best) {
                 best = info;
                 out.copy_from_slice(&q[..n]);
             }
         }
+        scaled.to_joints(out);
         best.iterations = iterations;
         best
     }
@@ -143,7 +259,7 @@ impl<K: Kinematics> Solver for Global<K> {
         "global"
     }
     fn dof(&self) -> usize {
-        self.local.kinematics().dof()
+        self.kinematics().dof()
     }
     fn solve_into(
         &mut self,

@@ -61,6 +61,33 @@ pub enum UrdfError {
     },
     #[error("URDF file {file}: {message}")]
     Tree { file: String, message: String },
+    /// Joints that run in a loop, so the links are not a tree: `joint` is
+    /// the loop's last joint in the file, `links` the loop from that
+    /// joint's child, parent to child, back to it (`[l, l]` for a joint
+    /// from a link to itself).
+    #[error(
+        "URDF file {file}: joint \"{joint}\" closes a loop of joints ({}); a URDF is a tree",
+        .links.join(" -> ")
+    )]
+    Loop {
+        file: String,
+        joint: String,
+        links: Vec<String>,
+    },
+    /// Elements nested deeper than [`Urdf::MAX_DEPTH`](super::Urdf::MAX_DEPTH).
+    #[error(
+        "URDF file {file}, line {line}: XML elements nest more than {limit} deep; a robot file needs a handful of levels"
+    )]
+    TooDeep {
+        file: String,
+        line: u32,
+        limit: usize,
+    },
+    /// More than [`Urdf::MAX_ELEMENTS`](super::Urdf::MAX_ELEMENTS) elements.
+    #[error(
+        "URDF file {file}: more than {limit} XML elements; nik reads robot files up to that size"
+    )]
+    TooManyElements { file: String, limit: usize },
     #[error(transparent)]
     Chain(#[from] RobotError),
 }

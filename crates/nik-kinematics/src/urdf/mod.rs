@@ -10,7 +10,11 @@
 //! become [`ChainJoint`]s; mimic, floating and planar joints on the chain
 //! are refused with a message naming them. Every malformed element gets a
 //! [`UrdfError`] naming the file, line, joint or link, element, attribute
-//! and value.
+//! and value. A file that is not a tree (a joint loop, a link with two
+//! parent joints, a name defined twice, a joint naming no link of the
+//! file) is refused before any chain is searched, and one nested deeper
+//! than [`Urdf::MAX_DEPTH`] or with more than [`Urdf::MAX_ELEMENTS`]
+//! elements before it is parsed. Loading is linear in the file's size.
 //!
 //! [`ChainJoint`]: crate::ChainJoint
 

@@ -127,3 +127,79 @@ pub(super) fn child<'a>(
     node.children()
         .find(|c| c.is_element() && c.tag_name().name() == name)
 }
+
+/// Checks the nesting depth and element count of XML text before it is
+/// parsed: `roxmltree` parses nested elements by recursion, so a deep
+/// enough file would overflow the stack. A linear scan of the tags (past
+/// comments, CDATA, processing instructions, a DOCTYPE and quoted
+/// attribute values) that counts exactly for well-formed text and never
+/// less than the parser's recursion for malformed text.
+pub(super) fn check_size(
+    file: &str,
+    text: &str,
+    max_depth: usize,
+    max_elements: usize,
+) -> Result<(), UrdfError> {
+    let b = text.as_bytes();
+    let find = |from: usize, pat: &[u8]| -> usize {
+        b[from.min(b.len())..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map_or(b.len(), |k| from + k + pat.len())
+    };
+    let (mut depth, mut elements, mut i) = (0usize, 0usize, 0usize);
+    while let Some(k) = b[i..].iter().position(|&c| c == b'<') {
+        i += k;
+        let rest = &b[i..];
+        if rest.starts_with(b"<!--") {
+            i = find(i + 4, b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = find(i + 9, b"]]>");
+        } else if rest.starts_with(b"<?") {
+            i = find(i + 2, b"?>");
+        } else if rest.starts_with(b"<!") {
+            // A DOCTYPE (roxmltree refuses a DTD before any element).
+            i = find(i + 2, b">");
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = find(i + 2, b">");
+        } else {
+            elements += 1;
+            depth += 1;
+            if elements > max_elements {
+                return Err(UrdfError::TooManyElements {
+                    file: file.to_string(),
+                    limit: max_elements,
+                });
+            }
+            if depth > max_depth {
+                let line = b[..i].iter().filter(|&&c| c == b'\n').count() + 1;
+                return Err(UrdfError::TooDeep {
+                    file: file.to_string(),
+                    line: u32::try_from(line).unwrap_or(u32::MAX),
+                    limit: max_depth,
+                });
+            }
+            // To the end of the start tag; `/>` closes it at once.
+            i += 1;
+            let mut quote = None;
+            while i < b.len() {
+                let c = b[i];
+                i += 1;
+                match quote {
+                    Some(q) if c == q => quote = None,
+                    Some(_) => {}
+                    None if c == b'"' || c == b'\'' => quote = Some(c),
+                    None if c == b'>' => {
+                        if b[i - 2] == b'/' {
+                            depth -= 1;
+                        }
+                        break;
+                    }
+                    None => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -85,14 +85,22 @@ fn show(args: ShowArgs) -> Result<()> {
         .unwrap_or(4)
         .max(4);
     println!(
-        "{:>3} {:w$} {:>9} {:>9} {:>9} {:>9} {:>4} {:>9} {:>9}",
-        "#", "name", "a [m]", "alpha", "d [m]", "offset", "sign", "min°", "max°"
+        "{:>3} {} {:>9} {:>9} {:>9} {:>9} {:>4} {:>9} {:>9}",
+        "#",
+        pad("name", w),
+        "a [m]",
+        "alpha",
+        "d [m]",
+        "offset",
+        "sign",
+        "min°",
+        "max°"
     );
     for (i, (j, name)) in dh.joints().iter().zip(robot.joint_names()).enumerate() {
         println!(
-            "{:>3} {:w$} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>4} {:>9.2} {:>9.2}",
+            "{:>3} {} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>4} {:>9.2} {:>9.2}",
             i + 1,
-            name,
+            pad(name, w),
             j.a,
             j.alpha,
             j.d,
@@ -119,6 +127,17 @@ fn show(args: ShowArgs) -> Result<()> {
         Err(e) => println!("solvers: dls, global; {NET_SOLVERS} ({e})"),
     }
     Ok(())
+}
+
+/// `s` padded with spaces to `w` characters, as `{:w$}` would, for any
+/// `w` (a format width must be below 65,536).
+fn pad(s: &str, w: usize) -> String {
+    let mut out = s.to_string();
+    out.extend(std::iter::repeat_n(
+        ' ',
+        w.saturating_sub(s.chars().count()),
+    ));
+    out
 }
 
 /// The solvers that need a trained network, for the solver lines.
@@ -186,8 +205,13 @@ fn show_chain(args: &ShowArgs, robot: &Robot, chain: &Chain) -> Result<()> {
         .unwrap_or(4)
         .max(4);
     println!(
-        "{:>3} {:w$} {:10} {:>26} {:>9} {:>9} unit",
-        "#", "name", "type", "axis", "min", "max"
+        "{:>3} {} {:10} {:>26} {:>9} {:>9} unit",
+        "#",
+        pad("name", w),
+        "type",
+        "axis",
+        "min",
+        "max"
     );
     for (i, j) in chain.joints().iter().enumerate() {
         let (min, max, unit) = if robot.turns(i) {
@@ -197,9 +221,9 @@ fn show_chain(args: &ShowArgs, robot: &Robot, chain: &Chain) -> Result<()> {
         };
         let axis = format!("[{:.4}, {:.4}, {:.4}]", j.axis[0], j.axis[1], j.axis[2]);
         println!(
-            "{:>3} {:w$} {:10} {axis:>26} {min:>9.2} {max:>9.2} {unit}",
+            "{:>3} {} {:10} {axis:>26} {min:>9.2} {max:>9.2} {unit}",
             i + 1,
-            j.name,
+            pad(&j.name, w),
             j.kind.as_str(),
         );
     }
