@@ -8,8 +8,10 @@
 //!   defined here and re-exported by nik-train.
 //! * [`Network`]: the prepared f32 inference engine — normalisation folded
 //!   into the first and last layers, weights re-laid out in SIMD panels,
-//!   kernels chosen at run time (AVX-512, AVX2+FMA, portable fallback);
-//!   single queries allocate nothing.
+//!   kernels chosen at run time (AVX-512, AVX2+FMA, portable fallback, or
+//!   the one the `NIK_KERNEL` environment variable names: [`Kernel::detect`];
+//!   within one kernel the bits do not depend on the CPU's vendor); single
+//!   queries allocate nothing.
 //! * [`NetSolver`]: the network as a `nik_kinematics::Solver`, optionally
 //!   refined by a few damped Gauss–Newton steps.
 //! * [`export_onnx`]: the same network as an ONNX file.
@@ -46,14 +48,15 @@ pub use model::{
     TrainRows, TrainingMetrics, TrainingRecord, bias_name, encode_pose, glorot_limit,
     pose_features, scaled_pose_features, weight_name,
 };
-pub use network::{Kernel, Network, Scratch};
+pub use network::{KERNEL_ENV, Kernel, KernelChoiceError, Network, Scratch};
 pub use nik_names::{Named, ParseNameError};
 pub use onnx::{
     ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT, export_onnx, export_onnx_into, onnx_bytes,
 };
 pub use rng::SplitMix64;
 pub use solver::{
-    NetSolver, POSE_FALLBACK_ITERATIONS, POSE_NET_PASSES, REFINE_DAMPING, REFINE_MAX_STEP,
-    REFINE_ORIENTATION_TOLERANCE, REFINE_POSE_TOLERANCE_M, REFINE_TOLERANCE,
+    NET_ORIENTATION_TOLERANCE_RAD, NET_TOLERANCE_M, NetSolver, POSE_FALLBACK_ITERATIONS,
+    POSE_NET_PASSES, REFINE_DAMPING, REFINE_MAX_STEP, REFINE_ORIENTATION_TOLERANCE,
+    REFINE_POSE_TOLERANCE_M, REFINE_TOLERANCE,
 };
 pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, build};

@@ -1,6 +1,8 @@
 //! The prepared inference engine.
 
+use std::ffi::OsStr;
 use std::fmt;
+use std::sync::OnceLock;
 
 use rayon::prelude::*;
 
@@ -10,6 +12,12 @@ use crate::kernels::{avx2, avx512};
 use crate::model::{Dense, Model, OutputMode, Target};
 
 /// An instruction-set path of the engine, chosen at run time.
+///
+/// Within one kernel the results are the same bits on every CPU that runs
+/// it (every operation is exactly rounded IEEE arithmetic: no reciprocal
+/// estimates, whose bits differ between CPU vendors); the kernels differ
+/// from each other by an ulp here and there (the SIMD kernels fuse their
+/// multiply-adds, the portable one does not).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kernel {
     /// AVX-512F, 16 lanes (x86-64).
@@ -20,17 +28,87 @@ pub enum Kernel {
     Scalar,
 }
 
-// Declared best first: `ALL` is the order `detect` tries them in.
+// Declared best first: `ALL` is the order `best` tries them in.
 nik_names::named!(Kernel, "kernel" {
     Avx512 => "avx512",
     Avx2 => "avx2",
     Scalar => "scalar",
 });
 
+/// The environment variable that forces the kernel of a process: `auto`
+/// (or unset, or empty: the best this CPU runs), `avx512`, `avx2` or
+/// `scalar`. [`Kernel::detect`] reads it, and nik-train's CPU engine
+/// follows `detect`, so one variable picks every vector path of a run (to
+/// test each path on one machine, or to reproduce another machine's bits).
+pub const KERNEL_ENV: &str = "NIK_KERNEL";
+
+/// Why [`KERNEL_ENV`] names no kernel this process can run.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KernelChoiceError {
+    /// Neither `auto` nor a kernel's name.
+    #[error(
+        "{}={value:?} is not a kernel; expected auto, {}",
+        KERNEL_ENV,
+        <Kernel as nik_names::Named>::names()
+    )]
+    Unknown {
+        /// The variable's value, as given (lossily decoded).
+        value: String,
+    },
+    /// A kernel whose instructions this CPU lacks: refused, since running
+    /// it would kill the process with an illegal instruction.
+    #[error(
+        "{}={kernel}: this CPU lacks {}; unset it or choose auto, or a kernel this CPU has",
+        KERNEL_ENV,
+        kernel.features()
+    )]
+    Unavailable { kernel: Kernel },
+}
+
 impl Kernel {
-    /// The best kernel this CPU runs (detected at run time, never assumed
-    /// at compile time).
+    /// The kernel of this process: the one [`KERNEL_ENV`] names, else the
+    /// best this CPU runs ([`Kernel::best`]). The variable is read once;
+    /// every later call returns the same kernel.
+    ///
+    /// # Panics
+    /// If `NIK_KERNEL` is neither `auto` nor a kernel's name, or names a
+    /// kernel this CPU lacks (the message names the variable and value);
+    /// [`Kernel::from_env`] returns that error instead, for a program to
+    /// report at startup.
     pub fn detect() -> Kernel {
+        Kernel::from_env().unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`Kernel::detect`]'s choice, or why `NIK_KERNEL` allows none.
+    pub fn from_env() -> Result<Kernel, KernelChoiceError> {
+        static CHOICE: OnceLock<Result<Kernel, KernelChoiceError>> = OnceLock::new();
+        CHOICE
+            .get_or_init(|| Kernel::choose(std::env::var_os(KERNEL_ENV).as_deref()))
+            .clone()
+    }
+
+    /// What a value of `NIK_KERNEL` selects on this CPU (`None`: unset).
+    /// Names as everywhere in nik: surrounding spaces and ASCII case
+    /// ignored.
+    pub fn choose(value: Option<&OsStr>) -> Result<Kernel, KernelChoiceError> {
+        let text = value.map(OsStr::to_string_lossy).unwrap_or_default();
+        let name = text.trim();
+        if name.is_empty() || name.eq_ignore_ascii_case("auto") {
+            return Ok(Kernel::best());
+        }
+        let kernel: Kernel = name.parse().map_err(|_| KernelChoiceError::Unknown {
+            value: text.to_string(),
+        })?;
+        if kernel.is_available() {
+            Ok(kernel)
+        } else {
+            Err(KernelChoiceError::Unavailable { kernel })
+        }
+    }
+
+    /// The best kernel this CPU runs (detected at run time, never assumed
+    /// at compile time), whatever `NIK_KERNEL` says.
+    pub fn best() -> Kernel {
         Kernel::ALL
             .into_iter()
             .find(|k| k.is_available())
@@ -53,6 +131,16 @@ impl Kernel {
         }
     }
 
+    /// The CPU features this kernel needs, in words (`"avx512f"`,
+    /// `"avx2 and fma"`, `"nothing"`), for messages.
+    pub fn features(self) -> &'static str {
+        match self {
+            Kernel::Avx512 => "avx512f",
+            Kernel::Avx2 => "avx2 and fma",
+            Kernel::Scalar => "nothing",
+        }
+    }
+
     /// Floats per vector in this kernel's weight layout.
     pub fn lanes(self) -> usize {
         match self {
@@ -63,10 +151,35 @@ impl Kernel {
             _ => scalar::LANES,
         }
     }
+
+    /// The kernel's whole-network passes for one row and for a tile, and
+    /// the rows of a tile. Calling them needs the kernel's instructions.
+    pub(crate) fn forwards(self) -> (ForwardFn, ForwardFn, usize) {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => (
+                avx512::forward::<1>,
+                avx512::forward::<{ avx512::TILE_ROWS }>,
+                avx512::TILE_ROWS,
+            ),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => (
+                avx2::forward::<1>,
+                avx2::forward::<{ avx2::TILE_ROWS }>,
+                avx2::TILE_ROWS,
+            ),
+            _ => (
+                scalar::forward::<1>,
+                scalar::forward::<{ scalar::TILE_ROWS }>,
+                scalar::TILE_ROWS,
+            ),
+        }
+    }
 }
 
 /// A kernel's whole-network pass (see `avx512::forward` for the contract).
-type ForwardFn = unsafe fn(&[Packed], *const f32, usize, *mut f32, *mut f32, usize) -> *const f32;
+pub(crate) type ForwardFn =
+    unsafe fn(&[Packed], *const f32, usize, *mut f32, *mut f32, usize) -> *const f32;
 
 /// The network of a [`Model`], prepared for fast f32 inference.
 ///
@@ -185,11 +298,13 @@ pub(crate) fn folded_layers(model: &Model) -> Vec<Dense> {
 }
 
 impl Network {
-    /// Prepares `model` for the best kernel of this CPU.
+    /// Prepares `model` for the kernel of this process ([`Kernel::detect`]:
+    /// the best of this CPU unless `NIK_KERNEL` names one).
     ///
     /// # Panics
     /// If the model is invalid ([`Model::validate`]); every model that
-    /// [`Model::load`] returns is valid.
+    /// [`Model::load`] returns is valid. If `NIK_KERNEL` is invalid
+    /// ([`Kernel::detect`]).
     pub fn new(model: &Model) -> Network {
         Network::build(model, Kernel::detect())
     }
@@ -224,25 +339,7 @@ impl Network {
             .map(|l| l.panels * lanes)
             .max()
             .unwrap_or(lanes);
-        let (single, tile, tile_rows): (ForwardFn, ForwardFn, usize) = match kernel {
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => (
-                avx512::forward::<1>,
-                avx512::forward::<{ avx512::TILE_ROWS }>,
-                avx512::TILE_ROWS,
-            ),
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => (
-                avx2::forward::<1>,
-                avx2::forward::<{ avx2::TILE_ROWS }>,
-                avx2::TILE_ROWS,
-            ),
-            _ => (
-                scalar::forward::<1>,
-                scalar::forward::<{ scalar::TILE_ROWS }>,
-                scalar::TILE_ROWS,
-            ),
-        };
+        let (single, tile, tile_rows) = kernel.forwards();
         Network {
             kernel,
             inputs: folded[0].inputs,

@@ -119,11 +119,15 @@ fn kernel_avx2(kind: Fused, x: &[f32], y: &mut [f32], d: Option<&mut [f32]>) {
     kernel(kind, x, y, d)
 }
 
-/// Runs the kernel with the widest instruction set available (the choice
-/// depends on the CPU only, so results are reproducible on one machine).
+/// Runs the kernel compiled for AVX2 unless nik-infer's
+/// [`nik_infer::Kernel::detect`] (the best of this CPU, or `NIK_KERNEL`'s
+/// choice) is the portable one. Both give the same bits (plain Rust, no
+/// FMA contraction); AVX2 is only faster.
 pub(crate) fn apply_slice(kind: Fused, x: &[f32], y: &mut [f32], d: Option<&mut [f32]>) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if nik_infer::Kernel::detect() != nik_infer::Kernel::Scalar
+        && std::arch::is_x86_feature_detected!("avx2")
+    {
         // SAFETY: the CPU supports AVX2 (checked just above).
         return unsafe { kernel_avx2(kind, x, y, d) };
     }

@@ -62,8 +62,15 @@
 //! AVX-512 matrix products (the `gemm` crate elsewhere), nothing allocated
 //! per batch. Each batch is split into `threads` contiguous parts whose
 //! gradients are computed in parallel and summed in a fixed order, so the
-//! same seed and the same thread count give bit-identical weights on one
-//! machine (the vector kernels are chosen by CPU features).
+//! same seed and the same thread count give bit-identical weights for one
+//! kernel: nik-infer's [`Kernel::detect`](nik_infer::Kernel::detect), the
+//! best of the CPU or the one the `NIK_KERNEL` environment variable names
+//! (`avx512`: nik's AVX-512 products and 16-lane activations; `avx2` and
+//! `scalar`: the `gemm` crate's products and the portable activations).
+//! No kernel uses a vendor-dependent estimate instruction, so the bits do
+//! not depend on the CPU's vendor; the `gemm` crate picks its own
+//! microkernel from the CPU's features (AVX-512F, else FMA), which
+//! `NIK_KERNEL` does not reach (see [`cpu::MatKernel::Gemm`]).
 //! `benches/train.rs` measures seconds per epoch; docs/BENCHMARKS.md has
 //! the figures.
 //!

@@ -1,11 +1,18 @@
 //! The CPU engine allocates nothing per batch once its buffers exist
 //! (with its own AVX-512 kernel; the `gemm` crate allocates per call).
 //! Its own test binary: the counting allocator sees this test only.
+//!
+//! Its own harness too (`harness = false`, libtest-mimic): on a CPU
+//! without AVX-512 the test reports `ignored (needs avx512f; this CPU
+//! lacks it)`, never `ok`, whatever `--include-ignored` says. It runs on
+//! the harness's main thread (one test thread), so nothing else of the
+//! harness allocates while it counts.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use nik_infer::{Activation, Dense};
+use libtest_mimic::{Arguments, Completion, Trial};
+use nik_infer::{Activation, Dense, Kernel};
 use nik_train::cpu::{CpuMlp, CpuOptimizer, DataParallel, MatKernel};
 use nik_train::{KerasConfig, LossKind, OptimizerKind};
 
@@ -34,12 +41,25 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
+fn main() {
+    let mut args = Arguments::from_args();
+    args.test_threads = Some(1);
+    let trial = Trial::ignorable_test("batches_allocate_nothing", || {
+        if !Kernel::Avx512.is_available() {
+            return Ok(Completion::ignored_with(format!(
+                "needs {}; this CPU lacks it, and the gemm fallback allocates",
+                Kernel::Avx512.features()
+            )));
+        }
+        batches_allocate_nothing();
+        Ok(Completion::Completed)
+    });
+    libtest_mimic::run(&args, vec![trial]).exit();
+}
+
+/// With nik's AVX-512 products (named: `NIK_KERNEL` may choose `gemm` for
+/// the rest of the process).
 fn batches_allocate_nothing() {
-    if MatKernel::detect() != MatKernel::Avx512 {
-        eprintln!("no AVX-512: the gemm fallback allocates, nothing to check");
-        return;
-    }
     let sizes = [6usize, 128, 128, 64, 3];
     let layers: Vec<Dense> = sizes
         .windows(2)
@@ -63,7 +83,7 @@ fn batches_allocate_nothing() {
         .num_threads(2)
         .build()
         .unwrap();
-    let mut dp = DataParallel::new(&mlp, 2, rows);
+    let mut dp = DataParallel::with_kernel(&mlp, 2, rows, MatKernel::Avx512);
     let mut opt = CpuOptimizer::new(KerasConfig::new(OptimizerKind::Adam), mlp.len());
     let mut grads = vec![0.0; mlp.len()];
     let mut batch = |mlp: &mut CpuMlp, dp: &mut DataParallel| {

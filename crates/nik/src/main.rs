@@ -23,9 +23,9 @@ use clap::{Parser, Subcommand};
 
 /// Neural inverse kinematics for serial robot arms.
 ///
-/// ROBOT is a built-in preset (`sim`, `real`; see `nik robot list`) or the
-/// path of a TOML robot file; `robot show`, `fk` and `ik` also take a URDF
-/// file (`.urdf`, with `--base`/`--tip`). Joint values are radians unless
+/// ROBOT is a built-in preset (`sim`, `real`; see `nik robot list`), the
+/// path of a TOML robot file, or a URDF file (`.urdf`, with
+/// `--base`/`--tip`); every command that takes a robot takes all three. Joint values are radians unless
 /// `--deg` is given; positions are metres; orientations are quaternions
 /// qx,qy,qz,qw.
 #[derive(Debug, Parser)]
@@ -76,6 +76,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse_from(args::join_negative_lists(std::env::args_os()));
     let level = if cli.quiet { "error" } else { "info" };
     // The DDS stack (RustDDS, ros2-client) logs protocol chatter at info
@@ -99,7 +100,22 @@ fn main() -> ExitCode {
     }
 }
 
+/// Rust ignores SIGPIPE, so `println!` into a closed pipe (`nik robot show
+/// ... | head`) panics; the default action ends the process quietly, as
+/// every Unix filter does.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists;
+    // SIG_DFL is a valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
+    // The kernels read NIK_KERNEL on first use and cannot return an error
+    // from there: a bad value is refused here, before any work.
+    nik_infer::Kernel::from_env()?;
     if let Some(n) = cli.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)

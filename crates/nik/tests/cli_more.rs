@@ -536,3 +536,35 @@ fn cascade_is_a_solver_of_ik_and_eval_and_answers_where_a_weak_network_misses() 
         .failure()
         .stderr(predicates::str::contains("--solver cascade needs --model"));
 }
+
+/// NIK_KERNEL is refused by the CLI with its value, before any work: an
+/// unknown name always, a kernel the CPU lacks where it lacks it (forcing
+/// it would die by SIGILL), and a kernel it has is honoured.
+#[test]
+fn a_bad_nik_kernel_is_an_error_not_a_panic() {
+    nik()
+        .args(["fk", "sim", "--", "0", "0", "0"])
+        .env("NIK_KERNEL", "avx3")
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("NIK_KERNEL=\"avx3\" is not a kernel"))
+        .stderr(predicate::str::contains("panicked").not());
+    let has_avx512 = std::arch::is_x86_feature_detected!("avx512f");
+    let forced = nik()
+        .args(["fk", "sim", "--", "0", "0", "0"])
+        .env("NIK_KERNEL", "avx512")
+        .assert();
+    if has_avx512 {
+        forced.success();
+    } else {
+        forced
+            .code(1)
+            .stderr(predicate::str::contains("this CPU lacks avx512f"))
+            .stderr(predicate::str::contains("panicked").not());
+    }
+    nik()
+        .args(["fk", "sim", "--", "0", "0", "0"])
+        .env("NIK_KERNEL", "scalar")
+        .assert()
+        .success();
+}

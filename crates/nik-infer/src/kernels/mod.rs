@@ -5,12 +5,15 @@
 //! layer in turn, with the weights in the panel layout of [`Packed`]. For
 //! one output lane the accumulation order is always bias, then inputs
 //! `0..I` in order (one FMA each in the SIMD kernels), so within one kernel
-//! a row gives bit-identical results alone or in any batch.
+//! a row gives bit-identical results alone or in any batch, and the AVX2
+//! and AVX-512 kernels give the same bits (`oracle`: both are the panel
+//! algorithm on `simd::Fused`, whatever the lane count).
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx512;
+pub(crate) mod oracle;
 mod panel;
 pub(crate) mod scalar;
 

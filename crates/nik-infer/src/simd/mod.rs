@@ -3,6 +3,14 @@
 //! kernel) and, on x86-64, `__m256` (AVX2 + FMA) and `__m512` (AVX-512F);
 //! the Cephes `expf` and the activations are generic over it.
 //!
+//! Every lane operation is exactly rounded IEEE arithmetic (or exact:
+//! max, min, abs, sign bits, rounding to an integer, scaling by 2^n), never
+//! an estimate instruction such as `rcpps` or `rcp14ps`, whose bits differ
+//! between CPU vendors: the bits of each lane are the same on every CPU
+//! that runs it. [`Fused`] computes the SIMD lanes' arithmetic in portable
+//! code, so the tests check each x86 lane bit-equal to it and pin its bits
+//! on any machine.
+//!
 //! Public but hidden: nik-train's CPU engine uses the same `exp` (its hidden
 //! activations and its log-cosh loss), and nik-train depends on this crate,
 //! not the other way round. It is not part of nik-infer's API.
@@ -53,7 +61,9 @@ const Q: [f32; 5] = [
 /// `mul_add` and `neg_mul_add` round once on the SIMD lanes (FMA) and
 /// twice on `f32` (no FMA on the portable path); `max` and `min` follow
 /// x86's `maxps` / `minps` (the second operand when either is NaN);
-/// `recip` is an exact division on `f32` and a refined estimate on SIMD.
+/// `recip` is an IEEE division on every lane (a reciprocal estimate and a
+/// Newton step would be cheaper, but the estimate's bits depend on the CPU
+/// vendor).
 ///
 /// # Safety
 /// Every method may execute the lane's instructions: the caller
@@ -332,6 +342,92 @@ impl<const N: usize> Lane for [f32; N] {
     #[inline(always)]
     unsafe fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
         std::array::from_fn(|i| if a[i] < b[i] { then[i] } else { otherwise[i] })
+    }
+}
+
+/// `N` floats with the x86 lanes' arithmetic in portable code:
+/// `mul_add` and `neg_mul_add` fused (one rounding, [`f32::mul_add`]),
+/// everything else as `[f32; N]`. Each operation of `__m256` and `__m512`
+/// is an exactly rounded (or exact) IEEE operation that this lane
+/// computes the same way, so the SIMD kernels' bits are this lane's on
+/// every CPU: the reference the tests hold them to, bit for bit, and whose
+/// bits they pin on any machine. Slow where the target has no FMA
+/// (`f32::mul_add` is then libm's `fmaf`): for tests only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fused<const N: usize>(pub [f32; N]);
+
+impl<const N: usize> Lane for Fused<N> {
+    const LANES: usize = N;
+    // SAFETY (every method): [f32; N] and f32 need no instructions, and
+    // `load` and `store` pass the caller's pointer guarantee on.
+    #[inline(always)]
+    unsafe fn splat(v: f32) -> Self {
+        Fused([v; N])
+    }
+    #[inline(always)]
+    unsafe fn load(p: *const f32) -> Self {
+        Fused(unsafe { <[f32; N] as Lane>::load(p) })
+    }
+    #[inline(always)]
+    unsafe fn store(self, p: *mut f32) {
+        unsafe { self.0.store(p) }
+    }
+    #[inline(always)]
+    unsafe fn add(self, b: Self) -> Self {
+        Fused(unsafe { self.0.add(b.0) })
+    }
+    #[inline(always)]
+    unsafe fn sub(self, b: Self) -> Self {
+        Fused(unsafe { self.0.sub(b.0) })
+    }
+    #[inline(always)]
+    unsafe fn mul(self, b: Self) -> Self {
+        Fused(unsafe { Lane::mul(self.0, b.0) })
+    }
+    #[inline(always)]
+    unsafe fn mul_add(self, b: Self, c: Self) -> Self {
+        Fused(std::array::from_fn(|i| self.0[i].mul_add(b.0[i], c.0[i])))
+    }
+    /// `-(a b) + c` rounded once, as `vfnmadd`: `(-a) b` is exact.
+    #[inline(always)]
+    unsafe fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        Fused(std::array::from_fn(|i| {
+            (-self.0[i]).mul_add(b.0[i], c.0[i])
+        }))
+    }
+    #[inline(always)]
+    unsafe fn max(self, b: Self) -> Self {
+        Fused(unsafe { Lane::max(self.0, b.0) })
+    }
+    #[inline(always)]
+    unsafe fn min(self, b: Self) -> Self {
+        Fused(unsafe { Lane::min(self.0, b.0) })
+    }
+    #[inline(always)]
+    unsafe fn abs(self) -> Self {
+        Fused(unsafe { Lane::abs(self.0) })
+    }
+    #[inline(always)]
+    unsafe fn or_sign(self, x: Self) -> Self {
+        Fused(unsafe { self.0.or_sign(x.0) })
+    }
+    #[inline(always)]
+    unsafe fn round(self) -> Self {
+        Fused(unsafe { Lane::round(self.0) })
+    }
+    #[inline(always)]
+    unsafe fn recip(self) -> Self {
+        Fused(unsafe { self.0.recip() })
+    }
+    /// Multiplies by the bits of `2^n`, as `__m256` does; `__m512`'s
+    /// `scalef` gives the same product (exact for every result of `exp`).
+    #[inline(always)]
+    unsafe fn scale2(self, n: Self) -> Self {
+        Fused(unsafe { self.0.scale2(n.0) })
+    }
+    #[inline(always)]
+    unsafe fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
+        Fused(unsafe { <[f32; N] as Lane>::select_lt(a.0, b.0, then.0, otherwise.0) })
     }
 }
 

@@ -1,18 +1,12 @@
-//! The exp / sigmoid / swish / tanh of every lane against f64 libm, and
-//! their bits pinned (trained models and stored figures depend on them).
+//! The exp / sigmoid / swish / tanh of the portable lanes and of the SIMD
+//! lanes' reference (`Fused`) against f64 libm, and their bits pinned
+//! (trained models and stored figures depend on them). The x86 lanes are
+//! held bit-equal to `Fused` by `tests/kernels.rs` (its own harness, which
+//! reports a lane this CPU lacks as ignored, never as passed), so these
+//! pins, which any machine checks, pin the SIMD kernels' bits too.
 
-use super::{HI, LO, Lane, Variant};
-
-/// A dense grid over the interesting range plus edge values.
-fn grid() -> Vec<f32> {
-    let mut xs: Vec<f32> = (-20_000..=20_000).map(|i| i as f32 * 0.005).collect();
-    xs.extend((-120..=120).map(|i| i as f32));
-    xs.extend([
-        0.0, -0.0, 1e-30, -1e-30, 1e-8, -1e-8, 0.624_999, 0.625, -0.625, 0.625_001, 86.9, 87.0,
-        87.1, 88.0, 88.1, -86.9, -87.0, -87.1, -88.0, -88.1, 1e6, -1e6, 3.4e38, -3.4e38,
-    ]);
-    xs
-}
+use super::{Fused, HI, LO, Lane, Variant};
+use crate::testing::{fused_lanes, lane_grid, lane_inputs};
 
 fn rel(got: f32, want: f64) -> f64 {
     let d = (got as f64 - want).abs();
@@ -23,7 +17,7 @@ fn rel(got: f32, want: f64) -> f64 {
 type Lanes = dyn Fn(&[f32; 16]) -> ([f32; 16], [f32; 16], [f32; 16], [f32; 16]);
 
 fn check_all(name: &str, f: &Lanes) {
-    let xs = grid();
+    let xs = lane_grid();
     let (mut e_exp, mut e_sig, mut e_swish, mut e_tanh) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for chunk in xs.chunks(16) {
         let mut a = [0.0f32; 16];
@@ -86,61 +80,14 @@ fn scalar_math_is_accurate() {
     });
 }
 
-#[cfg(target_arch = "x86_64")]
+/// The SIMD lanes' arithmetic (their accuracy, since they are bit-equal
+/// to it).
 #[test]
-fn avx512_math_is_accurate() {
-    use std::arch::x86_64::*;
-    if !std::arch::is_x86_feature_detected!("avx512f") {
-        eprintln!("note: no avx512f, skipped");
-        return;
-    }
-    #[target_feature(enable = "avx512f")]
-    fn lanes(a: &[f32; 16]) -> ([f32; 16], [f32; 16], [f32; 16], [f32; 16]) {
-        use super::{exp, sigmoid, swish, tanh};
-        let mut out = [[0.0f32; 16]; 4];
-        // SAFETY: avx512f is enabled here; arrays of 16 floats, unaligned
-        // loads and stores.
-        unsafe {
-            let v = _mm512_loadu_ps(a.as_ptr());
-            _mm512_storeu_ps(out[0].as_mut_ptr(), exp(Variant::Infer, v));
-            _mm512_storeu_ps(out[1].as_mut_ptr(), sigmoid(Variant::Infer, v));
-            _mm512_storeu_ps(out[2].as_mut_ptr(), swish(v));
-            _mm512_storeu_ps(out[3].as_mut_ptr(), tanh(v));
-        }
-        (out[0], out[1], out[2], out[3])
-    }
-    // SAFETY: avx512f detected above.
-    check_all("avx512", &|a| unsafe { lanes(a) });
-}
-
-#[cfg(target_arch = "x86_64")]
-#[test]
-fn avx2_math_is_accurate() {
-    use std::arch::x86_64::*;
-    if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"))
-    {
-        eprintln!("note: no avx2+fma, skipped");
-        return;
-    }
-    #[target_feature(enable = "avx2,fma")]
-    fn lanes(a: &[f32; 16]) -> ([f32; 16], [f32; 16], [f32; 16], [f32; 16]) {
-        use super::{exp, sigmoid, swish, tanh};
-        let mut out = [[0.0f32; 16]; 4];
-        for h in 0..2 {
-            // SAFETY: avx2 and fma are enabled here; 8 floats at offset 8h
-            // of 16-float arrays.
-            unsafe {
-                let v = _mm256_loadu_ps(a.as_ptr().add(8 * h));
-                _mm256_storeu_ps(out[0].as_mut_ptr().add(8 * h), exp(Variant::Infer, v));
-                _mm256_storeu_ps(out[1].as_mut_ptr().add(8 * h), sigmoid(Variant::Infer, v));
-                _mm256_storeu_ps(out[2].as_mut_ptr().add(8 * h), swish(v));
-                _mm256_storeu_ps(out[3].as_mut_ptr().add(8 * h), tanh(v));
-            }
-        }
-        (out[0], out[1], out[2], out[3])
-    }
-    // SAFETY: avx2 and fma detected above.
-    check_all("avx2", &|a| unsafe { lanes(a) });
+fn fused_math_is_accurate() {
+    check_all("Fused<16>", &|a| {
+        let [e, s, w, t, ..] = fused_lanes(a);
+        (e, s, w, t)
+    });
 }
 
 /// FNV-1a over the bits (NaN as one canonical value: its payload means
@@ -153,27 +100,10 @@ fn fnv(h: &mut u64, v: f32) {
     }
 }
 
-/// Every 65,537th bit pattern (NaNs, infinities, subnormals, both signs)
-/// and the accuracy grid, in chunks of 16.
-fn pin_chunks() -> Vec<[f32; 16]> {
-    let mut xs: Vec<f32> = (0..1u64 << 32)
-        .step_by(65_537)
-        .map(|b| f32::from_bits(b as u32))
-        .collect();
-    xs.extend(grid());
-    xs.chunks(16)
-        .map(|c| {
-            let mut a = [0.0f32; 16];
-            a[..c.len()].copy_from_slice(c);
-            a
-        })
-        .collect()
-}
-
-/// Hashes of `f` over [`pin_chunks`], one per output.
+/// Hashes of `f` over [`lane_inputs`], one per output.
 fn pin<const K: usize>(f: &dyn Fn(&[f32; 16]) -> [[f32; 16]; K]) -> [u64; K] {
     let mut h = [0xcbf2_9ce4_8422_2325u64; K];
-    for a in pin_chunks() {
+    for a in lane_inputs() {
         for (hk, out) in h.iter_mut().zip(f(&a)) {
             out.iter().for_each(|&v| fnv(hk, v));
         }
@@ -226,91 +156,28 @@ const PIN_F32_INFER: [u64; 4] = [
     0xdcf8_d055_f972_a9f6,
 ];
 const PIN_F32_TRAIN: [u64; 2] = [0x7683_5ed4_c07c_2a2c, 0xb356_cc5f_6f81_9d48];
-const PIN_AVX2_INFER: [u64; 4] = [
+
+/// The SIMD lanes' bits, through their reference. Taken on an AVX2-only
+/// AMD CPU, valid on any: `Fused` is exactly rounded IEEE arithmetic.
+/// The two `exp` pins (no division in them) are the ones taken from the
+/// AVX2 and AVX-512 lanes on an Intel CPU before `recip` became a
+/// division, and so is `tanh`'s from AVX-512 (its refined `rcp14ps` was
+/// the quotient on all these inputs); sigmoid and swish moved from the
+/// vendor-dependent estimates to the IEEE quotient.
+#[test]
+fn fused_bits_are_pinned() {
+    let got = pin(&fused_lanes);
+    assert_eq!(got[..4], PIN_FUSED_INFER, "Fused Infer: {got:#x?}");
+    assert_eq!(got[4..], PIN_FUSED_TRAIN_FMA, "Fused TrainFma: {got:#x?}");
+}
+
+const PIN_FUSED_INFER: [u64; 4] = [
     0x628e_a77f_be94_e240,
-    0xadc8_57a0_3754_24b4,
-    0xc8b5_0d7a_1a17_3aef,
-    0xf6be_9702_8256_4697,
-];
-const PIN_AVX512_INFER: [u64; 4] = [
-    0x628e_a77f_be94_e240,
-    0xf909_d90e_62c7_3d61,
-    0x78f2_26be_378c_1f54,
+    0x52e2_ecd7_48bc_9d20,
+    0xf475_6d3c_73f3_7676,
     0x1f30_7046_f848_b095,
 ];
-const PIN_AVX512_TRAIN_FMA: [u64; 2] = [0xe10c_7419_b925_8ae3, 0x3d55_89ca_b2c0_dcab];
-
-#[cfg(target_arch = "x86_64")]
-#[test]
-fn avx2_bits_are_pinned() {
-    use std::arch::x86_64::*;
-    if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"))
-    {
-        eprintln!("note: no avx2+fma, skipped");
-        return;
-    }
-    #[target_feature(enable = "avx2,fma")]
-    fn lanes(a: &[f32; 16]) -> [[f32; 16]; 4] {
-        use super::{exp, sigmoid, swish, tanh};
-        let mut out = [[0.0f32; 16]; 4];
-        for h in 0..2 {
-            // SAFETY: avx2 and fma are enabled here; 8 floats at offset 8h
-            // of 16-float arrays.
-            unsafe {
-                let v = _mm256_loadu_ps(a.as_ptr().add(8 * h));
-                let r = [
-                    exp(Variant::Infer, v),
-                    sigmoid(Variant::Infer, v),
-                    swish(v),
-                    tanh(v),
-                ];
-                for (o, r) in out.iter_mut().zip(r) {
-                    _mm256_storeu_ps(o.as_mut_ptr().add(8 * h), r);
-                }
-            }
-        }
-        out
-    }
-    // SAFETY: avx2 and fma detected above.
-    let got = pin(&|a| unsafe { lanes(a) });
-    assert_eq!(got, PIN_AVX2_INFER, "avx2 Infer: {got:#x?}");
-}
-
-#[cfg(target_arch = "x86_64")]
-#[test]
-fn avx512_bits_are_pinned() {
-    use std::arch::x86_64::*;
-    if !std::arch::is_x86_feature_detected!("avx512f") {
-        eprintln!("note: no avx512f, skipped");
-        return;
-    }
-    #[target_feature(enable = "avx512f")]
-    fn lanes(a: &[f32; 16]) -> [[f32; 16]; 6] {
-        use super::{exp, sigmoid, swish, tanh};
-        let mut out = [[0.0f32; 16]; 6];
-        // SAFETY: avx512f is enabled here; arrays of 16 floats, unaligned
-        // loads and stores.
-        unsafe {
-            let v = _mm512_loadu_ps(a.as_ptr());
-            let r = [
-                exp(Variant::Infer, v),
-                sigmoid(Variant::Infer, v),
-                swish(v),
-                tanh(v),
-                exp(Variant::TrainFma, v),
-                sigmoid(Variant::TrainFma, v),
-            ];
-            for (o, r) in out.iter_mut().zip(r) {
-                _mm512_storeu_ps(o.as_mut_ptr(), r);
-            }
-        }
-        out
-    }
-    // SAFETY: avx512f detected above.
-    let got = pin(&|a| unsafe { lanes(a) });
-    assert_eq!(got[..4], PIN_AVX512_INFER, "avx512 Infer: {got:#x?}");
-    assert_eq!(got[4..], PIN_AVX512_TRAIN_FMA, "avx512 TrainFma: {got:#x?}");
-}
+const PIN_FUSED_TRAIN_FMA: [u64; 2] = [0xe10c_7419_b925_8ae3, 0xf89b_623b_9e33_7a22];
 
 /// `f32` has the inherent `max`, `min`, `round`, `mul_add` with other
 /// semantics; the lane's are x86's and Cephes'.
@@ -325,5 +192,12 @@ fn f32_lane_semantics() {
         assert_eq!(<f32 as Lane>::round(-3.5), -4.0);
         assert!(super::exp(Variant::Train, f32::NAN).is_nan());
         assert!(super::exp(Variant::Infer, f32::NAN).is_finite());
+        // Fused rounds a multiply-add once (as vfmadd), [f32; N] twice.
+        let (a, b) = (1.0 + f32::EPSILON, 1.0 - f32::EPSILON);
+        let fused = Fused([a]).mul_add(Fused([b]), Fused([-1.0])).0[0];
+        let twice = [a].mul_add([b], [-1.0])[0];
+        assert_eq!((fused, twice), (-f32::EPSILON * f32::EPSILON, 0.0));
+        let neg = Fused([a]).neg_mul_add(Fused([b]), Fused([1.0])).0[0];
+        assert_eq!(neg, f32::EPSILON * f32::EPSILON);
     }
 }

@@ -64,12 +64,12 @@ impl Lane for __m256 {
     unsafe fn round(self) -> Self {
         _mm256_round_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(self)
     }
-    /// The 12-bit estimate and one Newton step (about 2^-23 relative).
+    /// The IEEE quotient: `rcpps`'s estimate differs between CPU vendors
+    /// (and a Newton step keeps the difference), so every kernel built on
+    /// it would too.
     #[inline(always)]
     unsafe fn recip(self) -> Self {
-        let r = _mm256_rcp_ps(self);
-        let e = _mm256_fnmadd_ps(self, r, _mm256_set1_ps(1.0));
-        _mm256_fmadd_ps(r, e, r)
+        _mm256_div_ps(_mm256_set1_ps(1.0), self)
     }
     /// Builds the exponent bits of `2^n`.
     #[inline(always)]
@@ -141,12 +141,11 @@ impl Lane for __m512 {
     unsafe fn round(self) -> Self {
         _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(self)
     }
-    /// The 14-bit estimate and one Newton step (about 1 ulp).
+    /// The IEEE quotient, as `__m256` (`rcp14ps` is specified to 2^-14
+    /// only, not bit for bit).
     #[inline(always)]
     unsafe fn recip(self) -> Self {
-        let r = _mm512_rcp14_ps(self);
-        let e = _mm512_fnmadd_ps(self, r, _mm512_set1_ps(1.0));
-        _mm512_fmadd_ps(r, e, r)
+        _mm512_div_ps(_mm512_set1_ps(1.0), self)
     }
     /// Exact, and the same as multiplying by the bits of `2^n`: every
     /// result of `exp` is a normal float.

@@ -270,8 +270,8 @@ unsafe fn tile<const R: usize, const V: usize>(t: Tile) {
 /// `1 / (1 + exp(-x))` on 16 lanes: nik-infer's one Cephes `exp`, rounded
 /// as this kernel always has (`Variant::TrainFma`: same clamp, reduction
 /// and polynomial as [`crate::fused`], with fused multiply-adds; NaN stays
-/// NaN), and the reciprocal from `rcp14` and one Newton step (within a few
-/// ulp of the division, at a fraction of its cost).
+/// NaN), and an IEEE division (no `rcp14` estimate: its bits differ
+/// between CPU vendors).
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn sigmoid16(x: __m512) -> __m512 {

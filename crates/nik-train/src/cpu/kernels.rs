@@ -3,18 +3,36 @@
 //! derivatives, losses with theirs, and the small element-wise loops, each
 //! compiled for AVX-512, AVX2 and the baseline and chosen at run time.
 //!
+//! The choice is nik-infer's [`Kernel::detect`]: the best this CPU runs,
+//! or the one the `NIK_KERNEL` environment variable names (refused there,
+//! with the variable and value, when this CPU lacks it), so one variable
+//! picks every vector path of nik-infer and of this engine.
+//!
 //! Element-wise code is plain Rust (`a * b + c` is never contracted into an
-//! FMA), so every instruction-set variant gives the same bits; the matrix
-//! products depend on the kernel (see [`MatKernel`]), which depends on the
-//! CPU only.
+//! FMA), so every instruction-set variant gives the same bits; the AVX-512
+//! activations fuse their multiply-adds (a few ulp from the portable
+//! ones) and the matrix products depend on the [`MatKernel`], both chosen
+//! by the kernel. No kernel uses an estimate instruction (`rcp14ps`), so
+//! for one kernel the bits do not depend on the CPU's vendor; the `gemm`
+//! crate's own dispatch is its own (see [`MatKernel::Gemm`]).
 
-use nik_infer::Activation;
+use nik_infer::{Activation, Kernel};
 
 use crate::config::LossKind;
 use crate::fused::{exp_f32, sigmoid_f32};
 
+/// The kernel of this process ([`Kernel::detect`], read once).
+///
+/// # Panics
+/// If `NIK_KERNEL` is invalid or names a kernel this CPU lacks.
+#[inline]
+pub(crate) fn kernel() -> Kernel {
+    Kernel::detect()
+}
+
 /// Compiles `$imp` (an `#[inline(always)]` function) for AVX-512F, AVX2 and
-/// the baseline and defines `$name` to run the widest the CPU supports.
+/// the baseline and defines `$name` to run the one of [`kernel`] (all
+/// three give the same bits: plain Rust, no FMA contraction).
 macro_rules! multiversion {
     ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $imp:ident) => {
         $(#[$meta])*
@@ -29,13 +47,13 @@ macro_rules! multiversion {
                 fn mid($($arg: $ty),*) $(-> $ret)? {
                     $imp($($arg),*)
                 }
-                if std::arch::is_x86_feature_detected!("avx512f") {
-                    // SAFETY: the CPU supports AVX-512F (checked just above).
-                    return unsafe { wide($($arg),*) };
-                }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU supports AVX2 (checked just above).
-                    return unsafe { mid($($arg),*) };
+                match $crate::cpu::kernels::kernel() {
+                    // SAFETY: `Kernel::detect` returns only a kernel this
+                    // CPU has: AVX-512F for Avx512.
+                    nik_infer::Kernel::Avx512 => return unsafe { wide($($arg),*) },
+                    // SAFETY: as above: AVX2 and FMA for Avx2.
+                    nik_infer::Kernel::Avx2 => return unsafe { mid($($arg),*) },
+                    nik_infer::Kernel::Scalar => {}
                 }
             }
             $imp($($arg),*)
@@ -50,18 +68,30 @@ pub(crate) use multiversion;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MatKernel {
     /// nik's own AVX-512 register-tiled microkernel (x86-64 with AVX-512F):
-    /// no packing, no allocation, no dispatch overhead.
+    /// no packing, no allocation, no dispatch overhead. Fixed blocking
+    /// (nothing read from the CPU but AVX-512F), so the same bits on every
+    /// CPU that has it.
     Avx512,
     /// The `gemm` crate (the one burn's flex backend uses), single-threaded:
-    /// portable, with its own run-time dispatch. It allocates its packing
-    /// buffers on every call.
+    /// portable, with its own run-time dispatch, which `NIK_KERNEL` does not
+    /// reach: its AVX-512 microkernel where the CPU has AVX-512F (built with
+    /// burn's `x86-v4`), its FMA one where it has FMA, else scalar code. Its
+    /// depth blocking reads the cache sizes, but blocks are at least 512
+    /// deep, so a product of depth up to 512 (a batch part of up to 512
+    /// rows: the weight gradients) is one block on every CPU. It allocates
+    /// its packing buffers on every call.
     Gemm,
 }
 
 impl MatKernel {
-    /// The fastest kernel this CPU runs.
+    /// The kernel of this process: [`MatKernel::Avx512`] where
+    /// [`Kernel::detect`] (the best of this CPU, or `NIK_KERNEL`'s choice)
+    /// is AVX-512, else [`MatKernel::Gemm`].
+    ///
+    /// # Panics
+    /// If `NIK_KERNEL` is invalid or names a kernel this CPU lacks.
     pub fn detect() -> MatKernel {
-        if MatKernel::Avx512.is_available() {
+        if kernel() == Kernel::Avx512 {
             MatKernel::Avx512
         } else {
             MatKernel::Gemm
@@ -230,13 +260,28 @@ multiversion!(
 );
 
 /// Hidden-layer bias, activation and derivative in place: `z = f(z + b)`,
-/// `d = f'(z + b)` row by row (`bias.len()` wide). With AVX-512 the
-/// sigmoid's division is a reciprocal estimate refined by a Newton step
-/// (a few ulp from the portable code's exact division).
+/// `d = f'(z + b)` row by row (`bias.len()` wide), on [`kernel`]'s path.
 pub(crate) fn activate(act: Activation, z: &mut [f32], bias: &[f32], d: &mut [f32]) {
+    activate_on(kernel(), act, z, bias, d)
+}
+
+/// [`activate`] on `kernel`'s path: with AVX-512 16 lanes whose `exp`
+/// fuses its multiply-adds (a few ulp from the portable code), elsewhere
+/// the portable formulas (the same bits on AVX2 and the baseline).
+///
+/// # Panics
+/// If this CPU lacks `kernel`.
+pub(crate) fn activate_on(
+    kernel: Kernel,
+    act: Activation,
+    z: &mut [f32],
+    bias: &[f32],
+    d: &mut [f32],
+) {
+    assert!(kernel.is_available(), "activate: the CPU lacks {kernel}");
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports AVX-512F (checked just above).
+    if kernel == Kernel::Avx512 {
+        // SAFETY: the CPU supports AVX-512F (asserted just above).
         return unsafe { super::avx512::activate(act, z, bias, d) };
     }
     activate_portable(act, z, bias, d)
@@ -297,9 +342,18 @@ multiversion!(
 
 /// `dst[c * rows + r] = src[r * cols + c]`: a `rows × cols` row-major matrix transposed.
 pub(crate) fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+    transpose_on(kernel(), src, rows, cols, dst)
+}
+
+/// [`transpose`] on `kernel`'s path (exact on every path).
+///
+/// # Panics
+/// If this CPU lacks `kernel`.
+pub(crate) fn transpose_on(kernel: Kernel, src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+    assert!(kernel.is_available(), "transpose: the CPU lacks {kernel}");
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports AVX-512F (checked just above).
+    if kernel == Kernel::Avx512 {
+        // SAFETY: the CPU supports AVX-512F (asserted just above).
         return unsafe { super::avx512::transpose(src, rows, cols, dst) };
     }
     transpose_portable(src, rows, cols, dst)
@@ -372,165 +426,4 @@ pub(crate) fn loss_gradient(
         *d = g * scale;
     }
     sum
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn random(n: usize, seed: u64) -> Vec<f32> {
-        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..n)
-            .map(|_| {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
-                ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-            })
-            .collect()
-    }
-
-    #[test]
-    fn matmul_kernels_match_f64_for_every_tile_shape_and_stride() {
-        // Shapes covering every tile height and masked width, with a
-        // transposed lhs (the weight-gradient product) and a padded dst.
-        for &(m, n, k) in &[
-            (1, 1, 1),
-            (13, 3, 7),
-            (25, 6, 225),
-            (9, 17, 5),
-            (30, 64, 128),
-            (17, 128, 6),
-            (225, 128, 128),
-            (5, 80, 3),
-            (64, 49, 33),
-        ] {
-            for transposed in [false, true] {
-                let a = random(m * k, 1 + m as u64);
-                let b = random(k * n, 2 + n as u64);
-                let (a_rs, a_cs) = if transposed { (1, m) } else { (k, 1) };
-                let dst_rs = n + 3;
-                let mut want = vec![0.0f64; m * n];
-                for r in 0..m {
-                    for c in 0..n {
-                        want[r * n + c] = (0..k)
-                            .map(|i| a[r * a_rs + i * a_cs] as f64 * b[i * n + c] as f64)
-                            .sum();
-                    }
-                }
-                for kernel in [MatKernel::Avx512, MatKernel::Gemm] {
-                    if !kernel.is_available() {
-                        continue;
-                    }
-                    let mut dst = vec![f32::NAN; m * dst_rs];
-                    matmul(
-                        kernel,
-                        m,
-                        n,
-                        k,
-                        &mut dst,
-                        dst_rs,
-                        Mat {
-                            data: &a,
-                            rs: a_rs,
-                            cs: a_cs,
-                        },
-                        Mat {
-                            data: &b,
-                            rs: n,
-                            cs: 1,
-                        },
-                        None,
-                    );
-                    for r in 0..m {
-                        for c in 0..dst_rs {
-                            let got = dst[r * dst_rs + c];
-                            if c < n {
-                                let w = want[r * n + c];
-                                assert!(
-                                    (got as f64 - w).abs()
-                                        <= 1e-5 * (1.0 + w.abs()) * (k as f64).sqrt(),
-                                    "{kernel:?} {m}x{n}x{k} t={transposed} ({r},{c}): {got} vs {w}"
-                                );
-                            } else {
-                                assert!(got.is_nan(), "{kernel:?} wrote outside dst's columns");
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn activations_agree_across_instruction_sets_and_with_f64() {
-        // The AVX-512 kernel (reciprocal estimate + Newton step) against the
-        // portable one (exact division) and the f64 formulas, bias included.
-        let w = 37;
-        let z0: Vec<f32> = random(w * 9, 3).iter().map(|v| 12.0 * v).collect();
-        let bias = random(w, 4);
-        for act in Activation::ALL {
-            let (mut z, mut d) = (z0.clone(), vec![0.0; z0.len()]);
-            activate(act, &mut z, &bias, &mut d);
-            let (mut zp, mut dp) = (z0.clone(), vec![0.0; z0.len()]);
-            activate_portable(act, &mut zp, &bias, &mut dp);
-            for i in 0..z0.len() {
-                let x = z0[i] as f64 + bias[i % w] as f64;
-                let s = 1.0 / (1.0 + (-x).exp());
-                let (fy, fd) = match act {
-                    Activation::Relu => (x.max(0.0), if x > 0.0 { 1.0 } else { 0.0 }),
-                    Activation::Swish => (x * s, s * (1.0 + x * (1.0 - s))),
-                    Activation::Sigmoid => (s, s * (1.0 - s)),
-                    Activation::Tanh => (x.tanh(), 1.0 - x.tanh().powi(2)),
-                };
-                for (got, want, what) in [
-                    (z[i], fy, "value"),
-                    (d[i], fd, "derivative"),
-                    (zp[i], fy, "portable value"),
-                    (dp[i], fd, "portable derivative"),
-                ] {
-                    assert!(
-                        (got as f64 - want).abs() <= 2e-6 * (1.0 + want.abs()),
-                        "{act} {what} at {x}: {got} vs {want}"
-                    );
-                }
-                assert!(
-                    (z[i] - zp[i]).abs() <= 4.0 * f32::EPSILON * (1.0 + zp[i].abs()),
-                    "{act} at {x}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn transposes_are_transposes() {
-        for (rows, cols) in [
-            (6, 13),
-            (128, 6),
-            (128, 128),
-            (64, 128),
-            (3, 64),
-            (37, 50),
-            (16, 16),
-        ] {
-            let src: Vec<f32> = (0..rows * cols).map(|v| v as f32).collect();
-            for portable in [false, true] {
-                let mut dst = vec![f32::NAN; rows * cols];
-                if portable {
-                    transpose_portable(&src, rows, cols, &mut dst);
-                } else {
-                    transpose(&src, rows, cols, &mut dst);
-                }
-                for r in 0..rows {
-                    for c in 0..cols {
-                        assert_eq!(
-                            dst[c * rows + r],
-                            src[r * cols + c],
-                            "{rows}x{cols} ({r}, {c})"
-                        );
-                    }
-                }
-            }
-        }
-    }
 }

@@ -44,7 +44,16 @@
 //! register-tiled microkernel over packed blocks, on par with the `gemm`
 //! crate for these shapes and allocation-free), the activations a 16-lane
 //! kernel; elsewhere the `gemm` crate and auto-vectorised loops. Nothing
-//! is allocated per batch (`tests/cpu_no_alloc.rs`). One epoch of the
+//! is allocated per batch with the AVX-512 kernel (`tests/cpu_no_alloc.rs`;
+//! `gemm` allocates its packing buffers).
+//!
+//! The paths follow nik-infer's [`nik_infer::Kernel::detect`]: the best of
+//! this CPU, or the one the `NIK_KERNEL` environment variable names
+//! (`avx512`, `avx2`, `scalar`; refused when this CPU lacks it). The bits
+//! of a run depend on that kernel (AVX-512: nik's products and 16-lane
+//! activations; AVX2 and scalar: the `gemm` crate, whose own dispatch picks
+//! its microkernel from the CPU's features, and the portable activations,
+//! the same bits on both), not on the CPU's vendor. One epoch of the
 //! default problem (135,000 rows, batch 450, 6-128-128-64-3, swish, mse,
 //! adam) costs about 0.2 s of CPU in all, against about 0.4 s for the burn
 //! path (`benches/train.rs`, group `epoch`).
@@ -58,6 +67,10 @@ mod parallel;
 
 #[doc(hidden)]
 pub mod bench;
+// The checks that take a kernel, for the unit tests and for
+// tests/cpu_kernels.rs (which needs them public); not an API.
+#[doc(hidden)]
+pub mod checks;
 
 #[cfg(test)]
 pub(crate) mod tests;

@@ -1,84 +1,56 @@
 //! The engine against burn's autodiff (`part_gradients`), f64 finite
-//! differences and the Keras optimizers of `crate::keras`.
-//!
-//! One file over 600 lines on purpose: every test shares the references
-//! and fixtures at its top, and splitting would only scatter them.
+//! differences and the Keras optimizers of `crate::keras`. The checks that
+//! take a kernel, and the references and fixtures they share with these
+//! tests, are in `checks.rs` (public for tests/cpu_kernels.rs).
 
 use burn::tensor::{Device, Tensor, TensorData};
-use nik_infer::{Activation, Dense};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use nik_infer::{Activation, Kernel};
 
+use super::checks::{self, assert_close, uniform};
 use super::*;
 use crate::config::OptimizerKind;
-use crate::engine::{PartGrads, part_gradients, tensor2};
 use crate::keras::{KerasConfig, KerasState};
 use crate::net::{Init, Mlp, to_vec};
 
-fn kernels() -> Vec<MatKernel> {
-    [MatKernel::Avx512, MatKernel::Gemm]
-        .into_iter()
-        .filter(|k| k.is_available())
-        .collect()
+// The checks that take a kernel run here on the portable ones; their
+// AVX-512 runs are in tests/cpu_kernels.rs (ignored, with the reason, on a
+// CPU without AVX-512).
+
+#[test]
+fn forward_matches_burn() {
+    checks::forward_matches_burn(MatKernel::Gemm);
 }
 
-/// Seeded values uniform in `[-2, 2)`.
-fn uniform(n: usize, seed: u64) -> Vec<f32> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32) * 4.0 - 2.0)
-        .collect()
+#[test]
+fn gradients_match_burns_part_gradients_for_every_activation_and_loss() {
+    checks::gradients_match_burn(MatKernel::Gemm);
 }
 
-/// Gradients of burn's `part_gradients` in the flat layout (weights
-/// transposed from burn's `[in, out]`).
-fn burn_gradients(
-    mlp: &Mlp,
-    act: Activation,
-    loss: LossKind,
-    x: &[f32],
-    y: &[f32],
-    rows: usize,
-    elements: usize,
-) -> (f64, Vec<f32>) {
-    let dev = Device::flex().autodiff();
-    let dense = mlp.export();
-    let (inputs, outputs) = (dense[0].inputs, dense.last().unwrap().outputs);
-    let PartGrads { loss_sum, grads } = part_gradients(
-        &mlp.tensors(),
-        act,
-        true,
-        loss,
-        tensor2(x.to_vec(), rows, inputs, &dev),
-        tensor2(y.to_vec(), rows, outputs, &dev),
-        elements,
-        None,
-    );
-    let mut flat = Vec::new();
-    for ((gw, gb), l) in grads.into_iter().zip(&dense) {
-        let w = to_vec(gw.into_data());
-        for o in 0..l.outputs {
-            for i in 0..l.inputs {
-                flat.push(w[i * l.outputs + o]);
-            }
-        }
-        flat.extend(to_vec(gb.into_data()));
+/// f64 loss of a batch (for `train.rs`'s tests too).
+pub(crate) use checks::loss_f64;
+
+#[test]
+fn gradients_match_f64_finite_differences() {
+    checks::gradients_match_finite_differences(MatKernel::Gemm);
+}
+
+#[test]
+fn portable_matmul_matches_f64() {
+    checks::matmul_matches_f64(MatKernel::Gemm);
+}
+
+/// The portable activations (the same bits on AVX2 and the baseline).
+#[test]
+fn portable_activations_match_f64() {
+    checks::activations_match_f64(Kernel::Scalar);
+    if Kernel::Avx2.is_available() {
+        checks::activations_match_f64(Kernel::Avx2);
     }
-    (loss_sum, flat)
 }
 
-/// `|a - b| <= tol * (|b| + rms(b))` element-wise (the rms keeps
-/// near-cancelled entries from demanding more than f32 can give).
-fn assert_close(what: &str, got: &[f32], want: &[f32], tol: f64) {
-    assert_eq!(got.len(), want.len(), "{what}: lengths");
-    let rms = (want.iter().map(|&v| (v as f64).powi(2)).sum::<f64>() / want.len() as f64).sqrt();
-    for (i, (&a, &b)) in got.iter().zip(want).enumerate() {
-        let (a, b) = (a as f64, b as f64);
-        assert!(
-            (a - b).abs() <= tol * (b.abs() + rms),
-            "{what}[{i}]: {a:e} vs {b:e} (rms {rms:e})"
-        );
-    }
+#[test]
+fn portable_transposes_are_transposes() {
+    checks::transposes_are_transposes(Kernel::Scalar);
 }
 
 #[test]
@@ -94,158 +66,8 @@ fn dense_round_trip_and_layout() {
 }
 
 #[test]
-fn forward_matches_burn() {
-    let dev = Device::flex();
-    let burn_mlp = Mlp::init(&[6, 40, 33, 3], 9, Init::PyTorch, &dev);
-    let mlp = CpuMlp::from_dense(&burn_mlp.export());
-    let rows = 37;
-    let x = uniform(rows * 6, 1);
-    for act in Activation::ALL {
-        let want = to_vec(
-            burn_mlp
-                .forward(act, true, tensor2(x.clone(), rows, 6, &dev))
-                .into_data(),
-        );
-        for kernel in kernels() {
-            let mut ws = Workspace::new(&mlp, 50, kernel);
-            let got = mlp.forward(&mut ws, act, &x, rows);
-            assert_close(&format!("{act} {kernel:?} outputs"), got, &want, 1e-5);
-        }
-    }
-}
-
-#[test]
-fn gradients_match_burns_part_gradients_for_every_activation_and_loss() {
-    let dev = Device::flex().autodiff();
-    // Hidden widths with tails of every kind (not multiples of 16).
-    let burn_mlp = Mlp::init(&[6, 37, 20, 3], 5, Init::PyTorch, &dev);
-    let mlp = CpuMlp::from_dense(&burn_mlp.export());
-    let rows = 29;
-    let x = uniform(rows * 6, 2);
-    // Targets spread so that Huber sees both sides of its delta of 1.
-    let y: Vec<f32> = uniform(rows * 3, 3).iter().map(|v| 1.5 * v).collect();
-    // As one part of a larger batch: the division is by the batch's count.
-    let elements = 2 * rows * 3;
-    for act in Activation::ALL {
-        for loss in LossKind::ALL {
-            let (want_loss, want) = burn_gradients(&burn_mlp, act, loss, &x, &y, rows, elements);
-            for kernel in kernels() {
-                let mut ws = Workspace::new(&mlp, rows, kernel);
-                let mut got = vec![f32::NAN; mlp.len()];
-                let l = mlp.gradients(&mut ws, act, loss, &x, &y, rows, elements, &mut got);
-                let what = format!("{act}/{loss} {kernel:?}");
-                assert!(
-                    (l - want_loss).abs() <= 1e-5 * want_loss.abs(),
-                    "{what}: loss sum {l} vs {want_loss}"
-                );
-                assert_close(&what, &got, &want, 1e-5);
-            }
-        }
-    }
-}
-
-/// f64 loss of a batch through `layers` (nik-infer layout), for finite
-/// differences (here and in `train.rs`'s tests).
-pub(crate) fn loss_f64(
-    layers: &[Dense],
-    act: Activation,
-    loss: LossKind,
-    x: &[f32],
-    y: &[f32],
-) -> f64 {
-    let (inputs, outputs) = (layers[0].inputs, layers.last().unwrap().outputs);
-    let rows = x.len() / inputs;
-    let mut total = 0.0;
-    for r in 0..rows {
-        let mut h: Vec<f64> = x[r * inputs..(r + 1) * inputs]
-            .iter()
-            .map(|&v| v as f64)
-            .collect();
-        for (k, l) in layers.iter().enumerate() {
-            h = (0..l.outputs)
-                .map(|o| {
-                    let s = (0..l.inputs)
-                        .map(|i| l.weight[o * l.inputs + i] as f64 * h[i])
-                        .sum::<f64>()
-                        + l.bias[o] as f64;
-                    if k + 1 < layers.len() {
-                        act.apply(s)
-                    } else {
-                        s
-                    }
-                })
-                .collect();
-        }
-        for j in 0..outputs {
-            total += crate::loss::loss_reference(loss, h[j] - y[r * outputs + j] as f64);
-        }
-    }
-    total / (rows * outputs) as f64
-}
-
-#[test]
-fn gradients_match_f64_finite_differences() {
-    let dense = Mlp::init(&[6, 9, 17, 3], 11, Init::PyTorch, &Device::flex()).export();
-    let mlp = CpuMlp::from_dense(&dense);
-    let rows = 10;
-    let x = uniform(rows * 6, 4);
-    let y = uniform(rows * 3, 5);
-    // Relu and mae have kinks; these smooth pairs exercise every layer.
-    for (act, loss) in [
-        (Activation::Swish, LossKind::Mse),
-        (Activation::Tanh, LossKind::LogCosh),
-        (Activation::Sigmoid, LossKind::Huber),
-    ] {
-        for kernel in kernels() {
-            let mut ws = Workspace::new(&mlp, rows, kernel);
-            let mut g = vec![0.0; mlp.len()];
-            let l = mlp.gradients(&mut ws, act, loss, &x, &y, rows, rows * 3, &mut g);
-            let l0 = loss_f64(&dense, act, loss, &x, &y);
-            assert!(
-                (l / 30.0 - l0).abs() < 1e-5 * (1.0 + l0),
-                "{act}/{loss}: loss"
-            );
-            let h = 1e-3;
-            for (k, layer) in dense.iter().enumerate() {
-                let (wr, br) = mlp.layer_ranges(k);
-                let fd = |bias: bool, idx: usize| {
-                    let (mut plus, mut minus) = (dense.clone(), dense.clone());
-                    let (p, m) = if bias {
-                        (&mut plus[k].bias[idx], &mut minus[k].bias[idx])
-                    } else {
-                        (&mut plus[k].weight[idx], &mut minus[k].weight[idx])
-                    };
-                    *p += h as f32;
-                    *m -= h as f32;
-                    (loss_f64(&plus, act, loss, &x, &y) - loss_f64(&minus, act, loss, &x, &y))
-                        / (2.0 * h)
-                };
-                for idx in [
-                    0,
-                    layer.inputs + 1,
-                    layer.weight.len() / 2,
-                    layer.weight.len() - 1,
-                ] {
-                    let (got, want) = (g[wr.start + idx] as f64, fd(false, idx));
-                    assert!(
-                        (got - want).abs() < 2e-4 * (1.0 + want.abs()),
-                        "{act}/{loss} {kernel:?} layer {k} w[{idx}]: {got} vs {want}"
-                    );
-                }
-                for o in 0..layer.outputs {
-                    let (got, want) = (g[br.start + o] as f64, fd(true, o));
-                    assert!(
-                        (got - want).abs() < 2e-4 * (1.0 + want.abs()),
-                        "{act}/{loss} {kernel:?} layer {k} b[{o}]: {got} vs {want}"
-                    );
-                }
-            }
-        }
-    }
-}
-
-#[test]
 fn parts_sum_to_the_whole_batch_and_are_reproducible() {
+    checks::parts_sum_to_the_whole_batch(MatKernel::Gemm);
     let dense = Mlp::init(&[6, 48, 33, 3], 3, Init::PyTorch, &Device::flex()).export();
     let mlp = CpuMlp::from_dense(&dense);
     let rows = 45;
@@ -255,60 +77,6 @@ fn parts_sum_to_the_whole_batch_and_are_reproducible() {
         .num_threads(2)
         .build()
         .unwrap();
-    for kernel in kernels() {
-        for (act, loss) in [
-            (Activation::Swish, LossKind::Mse),
-            (Activation::Relu, LossKind::Mae),
-        ] {
-            let mut ws = Workspace::new(&mlp, rows, kernel);
-            let mut whole = vec![0.0; mlp.len()];
-            let lw = mlp.gradients(&mut ws, act, loss, &x, &y, rows, rows * 3, &mut whole);
-            let mut dp = DataParallel::with_kernel(&mlp, 2, rows, kernel);
-            assert_eq!(
-                dp.split(rows).collect::<Vec<_>>(),
-                vec![0..23, 23..45],
-                "split as the burn path"
-            );
-            let mut split = vec![f32::NAN; mlp.len()];
-            let ls = dp.gradients(&pool, &mlp, act, loss, &x, &y, rows, &mut split);
-            assert!(
-                (ls - lw).abs() <= 1e-9 * lw.abs(),
-                "{act}/{loss}: loss {ls} vs {lw}"
-            );
-            assert_close(
-                &format!("{act}/{loss} {kernel:?} split"),
-                &split,
-                &whole,
-                1e-5,
-            );
-            // The parts by hand, summed in order: the same bits.
-            let mut by_hand = vec![0.0f32; mlp.len()];
-            for r in dp.split(rows) {
-                let mut g = vec![0.0; mlp.len()];
-                let mut ws = Workspace::new(&mlp, r.len(), kernel);
-                mlp.gradients(
-                    &mut ws,
-                    act,
-                    loss,
-                    &x[r.start * 6..r.end * 6],
-                    &y[r.start * 3..r.end * 3],
-                    r.len(),
-                    rows * 3,
-                    &mut g,
-                );
-                if r.start == 0 {
-                    by_hand = g;
-                } else {
-                    by_hand.iter_mut().zip(&g).for_each(|(a, b)| *a += b);
-                }
-            }
-            assert_eq!(split, by_hand, "{act}/{loss}: parallel = sequential parts");
-            // Again (buffers reused): the same bits.
-            let mut again = vec![0.0; mlp.len()];
-            dp.gradients(&pool, &mlp, act, loss, &x, &y, rows, &mut again);
-            assert_eq!(split, again);
-        }
-    }
     // Gathered by index straight from the tables: the same bits as the
     // gathered batch.
     let index: Vec<usize> = (0..rows).map(|r| (r * 7 + 3) % rows).collect();
