@@ -18,8 +18,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use nik_kinematics::transform::normalize_quaternion;
-use nik_kinematics::{Kinematics, LIMIT_SLACK_RAD, MAX_POSITION_M, Pose, Solver, Vec3};
+use nik_kinematics::transform::{angle_between, normalize_quaternion};
+use nik_kinematics::{Kinematics, LIMIT_SLACK_RAD, MAX_POSITION_M, Pose, Solver, Vec3, distance};
 
 use crate::error::EvalError;
 
@@ -62,7 +62,7 @@ pub struct Answer {
     /// Rotation angle between the target orientation and the answer's,
     /// rad; `None` for position targets.
     pub residual_rad: Option<f64>,
-    /// Whether the solver met its tolerance(s).
+    /// Whether the answer meets the batch's tolerance(s), by FK.
     pub converged: bool,
     /// Wall time of the solve call, µs.
     pub us: f64,
@@ -358,50 +358,70 @@ pub fn read_targets(file: &Path, arm: &dyn Kinematics) -> Result<Vec<Target>, Ev
 /// `home`), in order, timing each solve call alone. A pose target goes to
 /// [`Solver::solve_pose_into`], a position target to
 /// [`Solver::solve_into`]; a solver error is an answer without joints.
-pub fn solve_batch(solver: &mut dyn Solver, targets: &[Target], home: &[f64]) -> Vec<Answer> {
+/// The residuals are measured by `arm`'s forward kinematics, not taken
+/// from the solver, and an answer is `converged` only when the solver says
+/// so and it is within `tolerance_m` and, for a pose target,
+/// `tolerance_rad` (whatever the solver's own tolerances).
+pub fn solve_batch(
+    solver: &mut dyn Solver,
+    targets: &[Target],
+    home: &[f64],
+    arm: &dyn Kinematics,
+    tolerance_m: f64,
+    tolerance_rad: f64,
+) -> Vec<Answer> {
     let mut out = vec![0.0; solver.dof()];
     targets
         .iter()
         .map(|t| {
             let current = t.current.as_deref().unwrap_or(home);
-            let answer = match t.orientation {
-                Some(q) => match Pose::from_quaternion(t.position, q) {
-                    Ok(pose) => {
-                        let start = Instant::now();
-                        let result = solver.solve_pose_into(&pose, current, &mut out);
-                        let us = start.elapsed().as_secs_f64() * 1e6;
-                        result
-                            .map(|i| (i.residual_m, Some(i.residual_rad), i.converged, us))
-                            .map_err(|e| (e, us))
-                    }
-                    Err(e) => Err((e, 0.0)),
-                },
-                None => {
-                    let start = Instant::now();
-                    let result = solver.solve_into(t.position, current, &mut out);
-                    let us = start.elapsed().as_secs_f64() * 1e6;
-                    result
-                        .map(|i| (i.residual, None, i.converged, us))
-                        .map_err(|e| (e, us))
+            let pose = t.orientation.map(|q| Pose::from_quaternion(t.position, q));
+            let start = Instant::now();
+            let result = match &pose {
+                Some(Ok(pose)) => solver
+                    .solve_pose_into(pose, current, &mut out)
+                    .map(|i| i.converged),
+                Some(Err(e)) => Err(e.clone()),
+                None => solver
+                    .solve_into(t.position, current, &mut out)
+                    .map(|i| i.converged),
+            };
+            let us = start.elapsed().as_secs_f64() * 1e6;
+            let claimed = match result {
+                Ok(claimed) => claimed,
+                Err(e) => {
+                    return Answer {
+                        joints: None,
+                        residual_m: None,
+                        residual_rad: None,
+                        converged: false,
+                        us,
+                        error: Some(e.to_string()),
+                    };
                 }
             };
-            match answer {
-                Ok((residual_m, residual_rad, converged, us)) => Answer {
-                    joints: Some(out.clone()),
-                    residual_m: Some(residual_m),
-                    residual_rad,
-                    converged,
-                    us,
-                    error: None,
-                },
-                Err((e, us)) => Answer {
-                    joints: None,
-                    residual_m: None,
-                    residual_rad: None,
-                    converged: false,
-                    us,
-                    error: Some(e.to_string()),
-                },
+            // FK is the judge: NaN or a failed FK is no residual and no
+            // convergence.
+            let reached = arm.fk_pose(&out).ok();
+            let residual_m = reached
+                .as_ref()
+                .map(|r| distance(r.translation, t.position))
+                .filter(|v| v.is_finite());
+            let residual_rad = match (&pose, &reached) {
+                (Some(Ok(pose)), Some(r)) => {
+                    Some(angle_between(&pose.rotation, &r.rotation)).filter(|v| v.is_finite())
+                }
+                _ => None,
+            };
+            let within = residual_m.is_some_and(|m| m <= tolerance_m)
+                && (pose.is_none() || residual_rad.is_some_and(|r| r <= tolerance_rad));
+            Answer {
+                joints: Some(out.clone()),
+                residual_m,
+                residual_rad,
+                converged: claimed && within,
+                us,
+                error: None,
             }
         })
         .collect()
@@ -565,7 +585,7 @@ mod tests {
         // One from given current joints.
         targets[2].current = Some(vec![1.0, 1.3, 0.9]);
         let mut solver = ClosedForm::new(&robot).unwrap();
-        let answers = solve_batch(&mut solver, &targets, robot.home());
+        let answers = solve_batch(&mut solver, &targets, robot.home(), &robot, 1e-10, 1e-10);
         assert_eq!(answers.len(), 3);
         for (a, t) in answers.iter().zip(&targets) {
             let q = a.joints.as_ref().unwrap();
@@ -582,6 +602,9 @@ mod tests {
             &mut solver,
             &[Target::position([17.0, 0.0, 0.0])],
             robot.home(),
+            &robot,
+            1e-10,
+            1e-10,
         );
         assert!(!far[0].converged && far[0].joints.is_none() && far[0].error.is_some());
         let csv = answers_csv(&far, 3);
@@ -592,6 +615,82 @@ mod tests {
                 far[0].us
             )
         );
+    }
+
+    /// A solver that answers the current joints and claims every answer
+    /// converged.
+    struct Boastful(usize);
+
+    impl Solver for Boastful {
+        fn name(&self) -> &str {
+            "boastful"
+        }
+        fn dof(&self) -> usize {
+            self.0
+        }
+        fn solve_into(
+            &mut self,
+            _: Vec3,
+            current: &[f64],
+            out: &mut [f64],
+        ) -> Result<nik_kinematics::SolveInfo, nik_kinematics::IkError> {
+            out.copy_from_slice(current);
+            Ok(nik_kinematics::SolveInfo {
+                residual: 0.0,
+                iterations: 0,
+                converged: true,
+            })
+        }
+        fn solve_pose_into(
+            &mut self,
+            _: &Pose,
+            current: &[f64],
+            out: &mut [f64],
+        ) -> Result<nik_kinematics::PoseSolveInfo, nik_kinematics::IkError> {
+            out.copy_from_slice(current);
+            Ok(nik_kinematics::PoseSolveInfo {
+                residual_m: 0.0,
+                residual_rad: 0.0,
+                iterations: 0,
+                converged: true,
+            })
+        }
+    }
+
+    #[test]
+    fn a_claim_of_convergence_is_judged_by_fk_and_the_tolerances() {
+        let robot = sim();
+        let home = robot.home().to_vec();
+        let at_home = robot.fk_pose(&home).unwrap();
+        let q = [0.3, 1.0, 1.2];
+        let elsewhere = robot.fk_pose(&q).unwrap();
+        let pose = |p: &Pose| Target {
+            orientation: Some(p.quaternion()),
+            ..Target::position(p.translation)
+        };
+        let targets = [
+            Target::position(at_home.translation),
+            Target::position(elsewhere.translation),
+            pose(&at_home),
+            pose(&elsewhere),
+            // Home's position with another orientation: the position
+            // alone meets its tolerance, the pose does not.
+            Target {
+                orientation: Some(elsewhere.quaternion()),
+                ..Target::position(at_home.translation)
+            },
+        ];
+        let answers = solve_batch(&mut Boastful(3), &targets, &home, &robot, 1e-6, 1e-6);
+        let converged: Vec<bool> = answers.iter().map(|a| a.converged).collect();
+        assert_eq!(converged, [true, false, true, false, false]);
+        let miss = distance(elsewhere.translation, at_home.translation);
+        assert!((answers[1].residual_m.unwrap() - miss).abs() < 1e-12 && miss > 0.01);
+        assert!(answers[4].residual_m.unwrap() < 1e-12);
+        assert!(answers[4].residual_rad.unwrap() > 0.01, "{:?}", answers[4]);
+        assert_eq!(BatchSummary::of(&answers).solved, 2);
+        // A looser tolerance accepts the same answers.
+        let loose = solve_batch(&mut Boastful(3), &targets, &home, &robot, 1.0, 3.2);
+        assert!(loose.iter().all(|a| a.converged), "{loose:?}");
     }
 
     #[test]

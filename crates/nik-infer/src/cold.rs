@@ -407,7 +407,7 @@ impl Solver for ColdStart {
             return Ok(SolveInfo {
                 residual: info.residual_m,
                 iterations: info.iterations,
-                converged: true,
+                converged: info.converged,
             });
         }
         self.last = Some(ColdStage::Fallback);

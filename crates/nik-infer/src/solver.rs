@@ -32,6 +32,12 @@ pub const POSE_FALLBACK_ITERATIONS: usize = 100;
 /// star path, which runs a joint into its limit for a stretch the network
 /// leaves only slowly, needs eight to come under 1 mm mean.
 pub const POSE_NET_PASSES: usize = 8;
+/// Tolerances of the network alone (`net`), m and rad: its answer is
+/// `converged` within them. The ROS 2 node's default acceptance (1 mm,
+/// 0.01 rad): a trained network's typical miss is well inside, a network
+/// asked from far joints well outside.
+pub const NET_TOLERANCE_M: f64 = 1e-3;
+pub const NET_ORIENTATION_TOLERANCE_RAD: f64 = 1e-2;
 
 /// The learned solver: one network query from `(target, current joints)`
 /// (up to [`POSE_NET_PASSES`] for a pose network alone), clamped to the
@@ -53,6 +59,10 @@ pub struct NetSolver {
     refine_steps: usize,
     /// Most passes of a pose network alone ([`POSE_NET_PASSES`] unless set).
     passes: usize,
+    /// An answer is `converged` when it misses by at most these, m and rad
+    /// (the orientation for pose targets only).
+    tolerance_m: f64,
+    tolerance_rad: f64,
 }
 
 impl NetSolver {
@@ -141,6 +151,12 @@ impl NetSolver {
                 },
             )
         });
+        // Alone, the network's precision; refined, the refinement's.
+        let (tolerance_m, tolerance_rad) = match (refine_steps, target) {
+            (0, _) => (NET_TOLERANCE_M, NET_ORIENTATION_TOLERANCE_RAD),
+            (_, Target::Position) => (REFINE_TOLERANCE, REFINE_ORIENTATION_TOLERANCE),
+            (_, Target::Pose) => (REFINE_POSE_TOLERANCE_M, REFINE_ORIENTATION_TOLERANCE),
+        };
         NetSolver {
             scratch: Scratch::new(&network),
             input: vec![0.0; network.inputs()],
@@ -152,7 +168,50 @@ impl NetSolver {
             target,
             refine_steps,
             passes: POSE_NET_PASSES,
+            tolerance_m,
+            tolerance_rad,
         }
+    }
+
+    /// The same solver reporting `converged` only for answers within
+    /// `position_m` and (pose targets) `orientation_rad`. By default
+    /// [`NET_TOLERANCE_M`] and [`NET_ORIENTATION_TOLERANCE_RAD`] alone,
+    /// the refinement's tolerances with refinement steps. The refinement
+    /// still stops at its own tolerances; these only judge the answer.
+    ///
+    /// # Errors
+    /// A tolerance that is not finite and > 0.
+    pub fn with_tolerances(
+        mut self,
+        position_m: f64,
+        orientation_rad: f64,
+    ) -> Result<NetSolver, IkError> {
+        for (field, value) in [
+            ("position_tolerance", position_m),
+            ("orientation_tolerance", orientation_rad),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(IkError::Config {
+                    solver: self.name().to_string(),
+                    field,
+                    value,
+                    message: "a tolerance must be a finite number > 0".into(),
+                });
+            }
+        }
+        (self.tolerance_m, self.tolerance_rad) = (position_m, orientation_rad);
+        Ok(self)
+    }
+
+    /// The tolerances `converged` is judged by: (m, rad).
+    pub fn tolerances(&self) -> (f64, f64) {
+        (self.tolerance_m, self.tolerance_rad)
+    }
+
+    /// Whether a miss of `m` metres and `rad` radians meets the tolerances
+    /// (false for NaN).
+    fn within(&self, m: f64, rad: f64) -> bool {
+        m <= self.tolerance_m && rad <= self.tolerance_rad
     }
 
     /// The same solver with at most `passes` passes of a pose network
@@ -213,9 +272,8 @@ impl Solver for NetSolver {
         self.robot.dof()
     }
 
-    /// With `refine_steps = 0` the network is a direct solver: `converged`
-    /// is true and `residual` says how good the answer is. With refinement,
-    /// `converged` means the residual reached [`REFINE_TOLERANCE`].
+    /// `converged` means the answer is within the position tolerance
+    /// ([`NetSolver::with_tolerances`]), measured by FK.
     fn solve_into(
         &mut self,
         target: Vec3,
@@ -232,18 +290,22 @@ impl Solver for NetSolver {
         }
         check_query(n, target, current, out.len())?;
         self.predict(&target, current, out);
-        match &mut self.refine {
+        let info = match &mut self.refine {
             Some(dls) => {
                 let mut start = [0.0; MAX_JOINTS];
                 start[..n].copy_from_slice(out);
-                dls.solve_into(target, &start[..n], out)
+                dls.solve_into(target, &start[..n], out)?
             }
-            None => Ok(SolveInfo {
+            None => SolveInfo {
                 residual: distance(self.robot.fk(out)?, target),
                 iterations: 0,
-                converged: true,
-            }),
-        }
+                converged: false,
+            },
+        };
+        Ok(SolveInfo {
+            converged: self.within(info.residual, 0.0),
+            ..info
+        })
     }
 
     /// A pose network's answer (refined by [`PoseDls`] with
@@ -275,8 +337,13 @@ impl Solver for NetSolver {
         let mut start = [0.0; MAX_JOINTS];
         start[..n].copy_from_slice(out);
         let info = refine.solve_pose_into(target, &start[..n], out)?;
+        let (tm, tr) = (self.tolerance_m, self.tolerance_rad);
+        let judged = |i: PoseSolveInfo| PoseSolveInfo {
+            converged: i.residual_m <= tm && i.residual_rad <= tr,
+            ..i
+        };
         if info.converged {
-            return Ok(info);
+            return Ok(judged(info));
         }
         // A network answer the steps did not bring home (near a
         // limit or a singular pose): the exact solver from the
@@ -285,15 +352,13 @@ impl Solver for NetSolver {
         let second = exact.solve_pose_into(target, current, &mut other[..n])?;
         let iterations = info.iterations + second.iterations;
         let merit = |i: &PoseSolveInfo| i.residual_m.powi(2) + i.residual_rad.powi(2);
-        if second.converged || merit(&second) < merit(&info) {
+        let best = if second.converged || merit(&second) < merit(&info) {
             out.copy_from_slice(&other[..n]);
-            Ok(PoseSolveInfo {
-                iterations,
-                ..second
-            })
+            second
         } else {
-            Ok(PoseSolveInfo { iterations, ..info })
-        }
+            info
+        };
+        Ok(judged(PoseSolveInfo { iterations, ..best }))
     }
 }
 
@@ -334,7 +399,7 @@ impl NetSolver {
             residual_m: best.0,
             residual_rad: best.1,
             iterations: passes,
-            converged: true,
+            converged: self.within(best.0, best.1),
         })
     }
 }

@@ -102,6 +102,9 @@ pub struct SolverSettings {
     pub cascade_max_error: f64,
     /// Most passes of a pose network alone (`net`, [`NetSolver::with_passes`]).
     pub net_passes: usize,
+    /// `(m, rad)`: `net` and `net+refine` report `converged` only within
+    /// these ([`NetSolver::with_tolerances`]); `None`, their own defaults.
+    pub net_tolerances: Option<(f64, f64)>,
 }
 
 impl Default for SolverSettings {
@@ -112,6 +115,7 @@ impl Default for SolverSettings {
             global: GlobalConfig::default(),
             cascade_max_error: CASCADE_MAX_ERROR_M,
             net_passes: crate::POSE_NET_PASSES,
+            net_tolerances: None,
         }
     }
 }
@@ -161,6 +165,13 @@ pub fn build(
         let model = model.ok_or(BuildError::NeedsModel(kind))?;
         Ok(NetSolver::for_robot(model, robot, refine)?)
     };
+    // The solvers answering with the network itself judge by these.
+    let judged = |net: NetSolver| -> Result<NetSolver, BuildError> {
+        Ok(match settings.net_tolerances {
+            Some((m, rad)) => net.with_tolerances(m, rad)?,
+            None => net,
+        })
+    };
     Ok(match kind {
         SolverKind::Analytic => Box::new(ClosedForm::new(robot)?),
         SolverKind::Dls => {
@@ -186,8 +197,8 @@ pub fn build(
             let model = model.ok_or(BuildError::NeedsModel(kind))?;
             Box::new(ColdStart::from_model(model, robot, settings.global)?)
         }
-        SolverKind::Net => Box::new(net(0)?.with_passes(settings.net_passes)),
-        SolverKind::NetRefine => Box::new(net(settings.refine.max(1))?),
+        SolverKind::Net => Box::new(judged(net(0)?.with_passes(settings.net_passes))?),
+        SolverKind::NetRefine => Box::new(judged(net(settings.refine.max(1))?)?),
         SolverKind::Cascade if model.is_some_and(|m| m.target() == Target::Pose) => {
             let model = model.ok_or(BuildError::NeedsModel(kind))?;
             // Without a cold-start table the restarts follow the network.

@@ -3,10 +3,12 @@
 mod common;
 
 use nik_infer::{
-    Activation, Kernel, Model, NetSolver, Network, OutputMode, REFINE_TOLERANCE, Scratch,
-    SplitMix64,
+    Activation, Kernel, Model, NET_ORIENTATION_TOLERANCE_RAD, NET_TOLERANCE_M, NetSolver, Network,
+    OutputMode, REFINE_TOLERANCE, Scratch, SolverKind, SolverSettings, SplitMix64, Target,
 };
-use nik_kinematics::{IkError, Robot, Solver, distance, preset};
+use nik_kinematics::{
+    IkError, Pose, PoseSolveInfo, Robot, Solver, distance, preset, transform::angle_between,
+};
 
 /// A residual model whose output is exactly `q_in + delta`: zero last
 /// layer, `output_mean = delta`. A deliberately slightly wrong "network".
@@ -232,7 +234,10 @@ fn the_bare_network_answer_is_the_clamped_engine_output() {
             assert!(robot.within_limits(&out, 0.0));
             let res = distance(robot.fk(&out).unwrap(), target);
             assert_eq!(info.residual, res);
-            assert_eq!((info.iterations, info.converged), (0, true));
+            // Converged only within the network's tolerance (a random
+            // network's answers are mostly far off).
+            assert_eq!(info.iterations, 0);
+            assert_eq!(info.converged, res <= NET_TOLERANCE_M, "{info:?}");
         }
     }
 }
@@ -295,4 +300,147 @@ fn a_network_for_another_robot_is_refused() {
     let sim = preset("sim").unwrap();
     let model = offset_model(&sim, &[0.0; 3]);
     NetSolver::from_network(Network::new(&model), &common::five_joint(), 0);
+}
+
+// ---------------------------------------------------------------------
+// Issue 22: `converged` means the answer meets the tolerance asked for,
+// judged here by FK of the answer.
+
+/// FK's position and orientation errors of `q` from `target`.
+fn pose_miss(robot: &Robot, q: &[f64], target: &Pose) -> (f64, f64) {
+    let reached = robot.fk_pose(q).unwrap();
+    (
+        distance(reached.translation, target.translation),
+        angle_between(&target.rotation, &reached.rotation),
+    )
+}
+
+#[test]
+fn the_bare_network_converges_only_within_its_tolerance() {
+    let robot = preset("sim").unwrap();
+    let q = [0.3, 1.2, 1.5];
+    let target = robot.fk(&q).unwrap();
+    let mut out = [0.0; 3];
+    // Answers 1e-5 rad off (micrometres) and 0.2 rad off (centimetres).
+    for (delta, want) in [(1e-5f32, true), (0.2, false)] {
+        let model = offset_model(&robot, &[delta, -delta, delta]);
+        let mut net = NetSolver::new(&model, 0);
+        let info = net.solve_into(target, &q, &mut out).unwrap();
+        let miss = distance(robot.fk(&out).unwrap(), target);
+        assert_eq!(info.residual, miss);
+        assert_eq!(info.converged, want, "{delta}: {miss} m");
+        assert_eq!(miss <= NET_TOLERANCE_M, want, "{miss}");
+        // The tolerance asked for decides, either way.
+        let mut loose = NetSolver::new(&model, 0).with_tolerances(1.0, 1.0).unwrap();
+        assert!(loose.solve_into(target, &q, &mut out).unwrap().converged);
+        let mut tight = NetSolver::new(&model, 0)
+            .with_tolerances(miss / 2.0, 1.0)
+            .unwrap();
+        assert!(!tight.solve_into(target, &q, &mut out).unwrap().converged);
+    }
+    // A refined answer is judged by the tolerance asked for too, not by
+    // the refinement's own 1e-13 m.
+    let model = offset_model(&robot, &[0.2, -0.2, 0.2]);
+    let mut one_step = NetSolver::new(&model, 1);
+    let info = one_step.solve_into(target, &q, &mut out).unwrap();
+    let miss = distance(robot.fk(&out).unwrap(), target);
+    assert!(!info.converged && miss > 1e-6, "{info:?}");
+    let mut judged = NetSolver::new(&model, 1)
+        .with_tolerances(2.0 * miss, 1.0)
+        .unwrap();
+    assert!(judged.solve_into(target, &q, &mut out).unwrap().converged);
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            NetSolver::new(&model, 0).with_tolerances(bad, 1.0),
+            Err(IkError::Config { .. })
+        ));
+        assert!(matches!(
+            NetSolver::new(&model, 0).with_tolerances(1e-3, bad),
+            Err(IkError::Config { .. })
+        ));
+    }
+}
+
+fn six_axis() -> Robot {
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
+    Robot::from_urdf_file(std::path::Path::new(urdf), None, None).unwrap()
+}
+
+/// A pose network answering `q_in` (zero last layer, zero output mean):
+/// right exactly where the current joints already are.
+fn standing_pose_model(robot: &Robot) -> Model {
+    let mut m = nik_infer::testing::random_model_for(
+        robot,
+        Target::Pose,
+        &[8],
+        Activation::Tanh,
+        OutputMode::Residual,
+        4,
+    );
+    let last = m.layers.last_mut().unwrap();
+    last.weight.fill(0.0);
+    last.bias.fill(0.0);
+    m.meta.normalisation.output_mean.fill(0.0);
+    m.validate().unwrap();
+    m
+}
+
+#[test]
+fn a_pose_network_converges_only_within_both_tolerances() {
+    let robot = six_axis();
+    let n = robot.dof();
+    let current = vec![0.1; n];
+    let here = robot.fk_pose(&current).unwrap();
+    let there = robot.fk_pose(&[0.6, -0.4, 0.9, 0.3, -0.5, 0.2]).unwrap();
+    // Its own pose, another pose, and its own position turned.
+    let turned = Pose::new(there.rotation, here.translation);
+    let cases = [(here, true), (there, false), (turned, false)];
+    let model = standing_pose_model(&robot);
+    let mut out = vec![0.0; n];
+    for (k, (target, want)) in cases.iter().enumerate() {
+        let mut net = NetSolver::new(&model, 0);
+        let info = net.solve_pose_into(target, &current, &mut out).unwrap();
+        let (m, rad) = pose_miss(&robot, &out, target);
+        assert_eq!((info.residual_m, info.residual_rad), (m, rad), "case {k}");
+        assert_eq!(info.converged, *want, "case {k}: {info:?}");
+        assert_eq!(
+            m <= NET_TOLERANCE_M && rad <= NET_ORIENTATION_TOLERANCE_RAD,
+            *want,
+            "case {k}: {m} m, {rad} rad"
+        );
+    }
+    // net+refine beyond the reach: neither the refinement nor its exact
+    // fallback gets there, and it says so.
+    let far = Pose::new(here.rotation, [5.0, 0.0, 0.0]);
+    let mut refined = NetSolver::new(&model, 2);
+    let info: PoseSolveInfo = refined.solve_pose_into(&far, &current, &mut out).unwrap();
+    let (m, _) = pose_miss(&robot, &out, &far);
+    assert!(!info.converged && m > 1.0, "{info:?}");
+}
+
+#[test]
+fn the_registry_judges_net_and_net_refine_by_the_settings_tolerances() {
+    let robot = preset("sim").unwrap();
+    let model = offset_model(&robot, &[0.2, -0.2, 0.2]);
+    let q = [0.3, 1.2, 1.5];
+    let target = robot.fk(&q).unwrap();
+    let mut out = [0.0; 3];
+    for kind in [SolverKind::Net, SolverKind::NetRefine] {
+        for (tolerances, want) in [(None, false), (Some((1.0, 1.0)), true)] {
+            let settings = SolverSettings {
+                refine: 1,
+                net_tolerances: tolerances,
+                ..SolverSettings::default()
+            };
+            let mut s = nik_infer::build(kind, &robot, Some(&model), &settings).unwrap();
+            let info = s.solve_into(target, &q, &mut out).unwrap();
+            let miss = distance(robot.fk(&out).unwrap(), target);
+            assert_eq!(info.converged, want, "{kind} {tolerances:?}: {miss} m");
+        }
+    }
+    let bad = SolverSettings {
+        net_tolerances: Some((f64::NAN, 1.0)),
+        ..SolverSettings::default()
+    };
+    assert!(nik_infer::build(SolverKind::Net, &robot, Some(&model), &bad).is_err());
 }

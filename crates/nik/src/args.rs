@@ -104,7 +104,8 @@ impl RobotArg {
 /// `nik eval`).
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
-    /// Model file (.nikm): the solvers net, net+refine and cascade need one.
+    /// Model file (.nikm): the solvers cold, net, net+refine and cascade
+    /// need one (cold: a model trained with --cold-start).
     #[arg(long, value_name = "MODEL")]
     pub model: Option<String>,
     /// Use a model trained for an arm of other geometry (refused

@@ -76,3 +76,18 @@ pub fn build_all(
         })
         .collect()
 }
+
+/// The solvers that need `--model`, in words (`cold, net, net+refine and
+/// cascade`): from the library's registry, so a message cannot drift.
+pub fn model_solvers() -> String {
+    let names: Vec<&str> = SolverKind::ALL
+        .iter()
+        .filter(|k| k.needs_model())
+        .map(|k| k.name())
+        .collect();
+    match names.split_last() {
+        Some((last, [])) => last.to_string(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}

@@ -502,3 +502,69 @@ fn network_solvers_answer_batches_and_their_model_is_an_input() {
             "net solves for tool positions only",
         ));
 }
+
+/// Issue 22: `--solver net` called every answer of the star path solved
+/// (`success_rate` 1.0) while rows missed by 0.02-0.17 m. Every solver's
+/// rows are `converged` exactly when FK (nik-kinematics, in-process) puts
+/// the answer within the tolerance asked for, and `solved` counts them.
+#[test]
+fn a_batch_is_converged_exactly_where_fk_meets_the_tolerance_for_every_solver() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = trained().2.as_path();
+    let star = dir.path().join("star.csv");
+    nik()
+        .args(["path", "sim", "star", "--out"])
+        .arg(&star)
+        .assert()
+        .success();
+    let targets: Vec<[f64; 3]> = std::fs::read_to_string(&star)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|s| s.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let sim = nik_kinematics::preset("sim").unwrap();
+    for (solver, tolerance, default) in [
+        ("net", None, 1e-3),
+        ("net", Some("0.2"), 0.2),
+        ("net+refine", None, 1e-10),
+        ("cascade", None, 1e-3),
+        ("dls", Some("1e-6"), 1e-6),
+        ("analytic", None, 1e-10),
+    ] {
+        let out = dir.path().join(format!("{solver}-{tolerance:?}.csv"));
+        let mut cmd = nik();
+        cmd.args(["ik", "sim", "--solver", solver, "--json", "--targets"])
+            .arg(&star)
+            .arg("--out")
+            .arg(&out);
+        if solver != "dls" && solver != "analytic" {
+            cmd.arg("--model").arg(model);
+        }
+        if let Some(t) = tolerance {
+            cmd.args(["--tolerance", t]);
+        }
+        let v = json_of(&mut cmd);
+        let rows = read_answers(&out, 3);
+        assert_eq!(rows.len(), targets.len());
+        let mut solved = 0;
+        for (r, p) in rows.iter().zip(&targets) {
+            let miss = nik_kinematics::distance(sim.fk(&r.joints).unwrap(), *p);
+            assert!((r.residual_m.unwrap() - miss).abs() < 1e-12, "{solver}");
+            assert_eq!(
+                r.converged,
+                miss <= default,
+                "{solver} {tolerance:?}: {miss} m"
+            );
+            solved += usize::from(r.converged);
+        }
+        check_summary(&v, targets.len(), solved);
+        if solver == "net" && tolerance.is_none() {
+            // The small network from home misses most of the star.
+            assert!(solved < targets.len(), "{v}");
+        }
+    }
+}

@@ -206,3 +206,30 @@ fn an_unreachable_pose_fails_with_both_residuals() {
             );
     }
 }
+
+/// Issue 22: `ik --all --orientation` ignored `--all`. No solver lists
+/// every solution of a full pose: refused, naming both flags.
+#[test]
+fn all_with_an_orientation_is_refused_not_ignored() {
+    let (p, o) = fk("sim", &[-0.5, 1.0, 1.0]);
+    for solver in [None, Some("dls"), Some("analytic")] {
+        let mut cmd = nik();
+        cmd.args(["ik", "sim", "--target", &csv(&p), "--orientation", &csv(&o)])
+            .arg("--all");
+        if let Some(s) = solver {
+            cmd.args(["--solver", s]);
+        }
+        cmd.assert()
+            .failure()
+            .stdout(predicate::str::is_empty())
+            .stderr(
+                predicate::str::contains("--all lists the closed-form branches of a position")
+                    .and(predicate::str::contains("--orientation")),
+            );
+    }
+    // Without the orientation the branches are listed.
+    nik()
+        .args(["ik", "sim", "--target", &csv(&p), "--all"])
+        .assert()
+        .success();
+}

@@ -1,6 +1,8 @@
 //! Validation: everything a model must satisfy, checked on every load and
 //! before every write.
 
+use nik_kinematics::LIMIT_SLACK_RAD;
+
 use super::error::{invalid, tensor_err};
 use super::vocab::{OutputMode, Target};
 use super::{
@@ -82,7 +84,8 @@ impl Model {
         self.check_cold_start(path)
     }
 
-    /// The table and its `cold_start` field agree; every joint is finite.
+    /// The table and its `cold_start` field agree; every joint is finite and
+    /// inside the robot's limits.
     fn check_cold_start(&self, path: &str) -> Result<(), ModelError> {
         let dof = self.meta.robot.dof();
         match (&self.meta.cold_start, &self.cold_start_joints) {
@@ -120,6 +123,29 @@ impl Model {
                             joints[i]
                         ),
                     ));
+                }
+                // The table's rows are starts of the solver: joints the
+                // arm cannot take (another arm's table, a damaged file)
+                // are refused, f32 rounding at a limit allowed.
+                let robot = &self.meta.robot;
+                for (i, &v) in joints.iter().enumerate() {
+                    let (row, j) = (i / dof, i % dof);
+                    let (lo, hi) = robot.limit(j);
+                    let slack = LIMIT_SLACK_RAD.max(lo.abs().max(hi.abs()) * f32::EPSILON as f64);
+                    let v = v as f64;
+                    if !(lo - slack..=hi + slack).contains(&v) {
+                        return Err(tensor_err(
+                            path,
+                            COLD_START_TENSOR,
+                            format!(
+                                "value [{row}, {j}] (row {row}, joint {} `{}`) is {v:e}, outside \
+                                 the joint's limits [{lo}, {hi}] of robot `{}`",
+                                j + 1,
+                                robot.joint_names()[j],
+                                robot.name()
+                            ),
+                        ));
+                    }
                 }
                 if !(0.0..=1.0).contains(&meta.held_out_success) {
                     return Err(invalid(
@@ -244,4 +270,44 @@ pub(crate) fn check_meta(meta: &ModelMeta, path: &str) -> Result<(), ModelError>
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::ColdStartMeta;
+    use crate::testing::random_model;
+    use crate::{Activation, OutputMode};
+
+    #[test]
+    fn cold_start_joints_outside_the_limits_are_refused_by_row_and_joint() {
+        let robot = nik_kinematics::preset("sim").unwrap();
+        let mut model = random_model(&robot, &[4], Activation::Tanh, OutputMode::Residual, 1);
+        model.meta.cold_start = Some(ColdStartMeta {
+            rows: 2,
+            seed: 0,
+            held_out_success: 0.5,
+        });
+        // Each row a joint vector inside the limits; a limit itself (in
+        // f32) is inside.
+        let (lo, hi) = robot.limit(2);
+        let good = vec![0.1, 1.0, lo as f32, 0.0, 1.2, hi as f32];
+        model.cold_start_joints = Some(good.clone());
+        model.validate().unwrap();
+        for (at, v) in [
+            (4, 1e30f32),
+            (2, (lo - 0.01) as f32),
+            (5, (hi + 0.01) as f32),
+        ] {
+            let mut bad = model.clone();
+            bad.cold_start_joints.as_mut().unwrap()[at] = v;
+            let e = bad.validate().unwrap_err().to_string();
+            let (row, joint) = (at / 3, at % 3);
+            assert!(
+                e.contains("cold_start.joints")
+                    && e.contains(&format!("row {row}, joint {}", joint + 1))
+                    && e.contains("outside the joint's limits"),
+                "{e}"
+            );
+        }
+    }
 }

@@ -2,10 +2,13 @@ use anyhow::{Context, Result, anyhow, bail};
 use std::path::PathBuf;
 
 use clap::{ArgGroup, Args};
-use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings, Target};
+use nik_infer::{
+    DEFAULT_REFINE, Model, NET_ORIENTATION_TOLERANCE_RAD, NET_TOLERANCE_M, SolverKind,
+    SolverSettings, Target,
+};
 use nik_kinematics::{
-    ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig, PoseSolveInfo,
-    Robot, Solution, Solver, Vec3, distance,
+    CASCADE_MAX_ERROR_M, ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig,
+    PoseSolveInfo, Robot, Solution, Solver, Vec3, distance, transform::angle_between,
 };
 use serde_json::json;
 
@@ -103,7 +106,8 @@ pub struct IkArgs {
     out: Option<PathBuf>,
     /// Target tool orientation as a quaternion qx,qy,qz,qw (normalised;
     /// what `nik fk --json` prints): solve for the full pose with
-    /// --solver dls (the default then) or global.
+    /// --solver dls (the default then) or global, or with a pose network
+    /// cold, net, net+refine or cascade.
     #[arg(long, allow_hyphen_values = true, value_name = "QX,QY,QZ,QW")]
     orientation: Option<String>,
     /// Current joints (start / branch choice); default the robot's home
@@ -112,13 +116,18 @@ pub struct IkArgs {
     #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true, value_name = "Q")]
     current: Option<Vec<f64>>,
     /// Solver: analytic, dls, global (dls from the current joints, then
-    /// from seeded, stratified restarts), net, net+refine or cascade (what
+    /// from seeded, stratified restarts), cold (the model's cold-start
+    /// table, refined; restarts last), net, net+refine or cascade (what
     /// the ROS 2 node runs: net+refine, stepped to far targets, DLS last).
-    /// Default: net with --model (net+refine with --refine), else dls with
-    /// --orientation, else analytic where it applies, else dls.
+    /// cold, net, net+refine and cascade need --model; with a pose network
+    /// they answer full poses only (--orientation), with a position
+    /// network positions only. Default: net with --model (net+refine with
+    /// --refine), else dls with --orientation, else analytic where it
+    /// applies, else dls.
     #[arg(long)]
     solver: Option<SolverKind>,
-    /// Print every closed-form branch inside the limits.
+    /// Print every closed-form branch inside the limits (position targets
+    /// only).
     #[arg(long, conflicts_with = "model")]
     all: bool,
     /// Joints (input and output) in degrees.
@@ -136,14 +145,19 @@ pub struct IkArgs {
     /// steps (`--refine` alone means 2; also the cascade's network).
     #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "2", requires = "model")]
     refine: Option<usize>,
-    /// DLS / global: stop below this position error, m (finite, > 0, at
-    /// most 1).
-    #[arg(long, default_value_t = DlsConfig::default().tolerance)]
-    tolerance: f64,
-    /// With --orientation (or pose rows in --targets): stop below this
-    /// orientation error, rad (finite, > 0, at most pi).
-    #[arg(long, default_value_t = ORIENTATION_TOLERANCE_RAD, requires = "pose_input")]
-    orientation_tolerance: f64,
+    /// An answer within this position error, m, is a solution (a finite
+    /// number above 0, at most 1): any other is a miss (exit 1;
+    /// `converged` false in --targets rows), whatever the solver. dls,
+    /// global and cold also stop there. Default 1e-3 for net and for
+    /// cascade on position targets (the network's precision, the
+    /// cascade's acceptance), else 1e-10.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// With --orientation (or pose rows in --targets): the same for the
+    /// orientation error, rad (finite, > 0, at most pi). Default 1e-2 for
+    /// net, else 1e-10.
+    #[arg(long, requires = "pose_input")]
+    orientation_tolerance: Option<f64>,
     /// DLS: most iterations.
     #[arg(long, default_value_t = DlsConfig::default().max_iterations)]
     max_iterations: usize,
@@ -152,6 +166,58 @@ pub struct IkArgs {
 /// `nik ik --orientation`'s default orientation tolerance, rad.
 const ORIENTATION_TOLERANCE_RAD: f64 = 1e-10;
 
+/// What makes an answer a solution: position error (m) and, for a pose,
+/// orientation error (rad) at most these.
+#[derive(Debug, Clone, Copy)]
+struct Tolerances {
+    m: f64,
+    rad: f64,
+}
+
+impl Tolerances {
+    fn met(&self, m: f64, rad: Option<f64>) -> bool {
+        m <= self.m && rad.is_none_or(|r| r <= self.rad)
+    }
+}
+
+/// `--tolerance` and `--orientation-tolerance`, or `kind`'s defaults for
+/// this kind of target, checked (and `--max-iterations`).
+fn tolerances(args: &IkArgs, kind: SolverKind, pose: bool) -> Result<Tolerances> {
+    let m = args.tolerance.unwrap_or(match kind {
+        // The network alone answers to its own precision.
+        SolverKind::Net => NET_TOLERANCE_M,
+        // The position cascade accepts at its max error.
+        SolverKind::Cascade if !pose => CASCADE_MAX_ERROR_M,
+        _ => DlsConfig::default().tolerance,
+    });
+    let rad = args.orientation_tolerance.unwrap_or(match kind {
+        SolverKind::Net => NET_ORIENTATION_TOLERANCE_RAD,
+        _ => ORIENTATION_TOLERANCE_RAD,
+    });
+    if !(m.is_finite() && m > 0.0 && m <= DlsConfig::MAX_TOLERANCE_M) {
+        bail!(
+            "--tolerance {m}: the position tolerance must be a finite number > 0 and at most {} m",
+            DlsConfig::MAX_TOLERANCE_M
+        );
+    }
+    if !(rad.is_finite() && rad > 0.0 && rad <= std::f64::consts::PI) {
+        bail!(
+            "--orientation-tolerance {rad}: the orientation tolerance must be a finite number > 0 \
+             and at most pi rad"
+        );
+    }
+    // --max-iterations too, whatever the solver (a refused value is never
+    // silently unused).
+    DlsConfig {
+        tolerance: m,
+        max_iterations: args.max_iterations,
+        ..DlsConfig::default()
+    }
+    .validate()
+    .context("--tolerance / --max-iterations")?;
+    Ok(Tolerances { m, rad })
+}
+
 /// Parses `--orientation qx,qy,qz,qw` into a pose at `position`: the
 /// quaternion normalised; non-numbers, NaN, infinities and zero norm
 /// refused with the flag and the value in the message.
@@ -159,7 +225,7 @@ fn parse_pose(position: [f64; 3], text: &str) -> Result<Pose> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 4 {
         bail!(
-            "--orientation `{text}` must be four comma-separated numbers qx,qy,qz,qw              (a quaternion)"
+            "--orientation `{text}` must be four comma-separated numbers qx,qy,qz,qw (a quaternion)"
         );
     }
     let mut q = [0.0; 4];
@@ -224,17 +290,46 @@ fn solver_kind(args: &IkArgs, robot: &Robot, pose: bool) -> SolverKind {
     }
 }
 
-/// --tolerance and --max-iterations as a DLS configuration, checked.
-fn dls_config(args: &IkArgs) -> Result<DlsConfig> {
-    let config = DlsConfig {
-        tolerance: args.tolerance,
-        max_iterations: args.max_iterations,
-        ..DlsConfig::default()
+/// The one rule for a model's solvers: they answer the kind of target
+/// its network was trained on (a pose network full poses, a position
+/// network positions); `dls` and `global` answer both without a model.
+fn check_model_target(args: &IkArgs, model: &Model, kind: SolverKind, pose: bool) -> Result<()> {
+    let file = args.model.model.as_deref().unwrap_or_default();
+    match (model.target(), pose) {
+        (Target::Pose, false) => bail!(
+            "{kind} needs the target's orientation with model {file} (a pose network: its \
+             solvers answer full poses only): give --orientation (or qx,qy,qz,qw columns in \
+             --targets), or solve for the position alone with --solver dls or global and no \
+             --model"
+        ),
+        (Target::Position, true) => bail!(
+            "{kind} solves for tool positions only with model {file} (a position network; train \
+             a pose network on a `nik dataset --pose` file, or use --solver dls or global and no \
+             --model)"
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// The model of --model for `kind` (which must need one), bound to
+/// `robot` and checked against the kind of target.
+fn model_for(args: &IkArgs, robot: &Robot, kind: SolverKind, pose: bool) -> Result<Model> {
+    let Some(model) = args.model.load(robot, &args.robot)? else {
+        bail!("--solver {kind} needs --model");
     };
-    config
-        .validate()
-        .context("--tolerance / --max-iterations")?;
-    Ok(config)
+    check_model_target(args, &model, kind, pose)?;
+    Ok(model)
+}
+
+/// Refuses --model for a solver that does not use one.
+fn check_model_used(args: &IkArgs, kind: SolverKind) -> Result<()> {
+    if args.model.model.is_some() && !kind.needs_model() {
+        bail!(
+            "--model is used by {}, not by {kind}",
+            crate::solvers::model_solvers()
+        );
+    }
+    Ok(())
 }
 
 /// The solver `kind` for position targets, with the command's settings
@@ -243,26 +338,20 @@ fn position_solver(
     args: &IkArgs,
     robot: &Robot,
     kind: SolverKind,
+    tol: Tolerances,
 ) -> Result<Box<dyn Solver + Send>> {
-    let dls = dls_config(args)?;
-    let model = match (&args.model.model, kind.needs_model()) {
-        (Some(_), true) => args.model.load(robot, &args.robot)?,
-        (Some(_), false) => {
-            bail!("--model is used by cold, net, net+refine and cascade, not by {kind}")
-        }
-        (None, true) => bail!("--solver {kind} needs --model"),
-        (None, false) => None,
+    let dls = DlsConfig {
+        tolerance: tol.m,
+        max_iterations: args.max_iterations,
+        ..DlsConfig::default()
     };
-    if let Some(m) = &model
-        && m.target() == Target::Pose
-        && matches!(kind, SolverKind::Net | SolverKind::NetRefine)
-    {
-        bail!(
-            "{kind} needs the target's orientation with model {} (a pose network): give \
-             --orientation (or qx,qy,qz,qw columns), or use --solver cascade or cold",
-            args.model.model.as_deref().unwrap_or_default()
-        );
-    }
+    dls.validate().context("--tolerance / --max-iterations")?;
+    check_model_used(args, kind)?;
+    let model = if kind.needs_model() {
+        Some(model_for(args, robot, kind, false)?)
+    } else {
+        None
+    };
     let defaults = SolverSettings::default();
     let settings = SolverSettings {
         refine: args.refine.unwrap_or(DEFAULT_REFINE),
@@ -270,12 +359,14 @@ fn position_solver(
         // A position target: the position rows alone, to --tolerance.
         global: GlobalConfig {
             local: PoseDlsConfig {
-                position_tolerance: args.tolerance,
+                position_tolerance: tol.m,
                 orientation_weight: 0.0,
                 ..defaults.global.local
             },
             ..defaults.global
         },
+        cascade_max_error: tol.m,
+        net_tolerances: Some((tol.m, tol.rad)),
         ..defaults
     };
     Ok(nik_infer::build(kind, robot, model.as_ref(), &settings)?)
@@ -283,26 +374,22 @@ fn position_solver(
 
 /// The pose solvers on any arm: [`PoseDls`] (`dls`) and [`Global`]
 /// (`global`), and with --model the learned ones (`cold`, `net`,
-/// `net+refine`, `cascade`), to --tolerance and --orientation-tolerance
-/// (dls: at most --max-iterations).
-fn pose_solver(args: &IkArgs, kin: &Robot, kind: SolverKind) -> Result<Box<dyn Solver>> {
+/// `net+refine`, `cascade`), to the tolerances (dls: at most
+/// --max-iterations).
+fn pose_solver(
+    args: &IkArgs,
+    kin: &Robot,
+    kind: SolverKind,
+    tol: Tolerances,
+) -> Result<Box<dyn Solver>> {
     let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
-        position_tolerance: args.tolerance,
-        orientation_tolerance: args.orientation_tolerance,
+        position_tolerance: tol.m,
+        orientation_tolerance: tol.rad,
         ..local
     };
+    check_model_used(args, kind)?;
     if kind.needs_model() {
-        let Some(model) = args.model.load(kin, &args.robot)? else {
-            bail!("--solver {kind} needs --model");
-        };
-        if model.target() == Target::Position && kind != SolverKind::Cold {
-            bail!(
-                "{kind} solves for tool positions only with model {} (a position network; \
-                 train a pose network on a `nik dataset --pose` file, or use --solver cold \
-                 with a cold-start table, dls or global)",
-                args.model.model.as_deref().unwrap_or_default()
-            );
-        }
+        let model = model_for(args, kin, kind, true)?;
         let defaults = SolverSettings::default();
         let settings = SolverSettings {
             refine: args.refine.unwrap_or(DEFAULT_REFINE),
@@ -310,6 +397,7 @@ fn pose_solver(args: &IkArgs, kin: &Robot, kind: SolverKind) -> Result<Box<dyn S
                 local: tolerances(defaults.global.local),
                 ..defaults.global
             },
+            net_tolerances: Some((tol.m, tol.rad)),
             ..defaults
         };
         settings
@@ -343,16 +431,63 @@ fn pose_solver(args: &IkArgs, kin: &Robot, kind: SolverKind) -> Result<Box<dyn S
     })
 }
 
-/// `nik ik` for one target: every solver.
+/// The one message of a miss, every solver alike: the errors reached,
+/// the tolerances and what to try. `rad` is the orientation error of a
+/// pose target.
+fn miss_message(
+    solver: &str,
+    kind: SolverKind,
+    m: f64,
+    rad: Option<f64>,
+    iterations: usize,
+    tol: Tolerances,
+) -> String {
+    let errors = match rad {
+        None => format!("best position error residual_m = {m:.3e} m"),
+        Some(r) => format!(
+            "best position error residual_m = {m:.3e} m and orientation error residual_rad = \
+             {r:.3e} rad"
+        ),
+    };
+    let after = if iterations > 0 {
+        format!(" after {iterations} iterations")
+    } else {
+        String::new()
+    };
+    let limits = match rad {
+        None => format!("tolerance {:.1e} m", tol.m),
+        Some(_) => format!("tolerances {:.1e} m, {:.1e} rad", tol.m, tol.rad),
+    };
+    let what = if rad.is_some() { "pose" } else { "target" };
+    let hint = match kind {
+        SolverKind::Net | SolverKind::NetRefine => "the network is trained for current joints \
+             near the answer: start nearer, add --refine steps or use --solver cascade"
+            .to_string(),
+        SolverKind::Dls => format!(
+            "the {what} is probably unreachable from this start (--solver global tries restarts)"
+        ),
+        _ => format!("the {what} is probably unreachable"),
+    };
+    format!("{solver} did not converge: {errors}{after} ({limits}); {hint}")
+}
+
+/// `nik ik` for one target: every solver. A miss (an answer outside the
+/// tolerances) is an error for every solver.
 fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
     let target = target_arg(args)?;
     let pose = pose_arg(args, target)?;
+    if args.all && pose.is_some() {
+        bail!(
+            "--all lists the closed-form branches of a position target; no solver lists every \
+             solution of a full pose (--orientation): leave out --all, or --orientation"
+        );
+    }
     let current = current_arg(args, &robot)?;
-    dls_config(args)?;
     // Beyond the summed reach no joints put the tool at the target: that
     // is an error whatever a solver answers.
     let reach = robot.check_target(target);
     let kind = solver_kind(args, &robot, pose.is_some());
+    let tol = tolerances(args, kind, pose.is_some())?;
     if let Some(pose) = &pose {
         if !kind.solves_poses() {
             bail!(
@@ -360,11 +495,9 @@ fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
                  model cold, net, net+refine or cascade); {kind} solves for tool positions only"
             );
         }
-        if args.model.model.is_some() && !kind.needs_model() {
-            bail!("--model is used by cold, net, net+refine and cascade, not by {kind}");
-        }
+        check_model_used(args, kind)?;
         reach?;
-        return ik_pose(args, &robot, kind, target, Some(pose), &current);
+        return ik_pose(args, &robot, kind, pose, &current, tol);
     }
     if args.all {
         if kind != SolverKind::Analytic {
@@ -394,114 +527,50 @@ fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
         }
         return Ok(());
     }
-    let mut solver = position_solver(args, &robot, kind)?;
-    if matches!(kind, SolverKind::Net | SolverKind::NetRefine) {
-        reach?;
-        let sol = solver.solve(target, &current)?;
-        if sol.info.residual > 1e-3 {
-            tracing::warn!(
-                "the answer misses the target by {:.2} mm: the network is trained for current joints \
-                 near the answer (SPEC 2 perturbs by ±eps/2); start nearer, add --refine steps or \
-                 use --solver cascade",
-                sol.info.residual * 1e3
-            );
-        }
-        return report(args, &robot, solver.name(), &sol);
-    }
+    let mut solver = position_solver(args, &robot, kind, tol)?;
     let result = solver.solve(target, &current);
-    let tolerance = if kind == SolverKind::Cascade {
-        SolverSettings::default().cascade_max_error
-    } else {
-        args.tolerance
-    };
-    let not_converged = |sol: &Solution| {
-        format!(
-            "{} did not converge: best position error {:.3e} m after {} iterations \
-             (tolerance {:.1e} m)",
-            solver.name(),
-            sol.info.residual,
-            sol.info.iterations,
-            tolerance,
-        )
+    // FK of the answer is the judge, whatever the solver claims.
+    let miss = |sol: &Solution| -> Result<Option<String>> {
+        let m = distance(robot.fk(&sol.joints)?, target);
+        Ok((!(sol.info.converged && tol.met(m, None)))
+            .then(|| miss_message(solver.name(), kind, m, None, sol.info.iterations, tol)))
     };
     if let Err(far) = reach {
-        return Err(match result {
-            Ok(sol) if !sol.info.converged => anyhow!("{}: {far}", not_converged(&sol)),
-            _ => far.into(),
+        return Err(match &result {
+            Ok(sol) => match miss(sol)? {
+                Some(message) => anyhow!("{message}: {far}"),
+                None => far.into(),
+            },
+            Err(_) => far.into(),
         });
     }
     let sol = result?;
-    if !sol.info.converged {
-        bail!(
-            "{}; the target is probably unreachable from this start \
-             (about {:.4} m from the nearest point found)",
-            not_converged(&sol),
-            sol.info.residual
-        );
+    if let Some(message) = miss(&sol)? {
+        bail!("{message}");
     }
     report(args, &robot, solver.name(), &sol)
 }
 
-/// The pose solvers [`PoseDls`] (`dls`) and [`Global`] (`global`) on any
-/// arm: the full `pose` (`nik ik --orientation`), or the position
-/// `target` alone without one. A miss is an error that gives the
-/// residuals.
+/// A full pose (`nik ik --orientation`) with any pose solver. A miss is
+/// an error that gives both residuals.
 fn ik_pose(
     args: &IkArgs,
     kin: &Robot,
     kind: SolverKind,
-    target: Vec3,
-    pose: Option<&Pose>,
+    pose: &Pose,
     current: &[f64],
+    tol: Tolerances,
 ) -> Result<()> {
-    let mut solver = pose_solver(args, kin, kind)?;
-    let Some(pose) = pose else {
-        // A position target: the position rows alone, to --tolerance.
-        let sol = solver.solve(target, current)?;
-        if !sol.info.converged {
-            bail!(
-                "{} did not converge: best position error residual_m = {:.3e} m after {} \
-                 iterations (tolerance {:.1e} m); the target is probably unreachable{}",
-                solver.name(),
-                sol.info.residual,
-                sol.info.iterations,
-                args.tolerance,
-                if kind == SolverKind::Global {
-                    ""
-                } else {
-                    " from this start (--solver global tries restarts)"
-                }
-            );
-        }
-        return report(args, kin, solver.name(), &sol);
-    };
+    let mut solver = pose_solver(args, kin, kind, tol)?;
     let (joints, info): (Vec<f64>, PoseSolveInfo) = solver.solve_pose(pose, current)?;
-    let direct = matches!(kind, SolverKind::Net | SolverKind::NetRefine);
-    if direct && (info.residual_m > 1e-3 || info.residual_rad > 0.5f64.to_radians()) {
-        tracing::warn!(
-            "the answer misses the pose by {:.2} mm and {:.2}°: the network is trained for \
-             current joints near the answer; start nearer, add --refine steps or use --solver \
-             cascade",
-            info.residual_m * 1e3,
-            info.residual_rad.to_degrees()
-        );
-    }
-    if !info.converged && !direct {
+    // FK of the answer is the judge, whatever the solver claims.
+    let reached = kin.fk_pose(&joints)?;
+    let m = distance(reached.translation, pose.translation);
+    let rad = angle_between(&pose.rotation, &reached.rotation);
+    if !(info.converged && tol.met(m, Some(rad))) {
         bail!(
-            "{} did not converge: best position error residual_m = {:.3e} m and orientation \
-             error residual_rad = {:.3e} rad after {} iterations (tolerances {:.1e} m, {:.1e} \
-             rad); the pose is probably unreachable{}",
-            solver.name(),
-            info.residual_m,
-            info.residual_rad,
-            info.iterations,
-            args.tolerance,
-            args.orientation_tolerance,
-            if kind == SolverKind::Dls {
-                " from this start (--solver global tries restarts)"
-            } else {
-                ""
-            }
+            "{}",
+            miss_message(solver.name(), kind, m, Some(rad), info.iterations, tol)
         );
     }
     if args.json {

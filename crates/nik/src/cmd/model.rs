@@ -105,12 +105,14 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
 pub struct PredictArgs {
     /// Model file.
     model: String,
-    /// Dataset (.parquet or .csv with the SPEC 2 columns): the inputs x, y,
-    /// z, q_in are used; the targets, when present, are compared.
+    /// Dataset (.parquet or .csv with the SPEC 2 columns) of the model's
+    /// kind of target: the inputs x, y, z (then qx, qy, qz, qw for a pose
+    /// network: a `nik dataset --pose` file), q_in are used.
     #[arg(long, value_name = "FILE")]
     data: PathBuf,
     /// Output (.parquet or .csv): the dataset's columns, q1_pred..qn_pred,
-    /// and err_m = |FK(q_pred) - (x, y, z)|.
+    /// and err_m = |FK(q_pred) - (x, y, z)| (and err_rad, the orientation
+    /// error, for a pose network).
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
 }
@@ -131,7 +133,23 @@ pub fn predict(args: PredictArgs) -> Result<()> {
         args.model,
         robot.dof()
     );
-    let predictions = nik_infer::predict_rows(&model, data.values(), data.width())?;
+    let rows_target = if data.is_pose() {
+        nik_infer::Target::Pose
+    } else {
+        nik_infer::Target::Position
+    };
+    let predictions = nik_infer::predict_rows(&model, data.values(), data.width(), rows_target)
+        .with_context(|| {
+            format!(
+                "cannot predict dataset {} with model {}{}",
+                args.data.display(),
+                args.model,
+                match model.target() {
+                    nik_infer::Target::Pose => " (make pose rows with `nik dataset --pose`)",
+                    nik_infer::Target::Position => "",
+                }
+            )
+        })?;
     let mut names = data.column_names();
     names.extend(predictions.column_names());
     let table = predictions.append_to(data.values(), data.width());
@@ -140,11 +158,15 @@ pub fn predict(args: PredictArgs) -> Result<()> {
     out.commit()?;
     let secs = predictions.forward_seconds;
     info!(
-        "{} rows in {:.1} ms ({:.2} M rows/s); mean position error {:.4} mm -> {}",
+        "{} rows in {:.1} ms ({:.2} M rows/s); mean position error {:.4} mm{} -> {}",
         data.rows(),
         secs * 1e3,
         data.rows() as f64 / secs / 1e6,
         predictions.mean_error_m() * 1e3,
+        predictions
+            .mean_error_rad()
+            .map(|r| format!(", orientation {:.4}°", r.to_degrees()))
+            .unwrap_or_default(),
         args.out.display()
     );
     Ok(())

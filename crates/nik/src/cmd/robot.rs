@@ -2,6 +2,7 @@ use crate::args::RobotArg;
 use crate::joints::format_arm_joints;
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
+use nik_infer::SolverKind;
 use nik_kinematics::transform::to_rpy;
 use nik_kinematics::{Chain, ClosedForm, DhTable, PRESETS, Pose, Robot};
 use serde_json::json;
@@ -122,9 +123,12 @@ fn show(args: ShowArgs) -> Result<()> {
     print_dh_frame(dh);
     match ClosedForm::new(&robot) {
         Ok(_) => {
-            println!("solvers: analytic (closed form, every branch), dls, global; {NET_SOLVERS}")
+            println!(
+                "solvers: analytic (closed form, every branch), dls, global; {}",
+                net_solvers()
+            )
         }
-        Err(e) => println!("solvers: dls, global; {NET_SOLVERS} ({e})"),
+        Err(e) => println!("solvers: dls, global; {} ({e})", net_solvers()),
     }
     Ok(())
 }
@@ -140,8 +144,19 @@ fn pad(s: &str, w: usize) -> String {
     out
 }
 
-/// The solvers that need a trained network, for the solver lines.
-const NET_SOLVERS: &str = "net, net+refine and cascade with a model trained for it (nik train)";
+/// The solvers that need a trained network, for the solver lines: named
+/// by the registry, so a new learned solver cannot be left out.
+fn net_solvers() -> String {
+    let names: Vec<&str> = SolverKind::ALL
+        .into_iter()
+        .filter(|k| k.needs_model())
+        .map(|k| k.name())
+        .collect();
+    format!(
+        "{} with a model trained for it (nik train)",
+        names.join(", ")
+    )
+}
 
 fn print_dh_frame(dh: &DhTable) {
     println!("base rotation (rows) {:?}", dh.base_rotation());
@@ -241,8 +256,9 @@ fn show_chain(args: &ShowArgs, robot: &Robot, chain: &Chain) -> Result<()> {
         o[3]
     );
     println!(
-        "solvers: dls, global (pose and position targets); {NET_SOLVERS}; analytic needs a \
-         3-joint DH robot"
+        "solvers: dls, global (pose and position targets); {}; analytic needs a \
+         3-joint DH robot",
+        net_solvers()
     );
     Ok(())
 }

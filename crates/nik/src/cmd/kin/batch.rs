@@ -7,13 +7,13 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use nik_kinematics::Solver;
 
-use super::{IkArgs, pose_solver, position_solver, solver_kind};
+use super::{IkArgs, pose_solver, position_solver, solver_kind, tolerances};
 use crate::cmd::print_json;
 
 /// `nik ik --targets FILE --out ANSWERS`: every target solved once, the
 /// answers written (all or nothing) and a summary printed. Bad input is
-/// refused before anything is solved; missed targets are rows with
-/// `converged = false`, not errors.
+/// refused before anything is solved; missed targets (outside the
+/// tolerances, by FK) are rows with `converged = false`, not errors.
 pub(super) fn ik_batch(args: &IkArgs, targets_file: &Path, out: &Path) -> Result<()> {
     let inputs = [
         crate::files::robot_file(&args.robot.robot),
@@ -26,23 +26,30 @@ pub(super) fn ik_batch(args: &IkArgs, targets_file: &Path, out: &Path) -> Result
     let targets = nik_eval::read_targets(targets_file, &robot).context("--targets")?;
     let pose = targets.iter().any(|t| t.orientation.is_some());
     let kind = solver_kind(args, &robot, pose);
+    let tol = tolerances(args, kind, pose)?;
     let mut solver: Box<dyn Solver> = if pose {
         if !kind.solves_poses() {
             bail!(
                 "--targets {}: pose targets (columns qx,qy,qz,qw) need a pose solver \
-                         (--solver dls, global, or with a pose model cold, net, net+refine or \
-                         cascade); {kind} solves for tool positions only",
+                 (--solver dls, global, or with a pose model cold, net, net+refine or \
+                 cascade); {kind} solves for tool positions only",
                 targets_file.display()
             );
         }
-        if args.model.model.is_some() && !kind.needs_model() {
-            bail!("--model is used by cold, net, net+refine and cascade, not by {kind}");
-        }
-        pose_solver(args, &robot, kind)?
+        pose_solver(args, &robot, kind, tol)?
     } else {
-        position_solver(args, &robot, kind)?
+        position_solver(args, &robot, kind, tol)?
     };
-    let answers = nik_eval::solve_batch(solver.as_mut(), &targets, robot.home());
+    // Every row is judged by FK against the same tolerances as the single
+    // form: the summary's `solved` counts exactly the converged rows.
+    let answers = nik_eval::solve_batch(
+        solver.as_mut(),
+        &targets,
+        robot.home(),
+        &robot,
+        tol.m,
+        tol.rad,
+    );
     let failed: Vec<(usize, &str)> = answers
         .iter()
         .enumerate()
