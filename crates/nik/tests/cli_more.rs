@@ -547,7 +547,9 @@ fn a_bad_nik_kernel_is_an_error_not_a_panic() {
         .env("NIK_KERNEL", "avx3")
         .assert()
         .code(1)
-        .stderr(predicate::str::contains("NIK_KERNEL=\"avx3\" is not a kernel"))
+        .stderr(predicate::str::contains(
+            "NIK_KERNEL=\"avx3\" is not a kernel",
+        ))
         .stderr(predicate::str::contains("panicked").not());
     let has_avx512 = std::arch::is_x86_feature_detected!("avx512f");
     let forced = nik()
