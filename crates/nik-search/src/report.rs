@@ -447,7 +447,6 @@ pub fn report(dir: &Path, out_dir: &Path) -> Result<ReportSummary, SearchError> 
             message: "no finished run to report on".into(),
         });
     }
-    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
     let spec = read_spec(dir)?;
     let labels = |f: fn(&crate::SearchSpec) -> &Vec<String>, g: fn(&crate::Row) -> &String| {
         let listed = spec.as_ref().map(f).cloned().unwrap_or_default();
@@ -457,6 +456,8 @@ pub fn report(dir: &Path, out_dir: &Path) -> Result<ReportSummary, SearchError> 
     let best = best_per_path(&table, &configs);
     let seed = seed_choices(&table, &configs);
     let failures = read_failures(dir)?;
+    // Only once every input has been read: a refused input leaves no folder.
+    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
     let mut outstanding: Vec<&String> = failures
         .iter()
         .map(|(k, _)| k)

@@ -376,3 +376,26 @@ fn report_without_a_seed_path_or_spec_still_writes() {
     assert!(!md.contains("Incomplete"), "{md}");
     assert!(md.contains("| line | adam |"), "{md}");
 }
+
+#[test]
+fn a_corrupt_spec_is_refused_before_the_report_folder_is_made() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = SearchSpec {
+        robot: "sim".into(),
+        optimizers: names(&["adam"]),
+        activations: names(&["relu"]),
+        losses: names(&["mse"]),
+        repeats: 1,
+        base_seed: 0,
+        epochs: None,
+        extra: serde_json::Value::Null,
+    };
+    run_search(&spec, dir.path(), None, 1, &FakeRunner::default(), &quiet).unwrap();
+    for corrupt in [&b"{"[..], b"", b"\xff\xfe"] {
+        std::fs::write(dir.path().join(SPEC_FILE), corrupt).unwrap();
+        let out = dir.path().join("out");
+        let e = report(dir.path(), &out).unwrap_err().to_string();
+        assert!(e.contains(SPEC_FILE), "{e}");
+        assert!(!out.exists(), "a refused report left {}", out.display());
+    }
+}
