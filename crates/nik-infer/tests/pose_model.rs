@@ -198,49 +198,84 @@ fn a_scaled_network_steps_in_proportion_to_the_error_and_not_at_all_without_one(
 #[test]
 fn passes_of_a_pose_network_alone_keep_the_best_answer_and_say_how_many_ran() {
     let robot = six_axis();
+    let size = |m: f64, rad: f64| m.hypot(nik_infer::ERROR_LEVER_M * rad);
+    let error = |target: &nik_kinematics::Pose, q: &[f64]| {
+        let r = robot.fk_pose(q).unwrap();
+        (
+            nik_kinematics::distance(r.translation, target.translation),
+            nik_kinematics::transform::angle_between(&target.rotation, &r.rotation),
+        )
+    };
+    let (mut checked, mut close, mut longest) = (0, 0, 0);
     for &mode in Target::Pose.output_modes() {
         let model = pose_model(mode);
         let mut one = NetSolver::for_robot(&model, &robot, 0)
             .unwrap()
             .with_passes(1);
-        let mut four = NetSolver::for_robot(&model, &robot, 0).unwrap();
-        let size = |m: f64, rad: f64| m.hypot(nik_infer::ERROR_LEVER_M * rad);
+        let mut all = NetSolver::for_robot(&model, &robot, 0).unwrap();
         for k in 0..20 {
             let q = probe_joints(&robot, k);
             let target = robot.fk_pose(&q).unwrap();
             let current: Vec<f64> = q.iter().map(|v| v - 0.02).collect();
             let (first, a) = one.solve_pose(&target, &current).unwrap();
-            let (best, b) = four.solve_pose(&target, &current).unwrap();
+            let (best, b) = all.solve_pose(&target, &current).unwrap();
             assert_eq!(a.iterations, 1);
+            // What is reported is the returned answer's own error (not the
+            // last pass tried), by a second FK.
+            let (m, rad) = error(&target, &best);
             assert!(
-                (1..=nik_infer::POSE_NET_PASSES).contains(&b.iterations),
-                "{b:?}"
+                (b.residual_m - m).abs() < 1e-12 && (b.residual_rad - rad).abs() < 1e-12,
+                "{mode} pose {k}: {b:?} vs ({m}, {rad})"
             );
-            assert!(size(b.residual_m, b.residual_rad) <= size(a.residual_m, a.residual_rad));
-            // The second pass is the reference from the first answer; kept
-            // only when it is better.
-            let mut second =
-                model.forward_reference(&reference_input(&robot, mode, &target, &first));
-            robot.clamp(&mut second);
-            let r = robot.fk_pose(&second).unwrap();
-            let err = size(
-                nik_kinematics::distance(r.translation, target.translation),
-                nik_kinematics::transform::angle_between(&target.rotation, &r.rotation),
-            );
-            if err < size(a.residual_m, a.residual_rad) && b.iterations == 2 {
-                for (x, y) in best.iter().zip(&second) {
-                    assert!((x - y).abs() < 1e-4, "{mode} pose {k}");
+            // The passes again on the f64 reference, from the first answer:
+            // each from the last one kept, ending at the first that does
+            // not shrink the error (or at POSE_NET_PASSES).
+            let mut kept = first.clone();
+            let mut kept_size = size(a.residual_m, a.residual_rad);
+            let (mut passes, mut close_call) = (1, false);
+            while passes < nik_infer::POSE_NET_PASSES && kept_size > 0.0 {
+                let mut next =
+                    model.forward_reference(&reference_input(&robot, mode, &target, &kept));
+                robot.clamp(&mut next);
+                let (m, rad) = error(&target, &next);
+                passes += 1;
+                // The f32 network and the f64 reference differ by ~1e-6
+                // rad: a comparison closer than that may go either way.
+                if (size(m, rad) - kept_size).abs() < 1e-5 * (1.0 + kept_size) {
+                    close_call = true;
+                    break;
                 }
+                if size(m, rad) >= kept_size {
+                    break;
+                }
+                (kept, kept_size) = (next, size(m, rad));
             }
-            if err >= size(a.residual_m, a.residual_rad) {
-                assert_eq!(
-                    b.iterations, 2,
-                    "{mode} pose {k}: a pass that did not help ends them"
+            if close_call {
+                close += 1;
+                continue;
+            }
+            checked += 1;
+            longest = longest.max(passes);
+            assert_eq!(b.iterations, passes, "{mode} pose {k}: {b:?}");
+            for (x, y) in best.iter().zip(&kept) {
+                assert!(
+                    (x - y).abs() < 1e-4,
+                    "{mode} pose {k}: {best:?} vs {kept:?}"
                 );
-                assert_eq!(best, first);
             }
         }
     }
+    // The comparison decided nine cases in ten at least (measured: 58 of
+    // 60, 2 too close to call), and some ran more than two passes
+    // (measured: up to all 8): the chain of kept answers was exercised.
+    assert!(
+        close * 10 <= checked + close,
+        "{checked} checked, {close} too close to call"
+    );
+    assert!(
+        longest >= 3,
+        "no case kept a second pass (longest {longest})"
+    );
 }
 
 #[test]

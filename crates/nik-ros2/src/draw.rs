@@ -126,7 +126,7 @@ pub fn run_draw(
                 reliable(),
             )?;
             let node = &ros.node;
-            if action::block_on_timeout(publisher.wait_for_subscription(node), limit).is_none() {
+            if !action::poll_until(limit, || action::subscribed(&publisher, node)) {
                 return Err(Ros2Error::Timeout(format!(
                     "no controller subscribes to {} within {:.1} s",
                     crate::ik_node::topic_label(&traj_name),
@@ -156,53 +156,45 @@ pub fn run_draw(
         Via::Action => {
             let client =
                 action::create_client(&mut ros.node, &config.controller, config.service_mapping)?;
-            action::wait_for_server(&client, &ros.node, limit)?;
+            action::wait_for_server(&ros, &client, &config.controller, limit)?;
             let goal = FollowJointTrajectoryGoal {
                 trajectory: message,
                 ..Default::default()
             };
-            let (req, goal_id) = client
-                .send_goal(goal)
-                .map_err(|e| Ros2Error::Dds(format!("sending the goal: {e:?}")))?;
-            let deadline = Instant::now() + limit;
-            let accepted = loop {
-                match client.receive_goal_response(req) {
-                    Ok(Some(r)) => break r.accepted,
-                    Ok(None) if Instant::now() < deadline => {
-                        std::thread::sleep(Duration::from_millis(2))
+            let mut goals = action::Goals::default();
+            let goal_id = goals.send(&client, goal)?;
+            // The answer within `limit`, then the result before the
+            // trajectory's end + 10 s.
+            let mut deadline = Instant::now() + limit;
+            let mut accepted = false;
+            let (status, result) = 'wait: loop {
+                for event in goals.poll(&client) {
+                    match event {
+                        action::GoalEvent::Accepted(id) if id == goal_id => {
+                            tracing::info!("goal accepted");
+                            accepted = true;
+                            deadline = Instant::now() + finish_by;
+                        }
+                        action::GoalEvent::Rejected(id) if id == goal_id => {
+                            return Err(Ros2Error::GoalRejected);
+                        }
+                        action::GoalEvent::Finished(id, status, result) if id == goal_id => {
+                            break 'wait (status, result);
+                        }
+                        _ => {}
                     }
-                    Ok(None) => {
-                        return Err(Ros2Error::Timeout(
-                            "the action server did not answer the goal".into(),
-                        ));
-                    }
-                    Err(e) => return Err(Ros2Error::Dds(format!("goal response: {e:?}"))),
                 }
-            };
-            if !accepted {
-                return Err(Ros2Error::GoalRejected);
-            }
-            tracing::info!("goal accepted");
-            let result_req = client
-                .request_result(goal_id)
-                .map_err(|e| Ros2Error::Dds(format!("requesting the result: {e:?}")))?;
-            let deadline = Instant::now() + finish_by;
-            let (status, result) = loop {
                 while let Ok(Some((msg, _))) = js_sub.take() {
                     let _ = tracker.update(&msg, Instant::now());
                 }
-                match client.receive_result(result_req) {
-                    Ok(Some(r)) => break r,
-                    Ok(None) if Instant::now() < deadline && !stop.load(Ordering::SeqCst) => {
-                        std::thread::sleep(Duration::from_millis(5))
-                    }
-                    Ok(None) => {
-                        return Err(Ros2Error::Timeout(
-                            "no action result before the trajectory's end + 10 s".into(),
-                        ));
-                    }
-                    Err(e) => return Err(Ros2Error::Dds(format!("goal result: {e:?}"))),
+                if Instant::now() >= deadline || stop.load(Ordering::SeqCst) {
+                    return Err(Ros2Error::Timeout(if accepted {
+                        "no action result before the trajectory's end + 10 s".into()
+                    } else {
+                        "the action server did not answer the goal".into()
+                    }));
                 }
+                std::thread::sleep(Duration::from_millis(5));
             };
             outcome.result_code = Some(result.error_code);
             outcome.succeeded = report_result(status, &result);

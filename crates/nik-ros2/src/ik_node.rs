@@ -3,9 +3,9 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use ros2_client::ServiceMapping;
 use ros2_client::action_msgs::GoalStatusEnum;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
-use ros2_client::{RmwRequestId, ServiceMapping};
 
 use crate::action::{self, FjtClient};
 use crate::error::Ros2Error;
@@ -220,13 +220,21 @@ pub fn run_ik_on(
     // hides another.
     let mut warn_target: Vec<(std::mem::Discriminant<crate::error::Rejection>, Throttle)> =
         Vec::new();
-    // Action goals in flight: (goal request, goal id, result request).
-    let mut goal_requests: Vec<(RmwRequestId, ros2_client::action_msgs::GoalId)> = Vec::new();
-    let mut result_requests: Vec<RmwRequestId> = Vec::new();
+    // Action goals in flight.
+    let mut goals = action::Goals::default();
+    // A goal sent before the server's request reader is matched is lost
+    // (our writer is volatile), so targets wait for it; once matched, it
+    // stays so.
+    let mut server_ready = false;
+    let mut info_wait = Throttle::default();
+    // The latest target, kept while no action server is matched.
+    let mut held: Option<(Target, Option<ros2_client::ROSTime>)> = None;
     let mut first_state_logged = false;
 
     while !stop.load(Ordering::SeqCst) {
-        let wait = if goal_requests.is_empty() && result_requests.is_empty() {
+        // A held target is looked at again at the next wake-up: 50 ms at
+        // most.
+        let wait = if goals.is_empty() {
             Duration::from_millis(50)
         } else {
             Duration::from_millis(2)
@@ -255,7 +263,7 @@ pub fn run_ik_on(
         // flood costs one solve per wake-up, not a growing queue. Between
         // the two topics the one received last wins (the pose where the
         // receive times cannot tell).
-        let mut latest: Option<(Target, Option<ros2_client::ROSTime>)> = None;
+        let mut latest = held.take();
         while let Ok(Some((msg, info))) = target_sub.take() {
             stats.targets += 1;
             if latest
@@ -278,6 +286,21 @@ pub fn run_ik_on(
                         stats.superseded += 1;
                     }
                 }
+            }
+        }
+        if let Some(c) = &client
+            && latest.is_some()
+            && !server_ready
+        {
+            server_ready = action::server_ready(&ros, c, &config.controller);
+            if !server_ready {
+                if let Some(held_back) = info_wait.allow(now) {
+                    tracing::info!(
+                        "holding the latest target: no FollowJointTrajectory server matched yet{}",
+                        suffix(held_back)
+                    );
+                }
+                held = latest.take();
             }
         }
         if let Some((target, _)) = latest {
@@ -340,9 +363,7 @@ pub fn run_ik_on(
                                 trajectory: message,
                                 ..Default::default()
                             };
-                            c.send_goal(goal)
-                                .map(|(req, id)| goal_requests.push((req, id)))
-                                .map_err(|e| format!("{e:?}"))
+                            goals.send(c, goal).map(|_| ()).map_err(|e| e.to_string())
                         }
                         _ => unreachable!("one of publisher and client exists"),
                     };
@@ -383,17 +404,14 @@ pub fn run_ik_on(
             }
         }
         if let Some(c) = &client {
-            poll_goals(c, &mut goal_requests, &mut result_requests);
+            poll_goals(c, &mut goals);
         }
     }
     // Let the last goal's result arrive before leaving (bounded).
     if let Some(c) = &client {
         let deadline = Instant::now() + Duration::from_secs(30);
-        while (!goal_requests.is_empty() || !result_requests.is_empty())
-            && Instant::now() < deadline
-            && config.max_trajectories.is_some()
-        {
-            poll_goals(c, &mut goal_requests, &mut result_requests);
+        while !goals.is_empty() && Instant::now() < deadline && config.max_trajectories.is_some() {
+            poll_goals(c, &mut goals);
             std::thread::sleep(Duration::from_millis(5));
         }
     }
@@ -401,40 +419,19 @@ pub fn run_ik_on(
     Ok(stats)
 }
 
-fn poll_goals(
-    client: &FjtClient,
-    goal_requests: &mut Vec<(RmwRequestId, ros2_client::action_msgs::GoalId)>,
-    result_requests: &mut Vec<RmwRequestId>,
-) {
-    goal_requests.retain(|&(req, id)| match client.receive_goal_response(req) {
-        Ok(Some(resp)) => {
-            if resp.accepted {
-                match client.request_result(id) {
-                    Ok(r) => result_requests.push(r),
-                    Err(e) => tracing::warn!("cannot request the goal's result: {e:?}"),
-                }
-            } else {
-                tracing::warn!("the controller rejected the goal");
+fn poll_goals(client: &FjtClient, goals: &mut action::Goals) {
+    for event in goals.poll(client) {
+        match event {
+            action::GoalEvent::Accepted(_) => {}
+            action::GoalEvent::Rejected(_) => tracing::warn!("the controller rejected the goal"),
+            action::GoalEvent::Unanswered(_) => {
+                tracing::warn!("the controller neither answered nor listed a goal")
             }
-            false
+            action::GoalEvent::Finished(_, status, result) => {
+                report_result(status, &result);
+            }
         }
-        Ok(None) => true,
-        Err(e) => {
-            tracing::warn!("goal response: {e:?}");
-            false
-        }
-    });
-    result_requests.retain(|&req| match client.receive_result(req) {
-        Ok(Some((status, result))) => {
-            report_result(status, &result);
-            false
-        }
-        Ok(None) => true,
-        Err(e) => {
-            tracing::warn!("goal result: {e:?}");
-            false
-        }
-    });
+    }
 }
 
 /// Logs a goal's end; returns whether it succeeded.

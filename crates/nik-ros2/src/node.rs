@@ -132,6 +132,11 @@ impl RosNode {
         self.domain_id
     }
 
+    /// The DDS participant the node runs on.
+    pub fn participant(&self) -> ros2_client::dds::rustdds::DomainParticipant {
+        self._context.domain_participant()
+    }
+
     /// `topic` (as the user wrote it, resolved for this node) with the
     /// DDS type name of `T`.
     fn topic<T: RosType>(&self, topic: &str, qos: &QosProfile) -> Result<(Topic, Name), Ros2Error> {

@@ -100,7 +100,7 @@ fn send_once<T: RosType + std::fmt::Debug + 'static>(
     // Matched on the writer's side (the node's match events), then a
     // moment for the reader's side: volatile data sent before both ends
     // know each other is lost.
-    if crate::action::block_on_timeout(publisher.wait_for_subscription(node), limit).is_none() {
+    if !crate::action::poll_until(limit, || crate::action::subscribed(&publisher, node)) {
         return Err(Ros2Error::Timeout(format!(
             "nobody subscribes to {} within {:.1} s (is `nik ros2 ik` running?)",
             topic_label(&name),

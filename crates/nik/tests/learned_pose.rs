@@ -108,7 +108,11 @@ fn the_pose_dataset_and_model_say_what_they_are() {
     assert_eq!(m.meta.urdf_sha256.as_deref(), Some(sum));
     let cold = m.meta.cold_start.as_ref().unwrap();
     assert_eq!(cold.rows, 4096);
-    assert!(cold.held_out_success > 0.5, "{cold:?}");
+    // Its candidates alone solve 91.3 % of the 2000 held-out poses
+    // (measured: 1826; every draw seeded, f64 kinematics). The bound
+    // leaves 0.013, two binomial standard deviations of 2000 poses, for
+    // a change of rounding.
+    assert!(cold.held_out_success >= 0.90, "{cold:?}");
     let metrics = m.meta.metrics.as_ref().unwrap();
     assert!(metrics.val_orientation_error_deg_mean.is_some());
     let shown = stdout_of(nik().args(["model", "show", model.to_str().unwrap()]));
@@ -451,8 +455,10 @@ fn eval_of_a_pose_network_tracks_poses_and_reports_degrees() {
     assert!(cascade["max_deg"].as_f64().unwrap() < 0.01, "{cascade}");
     let net = &lines[0];
     assert!(net["mean_mm"].as_f64().unwrap() > cascade["mean_mm"].as_f64().unwrap());
-    // --net-passes bounds the network's passes: one pass tracks otherwise
-    // than up to eight; none is refused.
+    // --net-passes bounds the network's passes: up to eight, each kept
+    // only when it helps, track the circle closer than one (measured:
+    // 349.12 mm mean against 349.69 mm for this 2-epoch network; equal
+    // would mean the flag or the passes did nothing); none is refused.
     let passes = |n: &str| {
         common::json_lines_of(nik().args([
             "eval",
@@ -471,7 +477,8 @@ fn eval_of_a_pose_network_tracks_poses_and_reports_degrees() {
             .unwrap()
     };
     assert_eq!(passes("8"), net["mean_mm"].as_f64().unwrap());
-    assert_ne!(passes("1"), passes("8"));
+    let (one, eight) = (passes("1"), passes("8"));
+    assert!(eight < one, "8 passes {eight} mm, 1 pass {one} mm");
     nik()
         .args(["eval", &six_axis(), "--model", model.to_str().unwrap()])
         .args(["--net-passes", "0"])

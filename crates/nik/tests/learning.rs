@@ -286,6 +286,35 @@ fn search_survives_sigkill_resumes_and_matches_an_uninterrupted_run() {
     assert!(script.contains("--shard"), "{script}");
 }
 
+/// The standard deviation of each network output over a position
+/// dataset's rows (a CSV file): the joints (`absolute`) or the joint moves
+/// (`residual`).
+fn output_spread(csv: &Path, mode: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (1..)
+        .map_while(|j| header.contains(&format!("q{j}").as_str()).then_some(j))
+        .map(|j| {
+            let (q, q_in) = (col(&format!("q{j}")), col(&format!("q{j}_in")));
+            let v: Vec<f64> = rows
+                .iter()
+                .map(|r| match mode {
+                    "absolute" => r[q],
+                    "residual" => r[q] - r[q_in],
+                    other => panic!("output mode {other}"),
+                })
+                .collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+        })
+        .collect()
+}
+
 #[test]
 fn seed_protocol_is_recorded_in_the_model() {
     let dir = tempfile::tempdir().unwrap();
@@ -327,10 +356,24 @@ fn seed_protocol_is_recorded_in_the_model() {
                 serde_json::json!([0.0, 0.0, 0.0])
             );
         } else {
-            assert_ne!(
-                meta["normalisation"]["output_std"],
-                serde_json::json!([1.0, 1.0, 1.0])
-            );
+            // nik's protocol scales each output by its spread in the
+            // data: the spread of the joint moves (or joints) the dataset
+            // holds, recomputed here from the file (the training split is
+            // 90 % of the rows, so within a few per cent of all of them).
+            let want = output_spread(&data, meta["output_mode"].as_str().unwrap());
+            let got: Vec<f64> = meta["normalisation"]["output_std"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            assert_eq!(got.len(), want.len(), "{meta}");
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (g / w - 1.0).abs() < 0.05,
+                    "output_std {got:?}, data {want:?}"
+                );
+            }
         }
         nik()
             .args(["model", "show"])
@@ -359,6 +402,26 @@ const TINY_SEARCH: [&str; 14] = [
     "5",
 ];
 
+/// Every file under `dir` with its length and modification time: equal
+/// snapshots mean nothing was written, not even rewritten in place.
+fn snapshot(dir: &Path) -> Vec<(std::path::PathBuf, u64, std::time::SystemTime)> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let m = e.metadata().unwrap();
+            if m.is_dir() {
+                todo.push(e.path());
+            } else {
+                out.push((e.path(), m.len(), m.modified().unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
 #[test]
 fn a_search_is_never_resumed_under_other_settings() {
     let dir = tempfile::tempdir().unwrap();
@@ -385,18 +448,22 @@ fn a_search_is_never_resumed_under_other_settings() {
         if flag == "--protocol" {
             args = vec![];
         }
-        let started = Instant::now();
+        let before = snapshot(&out);
         nik()
             .args(TINY_SEARCH)
             .args(&args)
             .args([flag, value, "--out"])
             .arg(&out)
+            .env("NIK_LOG", "info")
             .assert()
             .failure()
             .stderr(predicate::str::contains(field))
-            .stderr(predicate::str::contains("search.json"));
-        // Refused before any dataset is made or run trained.
-        assert!(started.elapsed() < Duration::from_secs(2), "{flag}");
+            .stderr(predicate::str::contains("search.json"))
+            // Refused before the runs are counted, let alone trained.
+            .stderr(predicate::str::contains("todo=").not())
+            .stderr(predicate::str::contains("run finished").not());
+        // Nothing in the folder was written, not even rewritten in place.
+        assert_eq!(snapshot(&out), before, "{flag}");
         assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), results);
     }
     // The same settings resume (nothing left to do).
@@ -418,17 +485,18 @@ fn unknown_grid_names_fail_at_once_and_write_nothing() {
         ("--protocol", "keras", "seed"),
     ] {
         let out = dir.path().join(flag.trim_start_matches('-'));
-        let started = Instant::now();
+        // Exit code 2: refused while the arguments are parsed, before any
+        // work (and without a word on stdout).
         nik()
             .args(["search", "sim", flag, value, "--out"])
             .arg(&out)
             .assert()
             .code(2)
+            .stdout("")
             .stderr(predicate::str::contains(
                 value.split(',').next_back().unwrap(),
             ))
             .stderr(predicate::str::contains(hint));
-        assert!(started.elapsed() < Duration::from_millis(500), "{flag}");
         assert!(!out.exists(), "{flag}: wrote {}", out.display());
     }
 }

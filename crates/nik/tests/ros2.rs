@@ -31,7 +31,7 @@ use std::sync::{Mutex, OnceLock};
 mod common;
 use common::{nik, nik_bin, repo_file};
 
-/// DDS tests run one at a time: they time things and share two cores.
+/// DDS tests run one at a time: they share two cores and the loopback.
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: Mutex<()> = Mutex::new(());
     LOCK.lock().unwrap_or_else(|e| e.into_inner())
@@ -405,8 +405,9 @@ fn cyclone_peer_action_in_cyclone_service_mapping() {
 
 #[test]
 #[ignore = "needs `unshare --net` and python3 with cyclonedds==11.0.1 and numpy: run scripts/test"]
-fn cyclone_peer_flood_keeps_memory_flat_and_latency_bounded() {
-    // 30 s: long enough to see the working set level off (a leak would not).
+fn cyclone_peer_flood_is_answered_in_order_with_memory_flat() {
+    // 30 s worth of targets: long enough to see the working set level off (a
+    // leak would not). Judged by counts and order, never by the clock.
     cyclone("flood", &["--flood-seconds", "30"]);
 }
 

@@ -14,7 +14,7 @@ Scenarios:
             times, limits, velocity cap, final velocity 0, FK within 1 mm of the target, one
             per target), then NaN and 10 m targets that must give nothing.
   mock-arm  `nik ros2 mock-arm sim`; this peer is the controller's client: it checks the
-            joint states (names, home, finite, increasing stamps, rate), sends trajectories
+            joint states (names, home, finite, increasing stamps, still coming), sends trajectories
             (in order and with the joint names reversed) and waits until the states reach
             each end point, then a trajectory with an unknown joint that must not move it.
   loop      both nik processes; this peer sends targets and watches the mock arm's joint
@@ -267,10 +267,12 @@ def scenario_mock_arm(args, rclpy, node, msgs):
         first = states[0]
         check(list(first.name) == NAMES, f"joint state names {list(first.name)}")
         check(all(abs(a - b) < 1e-9 for a, b in zip(first.position, HOME)), f"first state {list(first.position)} is not home")
+        # The arm keeps publishing: 20 more states. The deadline only guards against a
+        # hang; the rate is a figure (a loaded machine may well run the arm slower).
         t0, n0 = time.monotonic(), len(states)
-        spin_until(node, lambda: False, 1.0)
+        check(spin_until(node, lambda: len(states) >= n0 + 20, args.settle_timeout),
+              f"joint states stopped: {len(states) - n0} in {args.settle_timeout} s")
         rate = (len(states) - n0) / (time.monotonic() - t0)
-        check(rate >= 20.0, f"joint states at {rate:.1f} Hz")
 
         def stamp(m):
             return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
