@@ -667,38 +667,16 @@ fn unsupported_joint_kinds_on_the_chain_are_refused_by_name() {
     }
 }
 
-/// A turn about z, a 0–100 m prismatic reach along x, a lift and a
-/// three-joint wrist.
-fn long_reach_arm() -> String {
-    let pi = std::f64::consts::PI;
-    let mut s = String::from(r#"<robot name="reach">"#);
-    for i in 0..=6 {
-        s += &format!(r#"<link name="l{i}"/>"#);
-    }
-    for (i, (name, kind, xyz, axis, lo, hi)) in [
-        ("turn", "revolute", "0 0 0.5", "0 0 1", -pi, pi),
-        ("reach", "prismatic", "0.1 0 0", "1 0 0", 0.0, 100.0),
-        ("lift", "revolute", "0.1 0 0", "0 1 0", -pi, pi),
-        ("w1", "revolute", "0.3 0 0", "0 0 1", -pi, pi),
-        ("w2", "revolute", "0 0 0.2", "0 1 0", -pi, pi),
-        ("w3", "revolute", "0.1 0 0", "1 0 0", -pi, pi),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        s += &format!(
-            r#"<joint name="{name}" type="{kind}"><parent link="l{i}"/><child link="l{}"/><origin xyz="{xyz}"/><axis xyz="{axis}"/><limit lower="{lo}" upper="{hi}"/></joint>"#,
-            i + 1
-        );
-    }
-    s + "</robot>"
-}
-
 #[test]
 fn global_reaches_poses_of_an_arm_with_a_long_prismatic_joint() {
     use nik_kinematics::transform::angle_between;
     use nik_kinematics::{Global, GlobalConfig, Kinematics, Solver, distance};
-    let chain = load(&long_reach_arm(), None, None).unwrap();
+    let chain = load(
+        &std::fs::read_to_string(fixture("long-reach.urdf")).unwrap(),
+        None,
+        None,
+    )
+    .unwrap();
     assert_eq!(chain.dof(), 6);
     let config = GlobalConfig::default();
     let (tol_m, tol_rad) = (

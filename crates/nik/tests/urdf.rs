@@ -868,37 +868,10 @@ fn robot_show_prints_joint_names_of_any_length() {
     assert_eq!(at(row, "revolute"), at(row2, "revolute"));
 }
 
-/// A turn about z, a 0–100 m prismatic reach along x, a lift and a
-/// three-joint wrist.
-fn long_reach_arm() -> String {
-    let pi = std::f64::consts::PI;
-    let mut s = String::from(r#"<robot name="reach">"#);
-    for i in 0..=6 {
-        s += &format!(r#"<link name="l{i}"/>"#);
-    }
-    for (i, (name, kind, xyz, axis, lo, hi)) in [
-        ("turn", "revolute", "0 0 0.5", "0 0 1", -pi, pi),
-        ("reach", "prismatic", "0.1 0 0", "1 0 0", 0.0, 100.0),
-        ("lift", "revolute", "0.1 0 0", "0 1 0", -pi, pi),
-        ("w1", "revolute", "0.3 0 0", "0 0 1", -pi, pi),
-        ("w2", "revolute", "0 0 0.2", "0 1 0", -pi, pi),
-        ("w3", "revolute", "0.1 0 0", "1 0 0", -pi, pi),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        s += &format!(
-            r#"<joint name="{name}" type="{kind}"><parent link="l{i}"/><child link="l{}"/><origin xyz="{xyz}"/><axis xyz="{axis}"/><limit lower="{lo}" upper="{hi}"/></joint>"#,
-            i + 1
-        );
-    }
-    s + "</robot>"
-}
-
 #[test]
 fn global_reaches_poses_along_a_long_prismatic_joint() {
-    let dir = tempfile::tempdir().unwrap();
-    let urdf = write(&dir, "reach.urdf", &long_reach_arm());
+    // A turn, a 0–100 m prismatic reach, a lift and a three-joint wrist.
+    let urdf = repo_file("crates/nik-kinematics/tests/fixtures/long-reach.urdf");
     // Joints the restarts missed before their prismatic steps were scaled.
     for q in [
         [-0.201, 32.808, -2.298, -0.546, -2.491, 2.889],
