@@ -377,16 +377,41 @@ pub fn gradients_match_finite_differences(kernel: MatKernel) {
 /// A batch split in two parts over two threads on `kernel`'s products:
 /// close to the whole batch, bit-equal to the parts computed by hand and
 /// summed in order, and to itself when run again.
+/// The batch the data-parallel checks split: a 6-48-33-3 network, `rows`
+/// rows of inputs and targets, and a pool of two threads.
+pub(crate) struct SplitBatch {
+    pub mlp: CpuMlp,
+    pub rows: usize,
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub pool: rayon::ThreadPool,
+}
+
+impl SplitBatch {
+    pub(crate) fn new() -> SplitBatch {
+        let dense = Mlp::init(&[6, 48, 33, 3], 3, Init::PyTorch, &Device::flex()).export();
+        let rows = 45;
+        SplitBatch {
+            mlp: CpuMlp::from_dense(&dense),
+            rows,
+            x: uniform(rows * 6, 6),
+            y: uniform(rows * 3, 7),
+            pool: rayon::ThreadPoolBuilder::new()
+                .num_threads(2)
+                .build()
+                .unwrap(),
+        }
+    }
+}
+
 pub fn parts_sum_to_the_whole_batch(kernel: MatKernel) {
-    let dense = Mlp::init(&[6, 48, 33, 3], 3, Init::PyTorch, &Device::flex()).export();
-    let mlp = CpuMlp::from_dense(&dense);
-    let rows = 45;
-    let x = uniform(rows * 6, 6);
-    let y = uniform(rows * 3, 7);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let SplitBatch {
+        mlp,
+        rows,
+        x,
+        y,
+        pool,
+    } = SplitBatch::new();
     for (act, loss) in [
         (Activation::Swish, LossKind::Mse),
         (Activation::Relu, LossKind::Mae),

@@ -68,15 +68,13 @@ fn dense_round_trip_and_layout() {
 #[test]
 fn parts_sum_to_the_whole_batch_and_are_reproducible() {
     checks::parts_sum_to_the_whole_batch(MatKernel::Gemm);
-    let dense = Mlp::init(&[6, 48, 33, 3], 3, Init::PyTorch, &Device::flex()).export();
-    let mlp = CpuMlp::from_dense(&dense);
-    let rows = 45;
-    let x = uniform(rows * 6, 6);
-    let y = uniform(rows * 3, 7);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let checks::SplitBatch {
+        mlp,
+        rows,
+        x,
+        y,
+        pool,
+    } = checks::SplitBatch::new();
     // Gathered by index straight from the tables: the same bits as the
     // gathered batch.
     let index: Vec<usize> = (0..rows).map(|r| (r * 7 + 3) % rows).collect();
