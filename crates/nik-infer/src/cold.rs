@@ -150,10 +150,11 @@ impl ColdTable {
     /// certainly nearer than anything beyond them). Returns how many were
     /// found (fewer only when the table is smaller). Approximate on
     /// purpose: the exact search scanned rings until the orientation part
-    /// of the distance was covered, hundreds of cells, and doubled the
-    /// median cold solve (measured on the benchmark's 1000 poses: 11–18 µs
-    /// exact, 6.2–6.7 µs with this, the same success and table share).
-    /// `position_only` ignores the orientation. Allocates nothing.
+    /// of the distance was covered, hundreds of cells, and made the median
+    /// cold solve markedly slower for the same success and table share (a
+    /// measurement on the benchmark's poses kept in no results file, so
+    /// its figures are not quoted). `position_only` ignores the
+    /// orientation. Allocates nothing.
     pub(crate) fn nearest(
         &self,
         target: &[f32; 9],
@@ -219,10 +220,11 @@ impl ColdTable {
 }
 
 /// Self-motion steps towards the current joints after a redundant arm's
-/// cold answer ([`PoseDls::nearer`]). Measured on Panda (300 random poses,
-/// random current joints): the mean joint distance to the current joints
-/// 4.42 rad without, 4.17 / 4.13 / 4.11 rad after 2 / 4 / 8 steps, the
-/// median solve 12 / 27 / 32 / 47 µs: four keep nearly all of the gain.
+/// cold answer ([`PoseDls::nearer`]). On Panda (random poses, random
+/// current joints) most of the drop in joint distance to the current
+/// joints came in the first few steps, while every step adds solve time:
+/// more than four cost time for little further gain. That measurement is
+/// kept in no results file, so its figures are not quoted.
 pub const NEARER_STEPS: usize = 4;
 
 /// IK from the table's candidates, refined; [`Global`] when none converges.

@@ -31,11 +31,11 @@ impl Default for GlobalConfig {
         GlobalConfig {
             // Short, bolder runs and no limit kicks: from a random start
             // a run that has not converged in 12 iterations seldom will,
-            // and the next start is cheaper. Measured on 3000 random
-            // reachable poses of Panda, UR5 and SO-100 from random starts
-            // (iterations per converged run, restarts included): 25-31
-            // with these settings against 43-57 with PoseDls's (max step
-            // 0.5, damping 1e-4, 20 iterations).
+            // and the next start is cheaper. On random reachable poses of
+            // Panda, UR5 and SO-100 from random starts these settings
+            // needed fewer iterations per converged run, restarts
+            // included, than PoseDls's defaults (a measurement kept in no
+            // results file, so its figures are not quoted).
             local: PoseDlsConfig {
                 max_iterations: 12,
                 max_step: 1.0,
