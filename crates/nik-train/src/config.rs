@@ -102,6 +102,21 @@ pub const MAX_WEIGHTS: usize = 20_000_000;
 /// keep converging over further passes instead of stalling near 1 mm
 /// (docs/BENCHMARKS.md).
 pub const POSE_OUTPUT_MODE: OutputMode = OutputMode::Scaled;
+/// Every protocol but `seed`, SGD only: the gradient's global L2 norm is
+/// clipped to this before each step (Keras's `global_clipnorm`). nik's
+/// one-cycle schedule peaks at 10x Keras's SGD rate (0.1), where plain SGD
+/// (no momentum, no per-weight scaling) steps out of the loss's basin when
+/// one batch's gradient is large: without the clip, 23 of the 48 SGD runs
+/// of the published nik-protocol grid ended with a non-finite loss, and a
+/// 3-epoch run diverges in its first epoch (tests/train.rs). With it the
+/// peak rate stays and only the rare large step is shortened. Measured on
+/// `sim`, 170 epochs, seed 0, circle mean error (mm): relu/mse diverged
+/// without the clip, 4.15 with the peak lowered to Keras's 0.01 instead,
+/// 2.28 clipped; relu/mae 2.38 vs 2.46; sigmoid/mse 91.7 vs 71.3;
+/// sigmoid/mae 91.4 vs 67.7 (docs/STUDY.md has the grid rerun with it).
+/// Adaptive optimizers scale their steps themselves and are not clipped;
+/// the `seed` protocol is Keras's SGD, which has no clip by default.
+pub const SGD_CLIP_NORM: f64 = 1.0;
 /// The seed's hidden layers.
 pub const DEFAULT_HIDDEN: [usize; 3] = [128, 128, 64];
 
@@ -270,6 +285,13 @@ impl TrainConfig {
             );
         }
         Ok(())
+    }
+
+    /// The global gradient-norm clip this configuration trains with
+    /// ([`SGD_CLIP_NORM`]), if any: SGD under every protocol but `seed`.
+    pub fn clip_norm(&self) -> Option<f64> {
+        (self.optimizer == OptimizerKind::Sgd && self.protocol != Protocol::Seed)
+            .then_some(SGD_CLIP_NORM)
     }
 
     /// The learning rate actually used: `lr`, or the optimizer's Keras default.

@@ -149,6 +149,17 @@ impl CpuEngine {
                 )
             }
         };
+        if let Some(max) = cfg.clip_norm() {
+            let norm = self
+                .grads
+                .iter()
+                .map(|&g| f64::from(g) * f64::from(g))
+                .sum::<f64>()
+                .sqrt();
+            if let Some(f) = clip_factor(norm, max) {
+                self.grads.iter_mut().for_each(|g| *g *= f);
+            }
+        }
         self.opt.step(lr, self.mlp.params_mut(), &self.grads);
         if let (Some(avg), Some(decay)) = (self.ema.as_mut(), cfg.ema) {
             let (a, b) = (decay as f32, (1.0 - decay) as f32);
@@ -283,6 +294,22 @@ impl BurnEngine {
                 *sb = sb.clone() + b;
             }
         }
+        if let Some(max) = cfg.clip_norm() {
+            let square = |t: Vec<f32>| t.iter().map(|&g| f64::from(g) * f64::from(g)).sum::<f64>();
+            let norm = sums
+                .iter()
+                .map(|(w, b)| {
+                    square(to_vec(w.clone().into_data())) + square(to_vec(b.clone().into_data()))
+                })
+                .sum::<f64>()
+                .sqrt();
+            if let Some(f) = clip_factor(norm, max) {
+                for (w, b) in &mut sums {
+                    *w = w.clone().mul_scalar(f);
+                    *b = b.clone().mul_scalar(f);
+                }
+            }
+        }
         let mut grads = GradientsParams::new();
         for (layer, (gw, gb)) in self.model.layers.iter().zip(sums) {
             grads.register(layer.weight.id, gw);
@@ -296,6 +323,14 @@ impl BurnEngine {
         }
         loss_total
     }
+}
+
+/// The factor that scales a gradient of global L2 norm `norm` down to
+/// `max` (Keras's `global_clipnorm`), or `None` when it is within `max`.
+/// A non-finite norm is left alone: the step then diverges and the run
+/// reports it.
+pub(crate) fn clip_factor(norm: f64, max: f64) -> Option<f32> {
+    (norm.is_finite() && norm > max).then(|| (max / norm) as f32)
 }
 
 /// One part of a batch: loss sum and gradients w.r.t. every layer tensor.

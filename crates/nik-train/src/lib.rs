@@ -40,7 +40,9 @@
 //!   the training split and go into the model's `Normalisation`.
 //! * Batches are reshuffled every epoch from the seed. The loss
 //!   ([`LossKind`]) is the mean over the batch's outputs, plus the
-//!   position loss where it is on.
+//!   position loss where it is on. SGD's gradient is clipped to a global
+//!   norm of [`SGD_CLIP_NORM`] under every protocol but `seed`
+//!   ([`TrainConfig::clip_norm`]).
 //! * After every epoch the validation mean absolute joint error in radians
 //!   (de-normalised, whatever the loss) is measured; SPEC 3 early stopping
 //!   (where on) watches it: an epoch counts as an improvement only if it
@@ -100,7 +102,7 @@ mod validation;
 pub use config::{
     DEFAULT_BATCH, DEFAULT_EPOCHS, DEFAULT_HIDDEN, DEFAULT_MIN_DELTA, DEFAULT_PATIENCE,
     DEFAULT_VAL_FRACTION, LossKind, MAX_WEIGHTS, NIK_FRESH_EPS, NIK_POSITION_LOSS, OptimizerKind,
-    POSE_OUTPUT_MODE, Protocol, Schedule, TrainConfig, TrainDevice, TrainRows,
+    POSE_OUTPUT_MODE, Protocol, SGD_CLIP_NORM, Schedule, TrainConfig, TrainDevice, TrainRows,
 };
 pub use error::TrainError;
 pub use history::{HISTORY_HEADER, history_csv, write_history_csv};

@@ -444,3 +444,44 @@ fn bad_inputs_are_clear_errors() {
     }
     let _ = TrainDevice::Cpu;
 }
+
+/// nik's protocol with plain SGD: the one-cycle peak (10x Keras's 0.01)
+/// made a 3-epoch run end with a non-finite loss in its first epoch
+/// (issue 21: all 8 SGD runs of a small search) until SGD's gradient was
+/// clipped ([`nik_train::SGD_CLIP_NORM`]). The sim dataset at its default
+/// size, as `nik search` trains on.
+#[test]
+fn nik_protocol_sgd_trains_without_diverging() {
+    let (robot, data) = sim_data(30, 5, 0);
+    for (activation, loss) in [
+        (Activation::Relu, LossKind::Mse),
+        (Activation::Swish, LossKind::Mae),
+    ] {
+        let cfg = TrainConfig {
+            optimizer: OptimizerKind::Sgd,
+            activation,
+            loss,
+            epochs: 3,
+            threads: 2,
+            ..TrainConfig::nik()
+        };
+        assert_eq!(cfg.clip_norm(), Some(nik_train::SGD_CLIP_NORM));
+        let untrained = untrained_val_mae(&robot, &data, &cfg);
+        let out = train(&robot, &data, &cfg, &mut |_| {})
+            .unwrap_or_else(|e| panic!("sgd/{activation}/{loss}: {e}"));
+        let best = out.history[out.best_epoch - 1].val_mae_rad;
+        eprintln!("sgd/{activation}/{loss}: untrained {untrained:.4} rad, best {best:.4}");
+        assert!(
+            best.is_finite() && best < untrained,
+            "sgd/{activation}/{loss}: best {best} rad, untrained {untrained}"
+        );
+    }
+    // Only SGD outside the seed protocol is clipped.
+    let adam = TrainConfig::nik();
+    assert_eq!(adam.clip_norm(), None);
+    let seed_sgd = TrainConfig {
+        optimizer: OptimizerKind::Sgd,
+        ..TrainConfig::seed()
+    };
+    assert_eq!(seed_sgd.clip_norm(), None);
+}
