@@ -35,10 +35,10 @@ Figures this script adds to summary.md's:
 * quantiles of `train_seconds` interpolate linearly between order
   statistics (numpy's default); the median is the middle value, or the
   mean of the two middle ones;
-* wall time: from the rows' `started_at` / `finished_at` columns where the
-  rows have them (first start to last end, pauses between sittings
-  included); rows written before those columns existed have none, and the
-  blocks say so;
+* wall time: from the run stamps nik search writes to stamps.csv (or
+  `started_at` / `finished_at` columns, where a table has them): first
+  start to last end, pauses between sittings included; rows written
+  before stamps existed have none, and the blocks say so;
 * Spearman's rank correlation: Pearson's correlation of the ranks (ties
   get their mean rank) of the mean ISE over the paths, over the
   configurations with results under both protocols.
@@ -252,6 +252,7 @@ class Grid:
         with open(os.path.join(self.dir, "search.json"), encoding="utf-8") as f:
             self.spec = json.load(f)
         self.rows, self.paths, self.columns = read_results(os.path.join(self.dir, "results.csv"))
+        read_stamps(os.path.join(self.dir, "stamps.csv"), self.rows)
         keys = {r["key"] for r in self.rows}
         self.failures = read_failures(os.path.join(self.dir, "failures.csv"))
         # Failed runs without a result, once each (a retried run is listed
@@ -326,6 +327,26 @@ def read_results(file):
     return rows, paths, header
 
 
+def read_stamps(file, rows):
+    """Sets each row's `started_at` / `finished_at` from nik search's
+    stamps.csv (`key,started_unix_s,finished_unix_s,status`, one line per
+    attempt): the last `ok` attempt of the row's key is the one that wrote
+    it. Rows without a stamp keep what their own columns gave."""
+    if not os.path.exists(file):
+        return
+    last = {}
+    with open(file, newline="", encoding="utf-8") as f:
+        for line, rec in enumerate(csv.DictReader(f), start=2):
+            try:
+                if rec["status"] == "ok":
+                    last[rec["key"]] = (float(rec["started_unix_s"]), float(rec["finished_unix_s"]))
+            except (KeyError, TypeError, ValueError) as e:
+                raise DataError(f"{file}:{line}: not a stamps line ({e})") from e
+    for r in rows:
+        if r["key"] in last:
+            r["started_at"], r["finished_at"] = last[r["key"]]
+
+
 def read_failures(file):
     if not os.path.exists(file):
         return []
@@ -371,7 +392,7 @@ def wall_time(g):
     """The grid's wall time from its rows' stamps, or why there is none."""
     stamped = [r for r in g.rows if r["started_at"] is not None and r["finished_at"] is not None]
     if not stamped:
-        return "not recorded (no `started_at`/`finished_at` in results.csv)"
+        return "not recorded (no stamps.csv, no `started_at`/`finished_at` in results.csv)"
     t0 = min(r["started_at"] for r in stamped)
     t1 = max(r["finished_at"] for r in stamped)
     a, b = utc(t0), utc(t1)
@@ -418,7 +439,7 @@ def block_status(grids):
             wall_time(g),
         ])
     return table(["grid", "command", "results / planned", "failed without a result",
-                  "wall time (results.csv stamps)"], rows)
+                  "wall time (run stamps)"], rows)
 
 
 def best_rows(g, compare=None):

@@ -35,7 +35,7 @@ pub use spec::{
     parse_shard, read_spec, run_seed, shard,
 };
 pub use table::{
-    FIXED_COLUMNS, MERGED_FILE, PATH_COLUMNS, PathMetrics, Row, RunOutcome, TIMING_COLUMN, Table,
-    failures_file_name, header_fields, merge, result_files, results_file_name, table_difference,
-    tables_equal_ignoring, write_merged,
+    FIXED_COLUMNS, MERGED_FILE, PATH_COLUMNS, PathMetrics, Row, RunOutcome, STAMPS_HEADER,
+    TIMING_COLUMN, Table, failures_file_name, header_fields, merge, result_files,
+    results_file_name, stamps_file_name, table_difference, tables_equal_ignoring, write_merged,
 };

@@ -94,6 +94,13 @@ fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
+/// Seconds since the Unix epoch now (0 on a clock set before it).
+fn unix_seconds() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
 /// Runs `spec` (or shard `(i, n)` of it) into `dir`.
 ///
 /// * `dir/search.json` records the spec; a directory holding a search that
@@ -106,6 +113,9 @@ fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
 ///   to `results.csv` (`results-shard-I-of-N.csv` for a shard) by one
 ///   writer thread, crash-safely. A failed run goes to `failures.csv`
 ///   (`failures-shard-I-of-N.csv`) instead and is retried next time.
+/// * Every finished or failed run also gets a line in `stamps.csv`
+///   (`stamps-shard-I-of-N.csv`; [`table::stamps_file_name`]): when it
+///   began and ended, so the search's wall time can be told.
 /// * `progress(done, total)` is called on this thread, first with the
 ///   skipped count, then after every run (done counts failures too).
 ///
@@ -189,7 +199,11 @@ pub fn run_search<E: SpecExtra>(
     let mut write_error: Option<SearchError> = None;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
-    let (tx, rx) = mpsc::channel::<(usize, Result<RunOutcome, String>)>();
+    let mut stamps = Appender::open(
+        &dir.join(table::stamps_file_name(shard_of)),
+        table::STAMPS_HEADER,
+    )?;
+    let (tx, rx) = mpsc::channel::<(usize, Result<RunOutcome, String>, (f64, f64))>();
     std::thread::scope(|s| {
         for _ in 0..jobs.min(todo.len()) {
             let tx = tx.clone();
@@ -198,9 +212,10 @@ pub fn run_search<E: SpecExtra>(
                 while !stop.load(Ordering::Relaxed) {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(run) = todo.get(i) else { break };
+                    let started = unix_seconds();
                     let res = catch_unwind(AssertUnwindSafe(|| runner.run(run)))
                         .unwrap_or_else(|p| Err(panic_message(p)));
-                    if tx.send((i, res)).is_err() {
+                    if tx.send((i, res, (started, unix_seconds()))).is_err() {
                         break;
                     }
                 }
@@ -208,9 +223,10 @@ pub fn run_search<E: SpecExtra>(
         }
         drop(tx);
         let mut finished = skipped;
-        for (i, res) in rx {
+        for (i, res, (started, finished_at)) in rx {
             let run = &todo[i];
             let key = run.key();
+            let status = if res.is_ok() { "ok" } else { "failed" };
             let res = res.and_then(|o| {
                 if o.paths.len() == paths.len() {
                     Ok(o)
@@ -251,6 +267,11 @@ pub fn run_search<E: SpecExtra>(
                     })
                 }
             };
+            // The stamp after the row: a stamp never names a run whose row
+            // was lost.
+            let written = written.and_then(|()| {
+                stamps.append(&format!("{key},{started:.3},{finished_at:.3},{status}"))
+            });
             if let Err(e) = written {
                 // Stop handing out runs; those in flight finish and are lost
                 // (a rerun redoes them).

@@ -384,6 +384,22 @@ pub fn failures_file_name(shard: Option<(usize, usize)>) -> String {
     }
 }
 
+/// The run stamps file of a whole search (`None`) or of shard `i` of `n`:
+/// one line per finished or failed run, `key,started_unix_s,finished_unix_s,status`
+/// ([`STAMPS_HEADER`]), the wall-clock times the run began and ended
+/// (seconds since the Unix epoch, UTC) and `ok` or `failed`. A search's
+/// wall time comes from these, not from the results table, whose format
+/// they leave alone.
+pub fn stamps_file_name(shard: Option<(usize, usize)>) -> String {
+    match shard {
+        None => "stamps.csv".into(),
+        Some((i, n)) => format!("stamps-shard-{i}-of-{n}.csv"),
+    }
+}
+
+/// The header of a stamps file ([`stamps_file_name`]).
+pub const STAMPS_HEADER: &str = "key,started_unix_s,finished_unix_s,status";
+
 /// `(n, i)` of a `{prefix}-shard-{i}-of-{n}.csv` name.
 fn shard_of(name: &str, prefix: &str) -> Option<(usize, usize)> {
     let rest = name

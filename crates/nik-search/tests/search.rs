@@ -265,6 +265,40 @@ fn failures_are_recorded_apart_and_retried() {
         table_difference(&t, &oracle(&spec, &FakeRunner::default()), &[TIMING_COLUMN]),
         None
     );
+
+    // Every attempt has its stamps: 36 in the first search (2 failed), the
+    // 2 retries in the second, each ending no earlier than it began.
+    let text = std::fs::read_to_string(dir.path().join(stamps_file_name(None))).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(STAMPS_HEADER));
+    let stamps: Vec<(String, f64, f64, String)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 4, "{l}");
+            (
+                f[0].into(),
+                f[1].parse().unwrap(),
+                f[2].parse().unwrap(),
+                f[3].into(),
+            )
+        })
+        .collect();
+    assert_eq!(stamps.len(), 38);
+    assert!(
+        stamps.iter().all(|(_, a, b, _)| *a > 1.6e9 && b >= a),
+        "{text}"
+    );
+    let failed: Vec<&str> = stamps
+        .iter()
+        .filter(|s| s.3 == "failed")
+        .map(|s| s.0.as_str())
+        .collect();
+    let mut failed_sorted = failed.clone();
+    failed_sorted.sort();
+    assert_eq!(failed_sorted, fail);
+    assert_eq!(stamps.iter().filter(|s| s.3 == "ok").count(), 36);
+    let retried: BTreeSet<&str> = stamps[36..].iter().map(|s| s.0.as_str()).collect();
+    assert_eq!(retried, fail.iter().map(String::as_str).collect());
 }
 
 #[test]
