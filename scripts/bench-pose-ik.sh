@@ -1,61 +1,34 @@
 #!/usr/bin/env bash
-# Pose IK, nik against TRAC-IK, ikpy and Pinocchio CLIK, one sitting, on the
-# same seeded random reachable poses (issue 13; docs/BENCHMARKS.md, "Pose IK
+# Pose IK, nik against TRAC-IK, ikpy and Pinocchio CLIK: one sitting on
+# fresh seeded random reachable poses, every answer of every solver judged
+# by Pinocchio's FK (issues 13, 14, 21; docs/BENCHMARKS.md, "Pose IK
 # against TRAC-IK, ikpy and Pinocchio CLIK").
 #
-#   scripts/bench-pose-ik.sh [N] [SEED] [IKPY_N]     (defaults 1000, 1, 200)
+#   scripts/bench-pose-ik.sh [--out FILE] [--n N] [--slow-n M] [--seeds A,B,C | --nseeds K]
+#                            [--arms a,b,...] [--models DIR] [--budget-ms MS]
 #
-# With MODELS=DIR holding panda.nikm, ur5.nikm and so100.nikm (pose networks
-# with cold-start tables: scripts/train-pose-models.sh DIR), nik's learned
-# solvers run too (nik-infer's example pose_model_csv: nik-cold, and
-# nik-net+refine / nik-net from the warm starts).
+# Defaults: 500 poses per seed and arm, CLIK and ikpy on the first 100 of
+# them, 3 fresh seeds (secrets.randbits(31); SEEDS=A,B,C or --seeds to
+# rerun a sitting: its results file records the exact `rerun` command),
+# the 8 arms of scripts/peers/pose_ik_peers.py, a 5 ms budget for every
+# solve of every solver. Seed 1, the tuning seed, is refused.
 #
-# Needs the peers' venv (see scripts/peers/pose_ik_peers.py; PEERS_PY to
-# use another python) and builds nik's example pose_csv (release). Every
-# solver runs single-threaded on core 0 (taskset -c 0). Results: one JSON
-# line per (arm, solver, mode) in target/bench-pose-ik/results.jsonl, and
-# a table on stdout.
+# With MODELS=DIR (or --models DIR) holding ARM.nikm (pose networks with
+# cold-start tables: scripts/train-pose-models.sh DIR), nik's learned
+# solvers run too for the arms that have one (example pose_model_csv:
+# nik-cold, nik-net+refine, nik-net); the results name the arms without.
+#
+# Writes ONE results file, by default docs/bench/pose-ik/<UTC start>.json
+# (commit it, then `scripts/bench-tables.py` writes BENCHMARKS.md's tables
+# from it); poses and answers go to target/bench-pose-ik/<stamp>/. Every
+# solver runs single-threaded on core 0 (taskset -c 0).
+#
+# Needs the peers' venv (PEERS_PY, default target/bench-venv/bin/python;
+# see scripts/peers/pose_ik_peers.py) and builds nik's examples (release;
+# the build is not timed).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-N=${1:-1000}
-SEED=${2:-1}
-IKPY_N=${3:-200}
-PY=${PEERS_PY:-/root/.cache/nik-peers/ik/bin/python}
-OUT=target/bench-pose-ik
-mkdir -p "$OUT"
-nice -n 10 cargo build --release -q -p nik-kinematics --example pose_csv   # the build is not timed
-NIK=target/release/examples/pose_csv
-MODELS=${MODELS:-}
-if [ -n "$MODELS" ]; then
-    nice -n 10 cargo build --release -q -p nik-infer --example pose_model_csv
-fi
-: > "$OUT/results.jsonl"
-for arm in panda ur5 so100; do
-    "$PY" scripts/peers/pose_ik_peers.py poses "$arm" "$OUT/$arm.csv" "$N" "$SEED"
-    read -r urdf tip < <("$PY" scripts/peers/pose_ik_peers.py urdf "$arm")
-    taskset -c 0 "$NIK" "$urdf" "$tip" "$OUT/$arm.csv" "$arm" | tee -a "$OUT/results.jsonl" >&2
-    if [ -n "$MODELS" ]; then
-        taskset -c 0 target/release/examples/pose_model_csv "$urdf" "$tip" "$OUT/$arm.csv" "$arm" \
-            "$MODELS/$arm.nikm" | tee -a "$OUT/results.jsonl" >&2
-    fi
-    taskset -c 0 "$PY" scripts/peers/pose_ik_peers.py solve "$arm" "$OUT/$arm.csv" --ikpy-n "$IKPY_N" \
-        | grep --line-buffered '^{' | tee -a "$OUT/results.jsonl" >&2
-done
-"$PY" - "$OUT/results.jsonl" <<'PYEOF'
-import json, sys
-# (KDL prints a warning about the root link's inertia on stdout: skipped.)
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-order = ["nik-cold", "nik-global", "nik-net+refine", "nik-net", "nik-pose-dls", "trac-ik",
-         "trac-ik@1e-5", "pinocchio-clik", "ikpy"]
-print("| arm | mode | solver | tolerance (m / rad) | n | success | median µs | p99 µs | success at 1e-6 |")
-print("|---|---|---|---|---|---|---|---|---|")
-for arm in ["panda", "ur5", "so100"]:
-    for mode in ["cold", "warm"]:
-        rs = [r for r in rows if r["arm"] == arm and r["mode"] == mode]
-        rs.sort(key=lambda r: order.index(r["solver"]))
-        for r in rs:
-            extra = r.get("success_1e-06")
-            print(f"| {arm} | {mode} | {r['solver']} | {r['tol_m']:g} / {r['tol_rad']:g} | {r['n']} | "
-                  f"{100 * r['success_rate']:.2f} % | {r['median_us']:.1f} | {r['p99_us']:.1f} | "
-                  f"{'' if extra is None else f'{100 * extra:.1f} %'} |")
-PYEOF
+PY=${PEERS_PY:-target/bench-venv/bin/python}
+nice -n 10 cargo build --release -q -p nik-kinematics --example pose_csv
+nice -n 10 cargo build --release -q -p nik-infer --example pose_model_csv
+exec "$PY" scripts/peers/pose_ik_peers.py sitting --script "$0" --bin target/release/examples "$@"

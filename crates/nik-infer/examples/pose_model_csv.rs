@@ -1,31 +1,48 @@
 //! nik's learned pose IK on the pose-IK peer benchmark's poses
-//! (scripts/bench-pose-ik.sh), one JSON line per run:
+//! (scripts/bench-pose-ik.sh), every answer written to a CSV that the
+//! peers' script judges with Pinocchio's FK exactly as it judges the peers:
 //!
 //!   cargo run --release -p nik-infer --example pose_model_csv -- \
-//!       ARM.urdf TIP POSES.csv LABEL (MODEL.nikm | --grow ROWS)
+//!       ARM.urdf TIP (MODEL.nikm | --grow ROWS) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]
+//!   cargo run --release -p nik-infer --example pose_model_csv -- --kernel
 //!
-//! The CSV is pose_csv's (nik-kinematics' example): `x,y,z,qx,qy,qz,qw`,
-//! then `warm_<joint>` and `cold_<joint>` per joint. Runs:
+//! `--grow ROWS` learns a cold-start table for an arm without a model,
+//! once for every POSES/ANSWERS pair given: [`grow_table`] with
+//! [`TableConfig`]'s defaults but `rows` (seed 0, a quarter of the rows
+//! probed per round), the table `nik train --cold-start` stores in a model
+//! trained with the default seed.
+//!
+//! (`--kernel` prints the network kernel this process would use:
+//! `nik_infer::Kernel::from_env()`, i.e. `NIK_KERNEL` or the best this CPU
+//! runs.) POSES.csv is pose_csv's (nik-kinematics' example):
+//! `x,y,z,qx,qy,qz,qw`, then `warm_<joint>` and `cold_<joint>` per joint.
+//! Runs:
 //!
 //! - `nik-cold` (cold, 1e-5 m / 1e-4 rad): the learned cold start
 //!   ([`ColdStart`]: the model's table, or one grown here with `--grow`)
-//!   from the `cold_*` joints, fallback included; also the share the table
-//!   alone solved (`table_share`).
+//!   from the `cold_*` joints, fallback included; the first line records
+//!   the share the table alone solved (`table_share`).
 //! - with a pose network, `nik-net+refine` (warm, 1e-9 / 1e-9): the
-//!   network from `warm_*`, then [`PoseDls`] steps (the refinement
-//!   `nik ik --solver net+refine` runs, more steps allowed so that a rare
-//!   slow one still counts: `refine` in the line), and `nik-net` (warm, the
-//!   network alone: mean and max position (mm) and orientation (deg)
-//!   errors; its success is the share within 1 mm and 0.5°).
+//!   network from `warm_*`, then [`PoseDls`](nik_kinematics::PoseDls)
+//!   steps (the refinement `nik ik --solver net+refine` runs, more steps
+//!   allowed so that a rare slow one still counts: `refine` in the first
+//!   line), and `nik-net` (warm, the network alone, `nik ik --solver net`;
+//!   judged at 1 mm and 0.5°).
 //!
-//! Every solve is timed alone; success is judged by nik's FK (position and
-//! orientation within the tolerances, joints inside the limits).
+//! ANSWERS.csv: a first line `# {json}` (what ran: kernel, table size and
+//! share, refine steps, tolerances), then the header
+//! `solver,mode,pose,time_us,claimed,iterations,q_<joint>...` and one row
+//! per solve (pose row number, wall time alone in µs, the solver's own
+//! `converged` flag at the run's tolerances, iterations, joints). Nothing
+//! is judged here: nik's FK is not the oracle.
 
+use std::fmt::Write as _;
 use std::time::Instant;
 
-use nik_infer::{ColdStage, ColdStart, ColdTable, Model, NetSolver, TableConfig, grow_table};
-use nik_kinematics::transform::angle_between;
-use nik_kinematics::{GlobalConfig, Pose, Robot, Solver, distance};
+use nik_infer::{
+    ColdStage, ColdStart, ColdTable, Kernel, Model, NetSolver, TableConfig, grow_table,
+};
+use nik_kinematics::{GlobalConfig, Pose, PoseSolveInfo, Robot, Solver};
 
 struct Row {
     target: Pose,
@@ -70,23 +87,53 @@ fn read(path: &str, robot: &Robot) -> Vec<Row> {
         .collect()
 }
 
-fn percentile(times: &mut [f64], p: usize) -> f64 {
-    times.sort_by(f64::total_cmp);
-    times[(times.len() * p / 100).min(times.len() - 1)]
+/// One answer row of ANSWERS.csv.
+fn answer(
+    text: &mut String,
+    run: (&str, &str),
+    i: usize,
+    us: f64,
+    info: &PoseSolveInfo,
+    q: &[f64],
+) {
+    let (name, mode) = run;
+    write!(
+        text,
+        "{name},{mode},{i},{us:.3},{},{}",
+        info.converged as u8, info.iterations
+    )
+    .unwrap();
+    for v in q {
+        write!(text, ",{v}").unwrap();
+    }
+    text.push('\n');
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() < 6 {
-        panic!("usage: pose_model_csv ARM.urdf TIP POSES.csv LABEL (MODEL.nikm | --grow ROWS)");
+    if args.len() == 2 && args[1] == "--kernel" {
+        match Kernel::from_env() {
+            Ok(k) => println!("{k}"),
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::exit(1);
+            }
+        }
+        return;
+    }
+    let grow = args.get(3).is_some_and(|a| a == "--grow");
+    let pairs = args.get(if grow { 5 } else { 4 }..).unwrap_or_default();
+    if pairs.is_empty() || pairs.len() % 2 != 0 {
+        eprintln!(
+            "usage: pose_model_csv ARM.urdf TIP (MODEL.nikm | --grow ROWS) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]\n       pose_model_csv --kernel"
+        );
+        std::process::exit(2);
     }
     let robot = Robot::from_urdf_file(std::path::Path::new(&args[1]), None, Some(&args[2]))
         .unwrap_or_else(|e| panic!("{}: {e}", args[1]));
-    let label = &args[4];
-    let rows = read(&args[3], &robot);
-    let n = robot.dof();
-    let (model, mut cold) = if args[5] == "--grow" {
-        let size: usize = args[6].parse().expect("ROWS");
+    let mut table_source = String::from("\"model\"");
+    let (model, mut cold) = if grow {
+        let size: usize = args[4].parse().expect("ROWS");
         let t0 = Instant::now();
         let grown = grow_table(
             &robot,
@@ -98,9 +145,13 @@ fn main() {
             &mut |rows, failures| eprintln!("table {rows} rows: {failures} probes failed"),
         )
         .unwrap();
+        let secs = t0.elapsed().as_secs_f64();
         eprintln!(
-            "grown in {:.1} s, held-out table success {:.4}",
-            t0.elapsed().as_secs_f64(),
+            "grown in {secs:.1} s, held-out table success {:.4}",
+            grown.held_out_success
+        );
+        table_source = format!(
+            "\"grown here: seed 0, held-out success {}, {secs:.1} s\"",
             grown.held_out_success
         );
         let table = ColdTable::new(&robot, &grown.joints).unwrap();
@@ -113,111 +164,106 @@ fn main() {
         .unwrap();
         (None, cold)
     } else {
-        let model = Model::load(std::path::Path::new(&args[5])).unwrap();
+        let model = Model::load(std::path::Path::new(&args[3]))
+            .unwrap_or_else(|e| panic!("{}: {e}", args[3]));
         model.check_robot(&robot).unwrap();
         let cold = ColdStart::from_model(&model, &robot, GlobalConfig::default()).unwrap();
         (Some(model), cold)
     };
-    let inside = |q: &[f64]| robot.within_limits(q, 1e-9);
-    let hit = |q: &[f64], target: &Pose, tol: (f64, f64)| {
-        let got = robot.fk_pose(q).unwrap();
-        distance(got.translation, target.translation) <= tol.0
-            && angle_between(&got.rotation, &target.rotation) <= tol.1
-            && inside(q)
-    };
-    let line =
-        |name: &str, mode: &str, tol: (f64, f64), ok: usize, times: &mut [f64], extra: String| {
-            let m = times.len();
-            let median = percentile(times, 50);
-            let p99 = percentile(times, 99);
-            println!(
-                "{{\"arm\": \"{label}\", \"solver\": \"{name}\", \"mode\": \"{mode}\", \"n\": {m}, \
-             \"tol_m\": {:e}, \"tol_rad\": {:e}, \"solved\": {ok}, \"success_rate\": {}, \
-             \"median_us\": {median:.3}, \"p99_us\": {p99:.3}{extra}}}",
-                tol.0,
-                tol.1,
-                ok as f64 / m as f64,
-            );
-        };
+    for pair in pairs.chunks(2) {
+        let rows = read(&pair[0], &robot);
+        run(
+            &robot,
+            model.as_ref(),
+            &mut cold,
+            &table_source,
+            &rows,
+            &pair[1],
+        );
+    }
+}
+
+/// Every run on one poses file, written to `answers`.
+fn run(
+    robot: &Robot,
+    model: Option<&Model>,
+    cold: &mut ColdStart,
+    table_source: &str,
+    rows: &[Row],
+    answers: &str,
+) {
+    let n = robot.dof();
+    let mut body = String::from("solver,mode,pose,time_us,claimed,iterations");
+    for j in robot.joint_names() {
+        write!(body, ",q_{j}").unwrap();
+    }
+    body.push('\n');
     let mut out = vec![0.0; n];
 
     let cold_tol = (1e-5, 1e-4);
-    let (mut times, mut ok, mut table, mut iterations) = (Vec::new(), 0usize, 0usize, 0usize);
-    for r in &rows {
+    let config = GlobalConfig::default();
+    assert_eq!(
+        (
+            config.local.position_tolerance,
+            config.local.orientation_tolerance
+        ),
+        cold_tol,
+        "the cold start's tolerances are GlobalConfig's defaults"
+    );
+    let mut table = 0usize;
+    for (i, r) in rows.iter().enumerate() {
         let t0 = Instant::now();
         let info = cold.solve_pose_into(&r.target, &r.cold, &mut out).unwrap();
-        times.push(t0.elapsed().as_secs_f64() * 1e6);
-        let good = hit(&out, &r.target, cold_tol);
-        assert_eq!(good, info.converged, "cold: {info:?}");
-        ok += good as usize;
+        let us = t0.elapsed().as_secs_f64() * 1e6;
         table += (cold.last_stage() == Some(ColdStage::Table)) as usize;
-        iterations += info.iterations;
+        answer(&mut body, ("nik-cold", "cold"), i, us, &info, &out);
     }
-    let share = table as f64 / rows.len() as f64;
-    line(
-        "nik-cold",
-        "cold",
-        cold_tol,
-        ok,
-        &mut times,
-        format!(
-            ", \"table_share\": {share}, \"table_rows\": {}, \"mean_iterations\": {:.2}",
-            cold.table().rows(),
-            iterations as f64 / rows.len() as f64
-        ),
+    let share = table as f64 / rows.len().max(1) as f64;
+    let mut meta = format!(
+        "\"program\": \"pose_model_csv\", \"table_rows\": {}, \"table_share\": {share}, \
+         \"table_source\": {table_source}, \"cold_tol\": [{:e}, {:e}]",
+        cold.table().rows(),
+        cold_tol.0,
+        cold_tol.1
     );
 
-    let Some(model) = model.filter(|m| m.target() == nik_infer::Target::Pose) else {
-        return;
-    };
-    let warm_tol = (1e-9, 1e-9);
-    let refine = 8;
-    let mut net = NetSolver::for_robot(&model, &robot, refine).unwrap();
-    let (mut times, mut ok) = (Vec::new(), 0usize);
-    for r in &rows {
-        let t0 = Instant::now();
-        net.solve_pose_into(&r.target, &r.warm, &mut out).unwrap();
-        times.push(t0.elapsed().as_secs_f64() * 1e6);
-        ok += hit(&out, &r.target, warm_tol) as usize;
+    match model.filter(|m| m.target() == nik_infer::Target::Pose) {
+        None => meta.push_str(", \"kernel\": \"none (no pose network)\""),
+        Some(model) => {
+            let warm_tol = (1e-9, 1e-9);
+            let net_tol = (1e-3, 0.5f64.to_radians());
+            let refine = 8;
+            let mut net = NetSolver::for_robot(model, robot, refine)
+                .unwrap()
+                .with_tolerances(warm_tol.0, warm_tol.1)
+                .unwrap();
+            let mut alone = NetSolver::for_robot(model, robot, 0)
+                .unwrap()
+                .with_tolerances(net_tol.0, net_tol.1)
+                .unwrap();
+            write!(
+                meta,
+                ", \"kernel\": \"{}\", \"refine\": {refine}, \"warm_tol\": [{:e}, {:e}], \
+                 \"net_tol\": [{:e}, {:e}]",
+                net.network().kernel(),
+                warm_tol.0,
+                warm_tol.1,
+                net_tol.0,
+                net_tol.1
+            )
+            .unwrap();
+            for (name, solver) in [("nik-net+refine", &mut net), ("nik-net", &mut alone)] {
+                for (i, r) in rows.iter().enumerate() {
+                    let t0 = Instant::now();
+                    let info = solver
+                        .solve_pose_into(&r.target, &r.warm, &mut out)
+                        .unwrap();
+                    let us = t0.elapsed().as_secs_f64() * 1e6;
+                    answer(&mut body, (name, "warm"), i, us, &info, &out);
+                }
+            }
+        }
     }
-    line(
-        "nik-net+refine",
-        "warm",
-        warm_tol,
-        ok,
-        &mut times,
-        format!(", \"refine\": {refine}"),
-    );
-
-    let mut alone = NetSolver::for_robot(&model, &robot, 0).unwrap();
-    let (mut times, mut mm, mut deg) = (Vec::new(), Vec::new(), Vec::new());
-    for r in &rows {
-        let t0 = Instant::now();
-        alone.solve_pose_into(&r.target, &r.warm, &mut out).unwrap();
-        times.push(t0.elapsed().as_secs_f64() * 1e6);
-        let got = robot.fk_pose(&out).unwrap();
-        mm.push(distance(got.translation, r.target.translation) * 1e3);
-        deg.push(angle_between(&got.rotation, &r.target.rotation).to_degrees());
-    }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
-    let within = mm
-        .iter()
-        .zip(&deg)
-        .filter(|&(&e, &a)| e <= 1.0 && a <= 0.5)
-        .count();
-    line(
-        "nik-net",
-        "warm",
-        (1e-3, 0.5f64.to_radians()),
-        within,
-        &mut times,
-        format!(
-            ", \"mean_mm\": {:.4}, \"max_mm\": {:.4}, \"mean_deg\": {:.4}, \"max_deg\": {:.4}",
-            mean(&mm),
-            max(&mm),
-            mean(&deg),
-            max(&deg)
-        ),
-    );
+    let text = format!("# {{{meta}}}\n{body}");
+    std::fs::write(answers, text).unwrap_or_else(|e| panic!("{answers}: {e}"));
 }

@@ -1,24 +1,30 @@
 //! nik's side of the pose-IK peer benchmark (scripts/bench-pose-ik.sh):
 //! the poses, warm and cold starts that scripts/peers/pose_ik_peers.py drew
-//! for the peers, solved by nik, one JSON line per run:
+//! for the peers, solved by nik, every answer written to a CSV that the
+//! peers' script judges with Pinocchio's FK exactly as it judges the peers:
 //!
-//!   cargo run --release -p nik-kinematics --example pose_csv -- ARM.urdf TIP POSES.csv [LABEL]
+//!   cargo run --release -p nik-kinematics --example pose_csv -- \
+//!       ARM.urdf TIP POSES.csv ANSWERS.csv
 //!
-//! The CSV's columns: `x,y,z,qx,qy,qz,qw`, then `warm_<joint>` and
+//! POSES.csv's columns: `x,y,z,qx,qy,qz,qw`, then `warm_<joint>` and
 //! `cold_<joint>` for every joint of the chain (the names must be the
-//! chain's, in its order); other columns are ignored. Warm: [`PoseDls`]
-//! from `warm_*` at 1e-9 m / 1e-9 rad. Cold: [`Global`] (defaults:
-//! 1e-5 m / 1e-4 rad, seeded stratified restarts) from `cold_*`. Every
-//! solve is timed alone; success is judged by nik's FK (position error and
-//! rotation angle within the run's tolerances, joints inside the limits),
-//! and the solver's `converged` flag is checked to agree with it.
+//! chain's, in its order); other columns are ignored. Runs: cold,
+//! [`Global`] (defaults: 1e-5 m / 1e-4 rad, seeded stratified restarts)
+//! from `cold_*` (`nik-global`); warm, [`PoseDls`] from `warm_*` at
+//! 1e-9 m / 1e-9 rad (`nik-pose-dls`). Plain f64 arithmetic, no SIMD
+//! kernel.
+//!
+//! ANSWERS.csv: a first line `# {json}` (what ran), then the header
+//! `solver,mode,pose,time_us,claimed,iterations,q_<joint>...` and one row
+//! per solve: the pose's row number (0-based), the solve's wall time alone
+//! (µs), the solver's own `converged` flag (1 or 0: the judge counts where
+//! it disagrees with Pinocchio), its iterations and the answer's joints.
+//! Nothing is judged here: nik's FK is not the oracle.
 
+use std::fmt::Write as _;
 use std::time::Instant;
 
-use nik_kinematics::transform::angle_between;
-use nik_kinematics::{
-    Chain, Global, GlobalConfig, Kinematics, Pose, PoseDls, PoseDlsConfig, Solver, distance,
-};
+use nik_kinematics::{Chain, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig, Solver};
 
 struct Row {
     target: Pose,
@@ -65,14 +71,13 @@ fn read(path: &str, chain: &Chain) -> Vec<Row> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() < 4 {
-        panic!("usage: pose_csv ARM.urdf TIP POSES.csv [LABEL]");
+    if args.len() != 5 {
+        eprintln!("usage: pose_csv ARM.urdf TIP POSES.csv ANSWERS.csv");
+        std::process::exit(2);
     }
     let chain =
         Chain::from_urdf_file(std::path::Path::new(&args[1]), None, Some(&args[2])).unwrap();
-    let label = args.get(4).cloned().unwrap_or_else(|| chain.name().into());
     let rows = read(&args[3], &chain);
-    let n = chain.dof();
     let warm_tol = (1e-9, 1e-9);
     let mut warm = PoseDls::new(
         chain.clone(),
@@ -88,52 +93,36 @@ fn main() {
         config.local.orientation_tolerance,
     );
     let mut cold = Global::new(chain.clone(), config).unwrap();
-    let inside = |q: &[f64]| {
-        (0..n).all(|i| {
-            let (lo, hi) = chain.limits(i);
-            q[i] >= lo - 1e-9 && q[i] <= hi + 1e-9
-        })
-    };
-    let mut out = vec![0.0; n];
-    for (mode, solver, tol, name) in [
-        ("cold", &mut cold as &mut dyn Solver, cold_tol, "nik-global"),
-        (
-            "warm",
-            &mut warm as &mut dyn Solver,
-            warm_tol,
-            "nik-pose-dls",
-        ),
+    let mut text = format!(
+        "# {{\"program\": \"pose_csv\", \"kernel\": \"f64 scalar\", \"cold_tol\": [{:e}, {:e}], \
+         \"warm_tol\": [{:e}, {:e}]}}\nsolver,mode,pose,time_us,claimed,iterations",
+        cold_tol.0, cold_tol.1, warm_tol.0, warm_tol.1
+    );
+    for j in chain.joints() {
+        write!(text, ",q_{}", j.name).unwrap();
+    }
+    text.push('\n');
+    let mut out = vec![0.0; chain.dof()];
+    for (mode, solver, name) in [
+        ("cold", &mut cold as &mut dyn Solver, "nik-global"),
+        ("warm", &mut warm as &mut dyn Solver, "nik-pose-dls"),
     ] {
-        let mut times = Vec::with_capacity(rows.len());
-        let (mut ok, mut iterations) = (0usize, 0usize);
-        for r in &rows {
+        for (i, r) in rows.iter().enumerate() {
             let from = if mode == "warm" { &r.warm } else { &r.cold };
             let t0 = Instant::now();
             let info = solver.solve_pose_into(&r.target, from, &mut out).unwrap();
-            times.push(t0.elapsed().as_secs_f64() * 1e6);
-            let got = chain.fk_pose(&out).unwrap();
-            let hit = distance(got.translation, r.target.translation) <= tol.0
-                && angle_between(&got.rotation, &r.target.rotation) <= tol.1
-                && inside(&out);
-            assert_eq!(hit, info.converged, "{mode} from {from:?}: {info:?}");
-            if !hit && std::env::var_os("NIK_SHOW_MISSES").is_some() {
-                eprintln!("{label} {mode} miss from {from:?}: {info:?}");
+            let us = t0.elapsed().as_secs_f64() * 1e6;
+            write!(
+                text,
+                "{name},{mode},{i},{us:.3},{},{}",
+                info.converged as u8, info.iterations
+            )
+            .unwrap();
+            for q in &out {
+                write!(text, ",{q}").unwrap();
             }
-            ok += hit as usize;
-            iterations += info.iterations;
+            text.push('\n');
         }
-        times.sort_by(f64::total_cmp);
-        let m = rows.len();
-        println!(
-            "{{\"arm\": \"{label}\", \"solver\": \"{name}\", \"mode\": \"{mode}\", \"n\": {m}, \
-             \"tol_m\": {:e}, \"tol_rad\": {:e}, \"solved\": {ok}, \"success_rate\": {}, \
-             \"median_us\": {:.3}, \"p99_us\": {:.3}, \"mean_iterations\": {:.2}}}",
-            tol.0,
-            tol.1,
-            ok as f64 / m as f64,
-            times[m / 2],
-            times[m * 99 / 100],
-            iterations as f64 / m as f64,
-        );
     }
+    std::fs::write(&args[4], text).unwrap_or_else(|e| panic!("{}: {e}", args[4]));
 }
