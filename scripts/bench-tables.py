@@ -246,8 +246,8 @@ def learned_pose_ik(root):
     out += comparison + ["", sentence, ""]
     out += pose_rows(data, arms, "cold", ["nik-cold", "nik-global", "trac-ik"], fine=False)
     if without:
-        where = f"`{s['models_dir']}`" if s.get("models_dir") else "no MODELS folder given"
-        out += ["", f"No pose network in this sitting (no ARM.nikm in {where}), so no warm learned rows, for: "
+        why = f"no ARM.nikm in `{s['models_dir']}`" if s.get("models_dir") else "no MODELS folder given"
+        out += ["", f"No pose network in this sitting ({why}), so no warm learned rows, for: "
                 f"{', '.join(without)}."]
     if not with_model:
         return out

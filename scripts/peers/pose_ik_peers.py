@@ -644,15 +644,22 @@ def sitting(args):
         # nik's learned cold start on every arm: the model's table, or, for
         # an arm without a model, a table grown once for the whole sitting
         # (pose_model_csv --grow: the table `nik train --cold-start` learns
-        # with the default seed). One call over every seed's poses, so the
-        # growth (not timed) happens once per arm.
+        # with the default seed).
         t0 = time.time()
         poses = {seed: os.path.join(work, f"{name}-{seed}.csv") for seed in seeds}
         files = {seed: [os.path.join(work, f"{name}-{seed}-{w}.answers.csv") for w in ("nik", "nik-model", "peers")]
                  for seed in seeds}
         for seed in seeds:
             draw_poses(arm, poses[seed], args.n, seed)
-        source = [model] if has_model else ["--grow", str(COLD_TABLE_ROWS)]
+        if has_model:
+            source = [model]
+        else:
+            # Grown on every core (not timed), then loaded by the pinned run.
+            table = os.path.join(work, f"{name}-cold-table.f64")
+            grown = subprocess.run([pose_model_csv, arm.urdf, arm.tip, "--grow", str(COLD_TABLE_ROWS), table],
+                                   check=True, stdout=subprocess.PIPE, text=True).stdout
+            arm_info[name]["grown_cold_table"] = json.loads(grown.strip().splitlines()[-1])
+            source = ["--table", table]
         pairs = [p for seed in seeds for p in (poses[seed], files[seed][1])]
         subprocess.run(pin_cmd + [pose_model_csv, arm.urdf, arm.tip] + source + pairs, check=True)
         print(f"  {name}: nik's learned solvers in {time.time() - t0:.1f} s", file=sys.stderr, flush=True)

@@ -3,14 +3,16 @@
 //! peers' script judges with Pinocchio's FK exactly as it judges the peers:
 //!
 //!   cargo run --release -p nik-infer --example pose_model_csv -- \
-//!       ARM.urdf TIP (MODEL.nikm | --grow ROWS) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]
+//!       ARM.urdf TIP (MODEL.nikm | --table TABLE.f64) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]
+//!   cargo run --release -p nik-infer --example pose_model_csv -- ARM.urdf TIP --grow ROWS TABLE.f64
 //!   cargo run --release -p nik-infer --example pose_model_csv -- --kernel
 //!
-//! `--grow ROWS` learns a cold-start table for an arm without a model,
-//! once for every POSES/ANSWERS pair given: [`grow_table`] with
+//! `--grow ROWS TABLE.f64` learns a cold-start table for an arm without a
+//! model and writes it (row-major little-endian f64): [`grow_table`] with
 //! [`TableConfig`]'s defaults but `rows` (seed 0, a quarter of the rows
 //! probed per round), the table `nik train --cold-start` stores in a model
-//! trained with the default seed.
+//! trained with the default seed. The sitting grows it on every core before
+//! the timed runs, which then load it with `--table`.
 //!
 //! (`--kernel` prints the network kernel this process would use:
 //! `nik_infer::Kernel::from_env()`, i.e. `NIK_KERNEL` or the best this CPU
@@ -121,40 +123,34 @@ fn main() {
         }
         return;
     }
-    let grow = args.get(3).is_some_and(|a| a == "--grow");
-    let pairs = args.get(if grow { 5 } else { 4 }..).unwrap_or_default();
-    if pairs.is_empty() || pairs.len() % 2 != 0 {
-        eprintln!(
-            "usage: pose_model_csv ARM.urdf TIP (MODEL.nikm | --grow ROWS) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]\n       pose_model_csv --kernel"
-        );
+    let usage = "usage: pose_model_csv ARM.urdf TIP (MODEL.nikm | --table TABLE.f64) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]\n       pose_model_csv ARM.urdf TIP --grow ROWS TABLE.f64\n       pose_model_csv --kernel";
+    if args.len() < 5 {
+        eprintln!("{usage}");
         std::process::exit(2);
     }
     let robot = Robot::from_urdf_file(std::path::Path::new(&args[1]), None, Some(&args[2]))
         .unwrap_or_else(|e| panic!("{}: {e}", args[1]));
-    let mut table_source = String::from("\"model\"");
-    let (model, mut cold) = if grow {
-        let size: usize = args[4].parse().expect("ROWS");
-        let t0 = Instant::now();
-        let grown = grow_table(
-            &robot,
-            &TableConfig {
-                rows: size,
-                probes_per_round: size / 4,
-                ..TableConfig::default()
-            },
-            &mut |rows, failures| eprintln!("table {rows} rows: {failures} probes failed"),
-        )
-        .unwrap();
-        let secs = t0.elapsed().as_secs_f64();
-        eprintln!(
-            "grown in {secs:.1} s, held-out table success {:.4}",
-            grown.held_out_success
-        );
-        table_source = format!(
-            "\"grown here: seed 0, held-out success {}, {secs:.1} s\"",
-            grown.held_out_success
-        );
-        let table = ColdTable::new(&robot, &grown.joints).unwrap();
+    if args[3] == "--grow" {
+        if args.len() != 6 {
+            eprintln!("{usage}");
+            std::process::exit(2);
+        }
+        grow(&robot, args[4].parse().expect("ROWS"), &args[5]);
+        return;
+    }
+    let from_table = args[3] == "--table";
+    let pairs = &args[if from_table { 5 } else { 4 }..];
+    if pairs.is_empty() || pairs.len() % 2 != 0 {
+        eprintln!("{usage}");
+        std::process::exit(2);
+    }
+    let (model, mut cold, table_source) = if from_table {
+        let bytes = std::fs::read(&args[4]).unwrap_or_else(|e| panic!("{}: {e}", args[4]));
+        let joints: Vec<f64> = bytes
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        let table = ColdTable::new(&robot, &joints).unwrap();
         let cold = ColdStart::new(
             &robot,
             table,
@@ -162,13 +158,13 @@ fn main() {
             GlobalConfig::default(),
         )
         .unwrap();
-        (None, cold)
+        (None, cold, "grown")
     } else {
         let model = Model::load(std::path::Path::new(&args[3]))
             .unwrap_or_else(|e| panic!("{}: {e}", args[3]));
         model.check_robot(&robot).unwrap();
         let cold = ColdStart::from_model(&model, &robot, GlobalConfig::default()).unwrap();
-        (Some(model), cold)
+        (Some(model), cold, "model")
     };
     for pair in pairs.chunks(2) {
         let rows = read(&pair[0], &robot);
@@ -176,11 +172,36 @@ fn main() {
             &robot,
             model.as_ref(),
             &mut cold,
-            &table_source,
+            table_source,
             &rows,
             &pair[1],
         );
     }
+}
+
+/// Grows the cold-start table `nik train --cold-start` learns with the
+/// default seed (`rows` rows) and writes its joints to `out` (row-major
+/// little-endian f64), printing one JSON line: rows, held-out success,
+/// seconds.
+fn grow(robot: &Robot, rows: usize, out: &str) {
+    let t0 = Instant::now();
+    let grown = grow_table(
+        robot,
+        &TableConfig {
+            rows,
+            probes_per_round: rows / 4,
+            ..TableConfig::default()
+        },
+        &mut |have, failures| eprintln!("table {have} rows: {failures} probes failed"),
+    )
+    .unwrap();
+    let bytes: Vec<u8> = grown.joints.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(out, bytes).unwrap_or_else(|e| panic!("{out}: {e}"));
+    println!(
+        "{{\"rows\": {rows}, \"seed\": 0, \"held_out_success\": {}, \"seconds\": {:.1}}}",
+        grown.held_out_success,
+        t0.elapsed().as_secs_f64()
+    );
 }
 
 /// Every run on one poses file, written to `answers`.
@@ -221,7 +242,7 @@ fn run(
     let share = table as f64 / rows.len().max(1) as f64;
     let mut meta = format!(
         "\"program\": \"pose_model_csv\", \"table_rows\": {}, \"table_share\": {share}, \
-         \"table_source\": {table_source}, \"cold_tol\": [{:e}, {:e}]",
+         \"table_source\": \"{table_source}\", \"cold_tol\": [{:e}, {:e}]",
         cold.table().rows(),
         cold_tol.0,
         cold_tol.1
