@@ -195,7 +195,7 @@ def ratio(a, b):
 def cold_verdict(data, arms):
     """The comparison the cold start is claimed on, and a sentence saying what it shows."""
     pooled = {(r["arm"], r["solver"], r["mode"]): r for r in data["pooled"]}
-    rows, faster, beats_trac, missing = [], [], [], []
+    rows, faster, tail, beats_trac, missing = [], [], [], [], []
     for arm in arms:
         c, g, t = (pooled.get((arm, s, "cold")) for s in ("nik-cold", "nik-global", "trac-ik"))
         if not (c and g and t):
@@ -209,6 +209,8 @@ def cold_verdict(data, arms):
                      us(c["p99_us"]), us(g["p99_us"]), ratio(c["median_us"], t["median_us"]), share, source])
         if c["median_us"] < g["median_us"] and rate(c) >= rate(g):
             faster.append(arm)
+        if c["p99_us"] < g["p99_us"] and rate(c) >= rate(g):
+            tail.append(arm)
         if rate(c) >= rate(t) and c["median_us"] <= t["median_us"] / 10:
             beats_trac.append(arm)
     out = table(["arm", "nik-cold ≤ budget", "nik-global ≤ budget", "trac-ik ≤ budget", "cold median µs",
@@ -218,7 +220,8 @@ def cold_verdict(data, arms):
     others = [a for a in (r[0] for r in rows) if a not in faster]
     what = (f"What the learned table adds over the exact solver alone: on {len(faster)} of {n} arms "
             f"({', '.join(faster) or 'none'}) nik-cold has a lower median than nik-global at no lower success")
-    what += "; on the rest (" + ", ".join(others) + ") it does not." if others else "."
+    what += ("; on the rest (" + ", ".join(others) + ") it does not." if others else ".")
+    what += f" Its p99 is below nik-global's, at no lower success, on {len(tail)} of {n} arms."
     trac_others = [a for a in (r[0] for r in rows) if a not in beats_trac]
     vs = (f" Against TRAC-IK run at the tolerance it is judged at: nik-cold solves at least as many poses within "
           f"the budget at no more than a tenth of its median on {len(beats_trac)} of {n} arms")

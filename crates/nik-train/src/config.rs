@@ -109,13 +109,11 @@ pub const POSE_OUTPUT_MODE: OutputMode = OutputMode::Scaled;
 /// one batch's gradient is large: without the clip, 23 of the 48 SGD runs
 /// of the published nik-protocol grid ended with a non-finite loss, and a
 /// 3-epoch run diverges in its first epoch (tests/train.rs). With it the
-/// peak rate stays and only the rare large step is shortened. Measured on
-/// `sim`, 170 epochs, seed 0, circle mean error (mm): relu/mse diverged
-/// without the clip, 4.15 with the peak lowered to Keras's 0.01 instead,
-/// 2.28 clipped; relu/mae 2.38 vs 2.46; sigmoid/mse 91.7 vs 71.3;
-/// sigmoid/mae 91.4 vs 67.7 (docs/STUDY.md has the grid rerun with it).
-/// Adaptive optimizers scale their steps themselves and are not clipped;
-/// the `seed` protocol is Keras's SGD, which has no clip by default.
+/// peak rate stays and only the rare large step is shortened; it tracked
+/// better than lowering the peak to Keras's rate on 3 of 4 configurations
+/// (docs/study/sgd-clip-choice). Adaptive optimizers scale their steps
+/// themselves and are not clipped; the `seed` protocol is Keras's SGD,
+/// which has no clip by default.
 pub const SGD_CLIP_NORM: f64 = 1.0;
 /// The seed's hidden layers.
 pub const DEFAULT_HIDDEN: [usize; 3] = [128, 128, 64];
