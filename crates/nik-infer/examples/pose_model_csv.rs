@@ -140,7 +140,7 @@ fn main() {
     }
     let from_table = args[3] == "--table";
     let pairs = &args[if from_table { 5 } else { 4 }..];
-    if pairs.is_empty() || pairs.len() % 2 != 0 {
+    if pairs.is_empty() || !pairs.len().is_multiple_of(2) {
         eprintln!("{usage}");
         std::process::exit(2);
     }
