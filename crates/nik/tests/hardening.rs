@@ -603,7 +603,9 @@ fn dataset_out_directory_says_directory_not_extension() {
 }
 
 /// Found by the long CLI fuzz run: SGD under the one-cycle peak diverged to
-/// NaN and the command still wrote the (348 rad) model and exited 0.
+/// NaN and the command still wrote the (348 rad) model and exited 0. (nik's
+/// protocol now clips SGD's gradient, so the divergence is provoked under
+/// the seed's protocol, unclipped, with a learning rate far too large.)
 #[test]
 fn a_training_that_diverges_fails_and_writes_no_model() {
     let dir = tempfile::tempdir().unwrap();
@@ -625,7 +627,15 @@ fn a_training_that_diverges_fails_and_writes_no_model() {
             "--batch",
             "64",
         ])
-        .args(["--optimizer", "sgd", "--data"])
+        .args([
+            "--optimizer",
+            "sgd",
+            "--protocol",
+            "seed",
+            "--lr",
+            "1000",
+            "--data",
+        ])
         .arg(&data)
         .arg("--out")
         .arg(&model)
