@@ -29,6 +29,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PEERS_PY:-target/bench-venv/bin/python}
-nice -n 10 cargo build --release -q -p nik-kinematics --example pose_csv
-nice -n 10 cargo build --release -q -p nik-infer --example pose_model_csv
+nice -n 10 cargo build --release -q -p nik-train --example pose_csv --example pose_model_csv
 exec "$PY" scripts/peers/pose_ik_peers.py sitting --script "$0" --bin target/release/examples "$@"

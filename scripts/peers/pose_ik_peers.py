@@ -119,8 +119,8 @@ ARMS = {
     "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
 }
 TUNING_SEED = 1
-# The cold-start table's rows where an arm has no model (nik-infer's
-# TableConfig default, what `nik train --cold-start` grows).
+# The cold-start table's rows where an arm has no model (nik-train's
+# DEFAULT_COLD_START_ROWS, what `nik train --cold-start` grows).
 COLD_TABLE_ROWS = 65536
 COLD_TOL = (1e-5, 1e-4)
 WARM_TOL = (1e-9, 1e-9)

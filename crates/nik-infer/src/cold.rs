@@ -7,18 +7,14 @@
 //! does, [`Global`]'s restarts are the fallback, and a target they cannot
 //! reach either is reported as not converged: never a silent wrong answer.
 //!
-//! The table is learned by [`grow_table`]: random joint vectors first,
-//! then, round after round, the joints of the probe poses the table could
-//! not yet solve (each such probe's own joints are a solution of it, so
-//! the table grows exactly where it was weak).
+//! The table is learned with the learning (nik-train's `grow_table`);
+//! this module only answers with it.
 
 use nik_kinematics::{
     Global, GlobalConfig, IkError, MAX_JOINTS, Pose, PoseDls, PoseSolveInfo, Robot, SolveInfo,
     Solver, Vec3, check_pose_query, check_query,
 };
-use rayon::prelude::*;
 
-use crate::SplitMix64;
 use crate::model::Model;
 use crate::solver::NetSolver;
 
@@ -256,6 +252,17 @@ pub enum ColdStage {
     Fallback,
 }
 
+impl ColdStage {
+    /// The stage's name in reports ([`Solver::stage`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            ColdStage::Warm => "warm",
+            ColdStage::Table => "table",
+            ColdStage::Fallback => "fallback",
+        }
+    }
+}
+
 impl ColdStart {
     /// A cold start over `table` (made for `robot`) trying `candidates`
     /// rows (1 to [`MAX_CANDIDATES`]) before the fallback. Each candidate is
@@ -290,7 +297,7 @@ impl ColdStart {
     /// The cold start of `model` (its table) answering for `robot`.
     ///
     /// # Errors
-    /// A model without a cold-start table (train with `--cold-start`).
+    /// A model without a cold-start table.
     pub fn from_model(
         model: &Model,
         robot: &Robot,
@@ -299,7 +306,7 @@ impl ColdStart {
         let Some(joints) = &model.cold_start_joints else {
             return Err(IkError::NotApplicable {
                 solver: "cold".into(),
-                reason: "the model has no cold-start table (train it with --cold-start)".into(),
+                reason: "the model has no cold-start table".into(),
             });
         };
         let joints: Vec<f64> = joints.iter().map(|&v| v as f64).collect();
@@ -329,8 +336,8 @@ impl ColdStart {
 
     /// The table stage alone: candidates nearest `target` (tried nearest
     /// the `current` joints first), refined; `None` when none converges
-    /// (then `out` holds the best tried).
-    fn table_stage(
+    /// (then `out` holds the best tried). What learning a table measures.
+    pub fn table_stage(
         &mut self,
         target: &Pose,
         current: &[f64],
@@ -395,6 +402,10 @@ impl Solver for ColdStart {
         self.robot.dof()
     }
 
+    fn stage(&self) -> Option<&'static str> {
+        self.last.map(ColdStage::name)
+    }
+
     /// A position target: the table by position alone, then the fallback.
     fn solve_into(
         &mut self,
@@ -402,6 +413,7 @@ impl Solver for ColdStart {
         current: &[f64],
         out: &mut [f64],
     ) -> Result<SolveInfo, IkError> {
+        self.last = None;
         check_query(self.robot.dof(), target, current, out.len())?;
         let pose = Pose::new(nik_kinematics::transform::IDENTITY, target);
         if let Some(info) = self.table_stage(&pose, current, true, out) {
@@ -422,6 +434,7 @@ impl Solver for ColdStart {
         current: &[f64],
         out: &mut [f64],
     ) -> Result<PoseSolveInfo, IkError> {
+        self.last = None;
         let n = self.robot.dof();
         check_pose_query(n, target, current, out.len())?;
         if let Some(warm) = &mut self.warm
@@ -463,155 +476,6 @@ impl Solver for ColdStart {
     }
 }
 
-/// How [`grow_table`] learns a table.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TableConfig {
-    /// Rows of the finished table.
-    pub rows: usize,
-    /// Share of `rows` drawn at random before the growth rounds.
-    pub initial_share: f64,
-    /// Probe poses per growth round.
-    pub probes_per_round: usize,
-    /// Held-out poses the finished table is measured on.
-    pub held_out: usize,
-    pub seed: u64,
-}
-
-impl Default for TableConfig {
-    fn default() -> Self {
-        TableConfig {
-            rows: 65_536,
-            initial_share: 0.5,
-            probes_per_round: 16_384,
-            held_out: 2_000,
-            seed: 0,
-        }
-    }
-}
-
-/// A grown table: its joints (row-major) and the share of held-out poses
-/// its candidates solved without the fallback.
-#[derive(Debug, Clone)]
-pub struct GrownTable {
-    pub joints: Vec<f64>,
-    pub held_out_success: f64,
-}
-
-/// Uniform joints inside the limits from stream `k` of `seed`.
-fn random_joints(robot: &Robot, seed: u64, k: u64, out: &mut [f64]) {
-    let mut rng = SplitMix64::new(nik_rng::derive_seed(seed, k));
-    for (i, q) in out.iter_mut().enumerate() {
-        let (lo, hi) = robot.limit(i);
-        *q = lo + (hi - lo) * rng.unit();
-    }
-}
-
-/// Stream tags of the table's random draws.
-const STREAM_INITIAL: u64 = 1 << 40;
-const STREAM_PROBE: u64 = 2 << 40;
-const STREAM_HELD_OUT: u64 = 3 << 40;
-
-/// Whether the table's candidates (no fallback) solve pose `k` of a stream,
-/// with the probe's own joints in `q`.
-fn table_solves(cold: &mut ColdStart, robot: &Robot, q: &[f64], current: &[f64]) -> bool {
-    let Ok(target) = robot.fk_pose(q) else {
-        return true;
-    };
-    let mut out = [0.0; MAX_JOINTS];
-    let n = robot.dof();
-    cold.table_stage(&target, current, false, &mut out[..n])
-        .is_some()
-}
-
-/// Learns a cold-start table for `robot` (see the module doc): the same
-/// config and seed give the same table, whatever the thread count.
-/// `on_round(rows, failures)` reports each growth round.
-pub fn grow_table(
-    robot: &Robot,
-    cfg: &TableConfig,
-    on_round: &mut dyn FnMut(usize, usize),
-) -> Result<GrownTable, IkError> {
-    let n = robot.dof();
-    if cfg.rows == 0 || n == 0 {
-        return Err(IkError::Config {
-            solver: "cold".into(),
-            field: "rows",
-            value: cfg.rows as f64,
-            message: "a cold-start table needs at least one row".into(),
-        });
-    }
-    let initial = ((cfg.rows as f64 * cfg.initial_share).round() as usize).clamp(1, cfg.rows);
-    let mut joints = vec![0.0; initial * n];
-    for (k, q) in joints.chunks_exact_mut(n).enumerate() {
-        random_joints(robot, cfg.seed ^ STREAM_INITIAL, k as u64, q);
-    }
-    let home = robot.home().to_vec();
-    let mut round = 0u64;
-    while joints.len() / n < cfg.rows && cfg.probes_per_round > 0 {
-        let cold = ColdStart::new(
-            robot,
-            ColdTable::new(robot, &joints)?,
-            COLD_CANDIDATES,
-            GlobalConfig::default(),
-        )?;
-        let first = round * cfg.probes_per_round as u64;
-        let failures: Vec<Vec<f64>> = (0..cfg.probes_per_round as u64)
-            .into_par_iter()
-            .map_init(
-                || cold.clone(),
-                |cold, k| {
-                    let mut q = vec![0.0; n];
-                    random_joints(robot, cfg.seed ^ STREAM_PROBE, first + k, &mut q);
-                    (!table_solves(cold, robot, &q, &home)).then_some(q)
-                },
-            )
-            .flatten()
-            .collect();
-        on_round(joints.len() / n, failures.len());
-        round += 1;
-        if failures.is_empty() {
-            break;
-        }
-        let room = cfg.rows - joints.len() / n;
-        for q in failures.into_iter().take(room) {
-            joints.extend_from_slice(&q);
-        }
-    }
-    // Grown to size without failures left: fill with random rows.
-    let mut k = initial as u64;
-    while joints.len() / n < cfg.rows {
-        let mut q = vec![0.0; n];
-        random_joints(robot, cfg.seed ^ STREAM_INITIAL, k, &mut q);
-        joints.extend_from_slice(&q);
-        k += 1;
-    }
-    let cold = ColdStart::new(
-        robot,
-        ColdTable::new(robot, &joints)?,
-        COLD_CANDIDATES,
-        GlobalConfig::default(),
-    )?;
-    let solved = (0..cfg.held_out as u64)
-        .into_par_iter()
-        .map_init(
-            || cold.clone(),
-            |cold, k| {
-                let mut q = vec![0.0; n];
-                random_joints(robot, cfg.seed ^ STREAM_HELD_OUT, k, &mut q);
-                usize::from(table_solves(cold, robot, &q, &home))
-            },
-        )
-        .sum::<usize>();
-    Ok(GrownTable {
-        joints,
-        held_out_success: if cfg.held_out == 0 {
-            1.0
-        } else {
-            solved as f64 / cfg.held_out as f64
-        },
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -619,6 +483,15 @@ mod tests {
     fn six_axis() -> Robot {
         let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
         Robot::from_urdf_file(std::path::Path::new(urdf), None, None).unwrap()
+    }
+
+    /// Uniform joints inside the limits from stream `k` of `seed`.
+    fn random_joints(robot: &Robot, seed: u64, k: u64, out: &mut [f64]) {
+        let mut rng = crate::SplitMix64::new(nik_rng::derive_seed(seed, k));
+        for (i, q) in out.iter_mut().enumerate() {
+            let (lo, hi) = robot.limit(i);
+            *q = lo + (hi - lo) * rng.unit();
+        }
     }
 
     #[test]

@@ -38,15 +38,15 @@ pub mod testing;
 
 pub use batch::{PredictError, Predictions, predict_rows};
 pub use cold::{
-    COLD_CANDIDATES, ColdStage, ColdStart, ColdTable, GrownTable, MAX_CANDIDATES, NEARER_STEPS,
-    ORIENTATION_WEIGHT_M, TableConfig, grow_table,
+    COLD_CANDIDATES, ColdStage, ColdStart, ColdTable, MAX_CANDIDATES, NEARER_STEPS,
+    ORIENTATION_WEIGHT_M,
 };
 pub use model::{
     Activation, COLD_START_TENSOR, ColdStartMeta, Dense, ERROR_LEVER_M, FORMAT_VERSION, LossKind,
     METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta, Normalisation, OptimizerKind,
     OutputMode, POSE_FEATURES, Protocol, SCALED_POSE_FEATURES, Schedule, Target, TrainDevice,
-    TrainRows, TrainingMetrics, TrainingRecord, bias_name, encode_pose, glorot_limit,
-    pose_features, scaled_pose_features, weight_name,
+    TrainRows, TrainingMetrics, TrainingRecord, UrdfProvenance, bias_name, encode_pose,
+    glorot_limit, pose_features, scaled_pose_features, urdf_sha256, weight_name,
 };
 pub use network::{KERNEL_ENV, Kernel, KernelChoiceError, Network, Scratch};
 pub use nik_names::{Named, ParseNameError};
@@ -59,4 +59,7 @@ pub use solver::{
     POSE_NET_PASSES, REFINE_DAMPING, REFINE_MAX_STEP, REFINE_ORIENTATION_TOLERANCE,
     REFINE_POSE_TOLERANCE_M, REFINE_TOLERANCE,
 };
-pub use solvers::{BuildError, DEFAULT_REFINE, SolverKind, SolverSettings, build};
+pub use solvers::{
+    BuildError, DEFAULT_REFINE, EXACT_TOLERANCE_M, EXACT_TOLERANCE_RAD, MAX_NET_PASSES,
+    MAX_TOLERANCE_M, SolverKind, SolverOption, SolverOptions, SolverSettings, build, cold_start,
+};

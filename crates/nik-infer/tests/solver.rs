@@ -4,7 +4,8 @@ mod common;
 
 use nik_infer::{
     Activation, Kernel, Model, NET_ORIENTATION_TOLERANCE_RAD, NET_TOLERANCE_M, NetSolver, Network,
-    OutputMode, REFINE_TOLERANCE, Scratch, SolverKind, SolverSettings, SplitMix64, Target,
+    OutputMode, REFINE_TOLERANCE, Scratch, SolverKind, SolverOptions, SolverSettings, SplitMix64,
+    Target,
 };
 use nik_kinematics::{
     IkError, Pose, PoseSolveInfo, Robot, Solver, distance, preset, transform::angle_between,
@@ -426,21 +427,23 @@ fn the_registry_judges_net_and_net_refine_by_the_settings_tolerances() {
     let target = robot.fk(&q).unwrap();
     let mut out = [0.0; 3];
     for kind in [SolverKind::Net, SolverKind::NetRefine] {
-        for (tolerances, want) in [(None, false), (Some((1.0, 1.0)), true)] {
-            let settings = SolverSettings {
-                refine: 1,
-                net_tolerances: tolerances,
-                ..SolverSettings::default()
+        for (tolerance, want) in [(None, false), (Some(1.0), true)] {
+            let options = SolverOptions {
+                refine: Some(1),
+                tolerance_m: tolerance,
+                tolerance_rad: tolerance,
+                ..SolverOptions::default()
             };
-            let mut s = nik_infer::build(kind, &robot, Some(&model), &settings).unwrap();
+            let settings = SolverSettings::new(kind, Target::Position, &options).unwrap();
+            let mut s = nik_infer::build(&robot, Some(&model), &settings).unwrap();
             let info = s.solve_into(target, &q, &mut out).unwrap();
             let miss = distance(robot.fk(&out).unwrap(), target);
-            assert_eq!(info.converged, want, "{kind} {tolerances:?}: {miss} m");
+            assert_eq!(info.converged, want, "{kind} {tolerance:?}: {miss} m");
         }
     }
-    let bad = SolverSettings {
-        net_tolerances: Some((f64::NAN, 1.0)),
-        ..SolverSettings::default()
+    let bad = SolverOptions {
+        tolerance_m: Some(f64::NAN),
+        ..SolverOptions::default()
     };
-    assert!(nik_infer::build(SolverKind::Net, &robot, Some(&model), &bad).is_err());
+    assert!(SolverSettings::new(SolverKind::Net, Target::Position, &bad).is_err());
 }

@@ -1,8 +1,9 @@
 //! The robot's best IK, as one [`Solver`]: a fast primary solver (the
 //! network, usually refined) from the current joints; the primary stepped
 //! along the straight line to a far target; damped least squares with
-//! restarts as the last resort. What the ROS 2 node runs is what `nik ik`
-//! and `nik eval` measure under the name `cascade`.
+//! restarts as the last resort. nik-infer's solver registry builds it
+//! under the name `cascade` for every entry point (`nik ik`, `nik eval`,
+//! the ROS 2 node).
 
 use crate::dls::{Dls, DlsConfig};
 use crate::error::IkError;
@@ -31,6 +32,17 @@ pub enum Stage {
     Stepped,
     /// Damped least squares with restarts.
     Fallback,
+}
+
+impl Stage {
+    /// The stage's name in reports ([`Solver::stage`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Primary => "primary",
+            Stage::Stepped => "stepped",
+            Stage::Fallback => "fallback",
+        }
+    }
 }
 
 /// Primary → primary stepped → DLS with restarts; the first answer within
@@ -153,6 +165,10 @@ impl Cascade {
 impl Solver for Cascade {
     fn name(&self) -> &str {
         "cascade"
+    }
+
+    fn stage(&self) -> Option<&'static str> {
+        self.last.map(Stage::name)
     }
 
     fn dof(&self) -> usize {

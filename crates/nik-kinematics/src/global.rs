@@ -166,6 +166,9 @@ pub struct Global<K: Kinematics = crate::Chain> {
     restart_iterations: usize,
     /// `restarts` rows of `dof` joint values.
     starts: Vec<f64>,
+    /// Whether the last answer came from a restart (`None` before the
+    /// first, or after a refusal).
+    restarted: Option<bool>,
 }
 
 impl<K: Kinematics> Global<K> {
@@ -200,6 +203,7 @@ impl<K: Kinematics> Global<K> {
             restarts: r,
             restart_iterations: config.restart_iterations.max(1),
             starts,
+            restarted: None,
         })
     }
 
@@ -221,20 +225,21 @@ impl<K: Kinematics> Global<K> {
 
     /// Runs `run` (in scaled joints) from the current joints, then each
     /// start, until one converges; the best by (converged, merit)
-    /// otherwise.
+    /// otherwise. Also whether the answer came from a restart.
     fn search(
         &self,
         current: &[f64],
         out: &mut [f64],
         run: impl Fn(&[f64], &mut [f64], bool) -> PoseSolveInfo,
         better: impl Fn(&PoseSolveInfo, &PoseSolveInfo) -> bool,
-    ) -> PoseSolveInfo {
+    ) -> (PoseSolveInfo, bool) {
         let n = out.len();
         let scaled = self.local.kinematics();
         let mut start = [0.0; MAX_JOINTS];
         scaled.to_scaled(current, &mut start[..n]);
         let mut best = run(&start[..n], out, false);
         let mut iterations = best.iterations;
+        let mut restarted = false;
         let mut q = [0.0; MAX_JOINTS];
         for k in 0..self.restarts {
             if best.converged {
@@ -245,12 +250,13 @@ impl<K: Kinematics> Global<K> {
             iterations += info.iterations;
             if info.converged || better(&info, &best) {
                 best = info;
+                restarted = true;
                 out.copy_from_slice(&q[..n]);
             }
         }
         scaled.to_joints(out);
         best.iterations = iterations;
-        best
+        (best, restarted)
     }
 }
 
@@ -261,19 +267,25 @@ impl<K: Kinematics> Solver for Global<K> {
     fn dof(&self) -> usize {
         self.kinematics().dof()
     }
+    fn stage(&self) -> Option<&'static str> {
+        self.restarted
+            .map(|r| if r { "restart" } else { "current" })
+    }
     fn solve_into(
         &mut self,
         target: Vec3,
         current: &[f64],
         out: &mut [f64],
     ) -> Result<SolveInfo, IkError> {
+        self.restarted = None;
         check_query(self.dof(), target, current, out.len())?;
-        let info = self.search(
+        let (info, restarted) = self.search(
             current,
             out,
             |s, o, r| self.local.run_position(target, s, o, self.cap(r)),
             |a, b| a.residual_m < b.residual_m,
         );
+        self.restarted = Some(restarted);
         Ok(info.position())
     }
     fn solve_pose_into(
@@ -282,17 +294,20 @@ impl<K: Kinematics> Solver for Global<K> {
         current: &[f64],
         out: &mut [f64],
     ) -> Result<PoseSolveInfo, IkError> {
+        self.restarted = None;
         check_pose_query(self.dof(), target, current, out.len())?;
         let c = self.local.config;
         let merit = |i: &PoseSolveInfo| {
             (c.position_weight * i.residual_m).powi(2)
                 + (c.orientation_weight * i.residual_rad).powi(2)
         };
-        Ok(self.search(
+        let (info, restarted) = self.search(
             current,
             out,
             |s, o, r| self.local.run_pose(target, s, o, self.cap(r)),
             |a, b| merit(a) < merit(b),
-        ))
+        );
+        self.restarted = Some(restarted);
+        Ok(info)
     }
 }

@@ -63,6 +63,18 @@ pub trait Solver {
     /// Number of joints this solver answers for.
     fn dof(&self) -> usize;
 
+    /// Which stage of a staged solver produced the last answer (`None` for
+    /// a one-stage solver, or before the first answer): [`Cascade`]'s
+    /// `primary`, `stepped`, `fallback`; [`Global`]'s `current`,
+    /// `restart`; the learned cold start's `warm`, `table`, `fallback`.
+    /// For reports and logs; the answer does not depend on it.
+    ///
+    /// [`Cascade`]: crate::Cascade
+    /// [`Global`]: crate::Global
+    fn stage(&self) -> Option<&'static str> {
+        None
+    }
+
     /// Writes the answer into `out` (length `dof`).
     fn solve_into(
         &mut self,

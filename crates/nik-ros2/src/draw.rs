@@ -13,7 +13,8 @@ use crate::error::Ros2Error;
 use crate::ik_node::{Via, report_result};
 use crate::msg::{FollowJointTrajectoryGoal, JointState, JointTrajectory};
 use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
-use crate::planner::{JointStateTracker, PathPlan, Planner};
+use crate::planner::{PathPlan, Planner};
+use crate::tracker::JointStateTracker;
 
 #[derive(Debug, Clone)]
 pub struct DrawConfig {
@@ -61,12 +62,7 @@ pub fn run_draw(
     stop: &AtomicBool,
 ) -> Result<DrawOutcome, Ros2Error> {
     let robot = planner.robot().clone();
-    if !planner.has_model() {
-        tracing::info!(
-            "no model: the path is solved with the exact solvers (damped least squares from \
-             the previous point, then global restarts)"
-        );
-    }
+    tracing::info!("{}", planner.describe());
     let mut ros = RosNode::open(&config.node_name, &config.network)?;
     let (js_sub, js_name) =
         ros.subscribe::<JointState>(&config.joint_states_topic, best_effort())?;
@@ -101,7 +97,7 @@ pub fn run_draw(
         plan.total_seconds,
         plan.max_error_m,
         if plan.fallbacks > 0 {
-            format!(", {} points solved by the exact fallback", plan.fallbacks)
+            format!(", {} points solved by a fallback stage", plan.fallbacks)
         } else {
             String::new()
         }

@@ -13,7 +13,8 @@ use crate::msg::{
     FollowJointTrajectoryGoal, JointState, JointTrajectory, PointStamped, PoseStamped, error_code,
 };
 use crate::node::{NetworkOptions, RosNode, best_effort, reliable};
-use crate::planner::{JointStateTracker, Planner, SolvedBy};
+use crate::planner::Planner;
+use crate::tracker::JointStateTracker;
 
 /// How trajectories reach the controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,10 +59,11 @@ pub struct IkStats {
     pub rejected: u64,
     /// Published targets the network reached by stepping along a line.
     pub stepped: u64,
-    /// Published targets the network missed and the exact fallback solved.
+    /// Published position targets the network missed and the cascade's
+    /// exact fallback solved.
     pub fallbacks: u64,
-    /// Published targets damped least squares missed from the current
-    /// joints and the global restarts solved.
+    /// Published targets solved by seeded restarts (`global`'s, or the
+    /// learned pose cascade's last stage): the first tries missed.
     pub global: u64,
     /// Receive-to-publish time of published targets, µs: median, p99, max.
     pub latency_us: Option<(f64, f64, f64)>,
@@ -344,11 +346,13 @@ pub fn run_ik_on(
                 }
                 Ok((message, by)) => {
                     // Which solver answered goes into the log line below.
-                    match by {
-                        SolvedBy::Stepped => stats.stepped += 1,
-                        SolvedBy::Fallback => stats.fallbacks += 1,
-                        SolvedBy::Global => stats.global += 1,
-                        SolvedBy::Primary | SolvedBy::Dls | SolvedBy::Learned => {}
+                    if by.is_stepped() {
+                        stats.stepped += 1;
+                    }
+                    if by.is_restarts() {
+                        stats.global += 1;
+                    } else if by.is_fallback() {
+                        stats.fallbacks += 1;
                     }
                     let solved_by = by.label();
                     let duration = message

@@ -10,14 +10,19 @@
 //!   URDF arm, robot_state_publisher's `/robot_description`);
 //! - FollowJointTrajectory (control_msgs) on both sides.
 //!
-//! The decisions (joint-state matching by name, target checks, the IK —
-//! the [`nik_kinematics::Cascade`] for position targets with a model,
-//! [`nik_kinematics::PoseDls`] then [`nik_kinematics::Global`] for poses
-//! and without a model —, velocity caps, the safety gate) live in
-//! [`planner`] and [`trajectory`], free of DDS;
-//! the rest is wiring. This crate depends on nik-kinematics only
-//! (any [`nik_kinematics::Solver`], the network included, plugs in): it
-//! must not depend on the learning stack (burn) or on any ROS install.
+//! The decisions live in [`tracker`] (joint states matched by name, their
+//! age), [`planner`] (target checks, the answer judged by FK against the
+//! node's acceptance) and [`trajectory`] (velocity caps, the safety gate),
+//! free of DDS; the rest is wiring. The node is given its solvers, one for
+//! position targets and one for full poses: nik's CLI builds them from
+//! nik-infer's registry (with a position network its `cascade`: the
+//! network, stepped to far targets, damped least squares with restarts;
+//! with a pose network the learned pose cascade: the network, its
+//! cold-start table, restarts; otherwise `global`), so the node runs what
+//! `nik ik` and `nik eval` run under the same names. This crate depends on
+//! nik-kinematics only (any [`nik_kinematics::Solver`] plugs in): it must
+//! not depend on the learning stack (nik-infer, nik-train) or on any ROS
+//! install.
 
 pub mod action;
 pub mod description;
@@ -29,11 +34,11 @@ pub mod msg;
 pub mod node;
 pub mod planner;
 pub mod send;
+pub mod tracker;
 pub mod trajectory;
 
-pub use crate::planner::{
-    JointStateTracker, MAX_ORIENTATION_ERROR_RAD, PathPlan, Planner, PlannerConfig, SolvedBy,
-};
+pub use crate::planner::{MAX_ORIENTATION_ERROR_RAD, PathPlan, Planner, PlannerConfig, SolvedBy};
+pub use crate::tracker::JointStateTracker;
 pub use description::{
     ROBOT_DESCRIPTION_TOPIC, describe_robot, receive_robot_description, robot_from_description,
 };

@@ -1,156 +1,72 @@
-//! The node's decisions, free of DDS so they can be tested directly:
-//! which joint state is current, whether a target may move the arm, and
-//! the trajectory that moves it.
-
-use std::time::Instant;
+//! The node's decisions about targets, free of DDS so they can be tested
+//! directly: whether a target may move the arm (finite, in reach, in the
+//! right frame), the answer the solvers give for it, judged by FK against
+//! the node's acceptance, and the trajectory that moves the arm there.
+//!
+//! The solvers themselves are not chosen here: the node is given one for
+//! position targets and one for full poses (nik's CLI builds them from
+//! nik-infer's solver registry, the same solvers `nik ik` and `nik eval`
+//! run under the same names), and this module only asks them.
 
 use nik_kinematics::transform::angle_between;
-use nik_kinematics::{
-    Cascade, Global, GlobalConfig, IkError, Pose, PoseDls, PoseDlsConfig, Robot, Solver, Stage,
-    Vec3,
-};
+use nik_kinematics::{IkError, Pose, Robot, Solver, Vec3};
 
-use crate::error::{JointStateError, Rejection, Ros2Error};
-use crate::msg::{JointState, JointTrajectory};
+use crate::error::{Rejection, Ros2Error};
+use crate::msg::JointTrajectory;
 use crate::trajectory::{self, MotionLimits};
 
-pub use nik_kinematics::{FALLBACK_RESTARTS, MAX_STEPS, STEP_FRACTION};
-
-/// Position tolerance of the exact solvers (pose targets, and position
-/// targets without a model), m: far inside any `max_error`, so what they
-/// accept is as exact as the arm's FK.
-pub const EXACT_TOLERANCE_M: f64 = 1e-6;
-/// Orientation tolerance of the exact solvers, rad.
-pub const EXACT_TOLERANCE_RAD: f64 = 1e-5;
 /// Default [`PlannerConfig::max_orientation_error`], rad (about 0.6°).
 pub const MAX_ORIENTATION_ERROR_RAD: f64 = 0.01;
 
-/// Which solver produced an answer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolvedBy {
-    /// The primary solver (the network) from the current joints.
-    Primary,
-    /// The primary stepped along the line to a far target.
-    Stepped,
-    /// The cascade's last resort: damped least squares with restarts.
-    Fallback,
-    /// Damped least squares ([`PoseDls`]) from the current joints.
-    Dls,
-    /// [`PoseDls`] from seeded, stratified restarts ([`Global`]): the run
-    /// from the current joints did not converge.
-    Global,
-    /// The learned pose solver (a pose network's cascade: the network from
-    /// the current joints, its cold-start table, then restarts).
-    Learned,
-}
-
-impl From<Stage> for SolvedBy {
-    fn from(stage: Stage) -> SolvedBy {
-        match stage {
-            Stage::Primary => SolvedBy::Primary,
-            Stage::Stepped => SolvedBy::Stepped,
-            Stage::Fallback => SolvedBy::Fallback,
-        }
-    }
+/// Which solver, and which of its stages, produced an answer.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SolvedBy {
+    /// The solver's name (`cascade`, `global`, …).
+    pub solver: String,
+    /// The stage that answered ([`Solver::stage`]), for staged solvers.
+    pub stage: Option<&'static str>,
+    /// Whether the target was a full pose.
+    pub pose: bool,
 }
 
 impl SolvedBy {
     /// How the logs name it.
-    pub fn label(self) -> &'static str {
-        match self {
-            SolvedBy::Primary => "the network",
-            SolvedBy::Stepped => "the network in steps",
-            SolvedBy::Fallback => "the exact fallback (dls)",
-            SolvedBy::Dls => "damped least squares",
-            SolvedBy::Global => "global restarts",
-            SolvedBy::Learned => "the learned pose cascade",
-        }
-    }
-}
-
-/// Where the arm's current joints come from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Source {
-    Nothing,
-    AssumedHome,
-    Received(Instant),
-}
-
-/// The latest joint state, reordered into the robot's joint order by
-/// name (a joint-state message may list joints in any order, and more
-/// joints than the robot has, e.g. a gripper).
-#[derive(Debug, Clone)]
-pub struct JointStateTracker {
-    names: Vec<String>,
-    positions: Vec<f64>,
-    scratch: Vec<f64>,
-    source: Source,
-}
-
-impl JointStateTracker {
-    /// A tracker with no state yet, or the home pose with `assume_home`.
-    pub fn new(robot: &Robot, assume_home: bool) -> JointStateTracker {
-        JointStateTracker {
-            names: robot.joint_names().to_vec(),
-            positions: robot.home().to_vec(),
-            scratch: vec![0.0; robot.dof()],
-            source: if assume_home {
-                Source::AssumedHome
-            } else {
-                Source::Nothing
-            },
-        }
-    }
-
-    /// Takes `msg` as the arm's state at `now`; a message that lacks one
-    /// of the robot's joints or is malformed leaves the state unchanged.
-    pub fn update(&mut self, msg: &JointState, now: Instant) -> Result<(), JointStateError> {
-        if msg.name.len() != msg.position.len() {
-            return Err(JointStateError::Mismatch {
-                names: msg.name.len(),
-                positions: msg.position.len(),
-            });
-        }
-        for (slot, want) in self.scratch.iter_mut().zip(&self.names) {
-            let i = msg
-                .name
-                .iter()
-                .position(|n| n == want)
-                .ok_or_else(|| JointStateError::MissingJoint(want.clone()))?;
-            let value = msg.position[i];
-            if !value.is_finite() {
-                return Err(JointStateError::NonFinite {
-                    joint: want.clone(),
-                    value,
-                });
-            }
-            *slot = value;
-        }
-        self.positions.copy_from_slice(&self.scratch);
-        self.source = Source::Received(now);
-        Ok(())
-    }
-
-    /// The joints to plan from at `now`, unless there are none yet or the
-    /// last state is older than `timeout` s.
-    pub fn current(&self, now: Instant, timeout: f64) -> Result<&[f64], Rejection> {
-        match self.source {
-            Source::Nothing => Err(Rejection::NoJointState),
-            Source::AssumedHome => Ok(&self.positions),
-            Source::Received(at) => {
-                let age = now.saturating_duration_since(at).as_secs_f64();
-                if age > timeout {
-                    Err(Rejection::StaleJointState { age, timeout })
-                } else {
-                    Ok(&self.positions)
+    pub fn label(&self) -> String {
+        match (self.solver.as_str(), self.stage, self.pose) {
+            ("cascade", Some("primary"), false) => "the network".into(),
+            ("cascade", Some("stepped"), false) => "the network in steps".into(),
+            ("cascade", Some("fallback"), false) => "the exact fallback (dls)".into(),
+            ("cascade", Some(stage), true) => format!(
+                "the learned pose cascade ({})",
+                match stage {
+                    "warm" => "the network",
+                    "table" => "its cold-start table",
+                    _ => "global restarts",
                 }
-            }
+            ),
+            ("global", Some("current"), _) => "damped least squares".into(),
+            ("global", Some("restart"), _) => "global restarts".into(),
+            (name, Some(stage), _) => format!("{name} ({stage})"),
+            (name, None, _) => name.to_string(),
         }
     }
 
-    /// Whether any joint state has arrived.
-    pub fn has_received(&self) -> bool {
-        matches!(self.source, Source::Received(_))
+    /// The network reached a far position target by stepping along the
+    /// line to it.
+    pub fn is_stepped(&self) -> bool {
+        self.stage == Some("stepped")
+    }
+
+    /// The first stage missed and a last resort answered: the cascade's
+    /// exact fallback, or restarts.
+    pub fn is_fallback(&self) -> bool {
+        matches!(self.stage, Some("fallback" | "restart"))
+    }
+
+    /// Seeded restarts answered (`global`'s, or the pose cascade's last
+    /// stage).
+    pub fn is_restarts(&self) -> bool {
+        self.stage == Some("restart") || (self.pose && self.stage == Some("fallback"))
     }
 }
 
@@ -200,106 +116,50 @@ impl PlannerConfig {
     }
 }
 
-/// Solves targets and plans the moves.
-///
-/// Position targets: with a model, the robot's [`Cascade`] (the network,
-/// usually refined; the network stepped along the line to a far target;
-/// damped least squares with restarts); without one ([`Planner::exact`]),
-/// [`PoseDls`] on the position rows from the current joints, then
-/// [`Global`] restarts if that did not converge. Pose targets: with a pose
-/// network ([`Planner::with_pose_solver`]) its learned cascade, which needs
-/// no joint-state guess; otherwise [`PoseDls`] from the current joints;
-/// then, if that did not converge, [`Global`]. An answer missing by more than `max_error`
-/// (or, for a pose, turned by more than `max_orientation_error`) is
-/// unreachable.
+/// Solves targets and plans the moves: position targets with the
+/// `position` solver, full poses with the `pose` solver, each answer
+/// clamped into the limits and measured by FK. An answer missing by more
+/// than `max_error` (or, for a pose, turned by more than
+/// `max_orientation_error`) is unreachable and nothing is planned.
 pub struct Planner {
     robot: Robot,
-    /// `None`: no model, position targets go to the exact solvers.
-    cascade: Option<Cascade>,
-    local: PoseDls<Robot>,
-    global: Global<Robot>,
-    /// The learned pose solver for pose targets, when the model is a pose
-    /// network (`None`: the exact ones).
-    pose: Option<Box<dyn Solver + Send>>,
+    position: Box<dyn Solver + Send>,
+    pose: Box<dyn Solver + Send>,
     config: PlannerConfig,
     answer: Vec<f64>,
-    other: Vec<f64>,
     start: Vec<f64>,
 }
 
 impl Planner {
-    /// A planner whose position targets go to `primary` (the network) in
-    /// the robot's [`Cascade`].
-    pub fn new(
-        robot: &Robot,
-        primary: Box<dyn Solver + Send>,
-        config: PlannerConfig,
-    ) -> Result<Planner, Ros2Error> {
-        config.validate()?;
-        let cascade = Cascade::new(robot, primary, config.max_error)?;
-        Planner::build(robot, Some(cascade), config)
-    }
-
-    /// A planner without a model: every target is solved by the exact
-    /// solvers ([`PoseDls`] from the current joints, then [`Global`]).
-    pub fn exact(robot: &Robot, config: PlannerConfig) -> Result<Planner, Ros2Error> {
-        config.validate()?;
-        Planner::build(robot, None, config)
-    }
-
-    fn build(
-        robot: &Robot,
-        cascade: Option<Cascade>,
-        config: PlannerConfig,
-    ) -> Result<Planner, Ros2Error> {
-        let tight = |c: PoseDlsConfig| PoseDlsConfig {
-            position_tolerance: EXACT_TOLERANCE_M,
-            orientation_tolerance: EXACT_TOLERANCE_RAD,
-            ..c
-        };
-        let local = tight(PoseDlsConfig::default());
-        local.validate()?;
-        let g = GlobalConfig::default();
-        let global = Global::new(
-            robot.clone(),
-            GlobalConfig {
-                local: tight(g.local),
-                ..g
-            },
-        )?;
-        let n = robot.dof();
-        Ok(Planner {
-            robot: robot.clone(),
-            cascade,
-            local: PoseDls::new(robot.clone(), local),
-            global,
-            pose: None,
-            config,
-            answer: vec![0.0; n],
-            other: vec![0.0; n],
-            start: vec![0.0; n],
-        })
-    }
-
-    /// Pose targets go to `solver` (a pose network's cascade, which needs
-    /// no good current joints) before the exact solvers; position targets
-    /// stay as they were.
+    /// A planner asking `position` for position targets and `pose` for
+    /// full poses (it must solve poses; see [`Solver::solve_pose_into`]).
     ///
     /// # Errors
-    /// A solver for another joint count.
-    pub fn with_pose_solver(
-        mut self,
-        solver: Box<dyn Solver + Send>,
+    /// Bad motion settings, or a solver for another joint count.
+    pub fn new(
+        robot: &Robot,
+        position: Box<dyn Solver + Send>,
+        pose: Box<dyn Solver + Send>,
+        config: PlannerConfig,
     ) -> Result<Planner, Ros2Error> {
-        if solver.dof() != self.robot.dof() {
-            return Err(IkError::WrongJointCount {
-                expected: self.robot.dof(),
-                got: solver.dof(),
+        config.validate()?;
+        for solver in [&position, &pose] {
+            if solver.dof() != robot.dof() {
+                return Err(IkError::WrongJointCount {
+                    expected: robot.dof(),
+                    got: solver.dof(),
+                }
+                .into());
             }
-            .into());
         }
-        self.pose = Some(solver);
-        Ok(self)
+        Ok(Planner {
+            robot: robot.clone(),
+            position,
+            pose,
+            config,
+            answer: vec![0.0; robot.dof()],
+            start: vec![0.0; robot.dof()],
+        })
     }
 
     pub fn robot(&self) -> &Robot {
@@ -310,25 +170,25 @@ impl Planner {
         &self.config
     }
 
-    /// Whether position targets go to a network (a model was given).
-    pub fn has_model(&self) -> bool {
-        self.cascade.is_some()
-    }
-
     /// What solves the targets, for the startup log.
-    pub fn describe(&self) -> &'static str {
-        if self.pose.is_some() {
-            "solving pose targets with the learned pose cascade (the pose network from the \
-             current joints, its cold-start table, then global restarts), position targets \
-             with damped least squares from the current joints, then global restarts"
-        } else if self.has_model() {
-            "solving position targets with the network (stepped along the line to far \
-             targets, damped least squares with restarts last), pose targets with damped \
-             least squares from the current joints, then global restarts"
-        } else {
-            "no model: solving position and pose targets with the exact solvers, damped \
-             least squares from the current joints, then global restarts"
-        }
+    pub fn describe(&self) -> String {
+        let what = |name: &str, pose: bool| match (name, pose) {
+            ("cascade", false) => "the network's cascade (the network, stepped along the line to \
+                                   far targets, damped least squares with restarts last)"
+                .to_string(),
+            ("cascade", true) => "the learned pose cascade (the pose network from the current \
+                                  joints, its cold-start table, then global restarts)"
+                .to_string(),
+            ("global", _) => "global (damped least squares from the current joints, then \
+                              seeded restarts)"
+                .to_string(),
+            (name, _) => name.to_string(),
+        };
+        format!(
+            "solving pose targets with {}, position targets with {}",
+            what(self.pose.name(), true),
+            what(self.position.name(), false)
+        )
     }
 
     /// Checks that `target` is finite and within the arm's reach plus
@@ -353,7 +213,8 @@ impl Planner {
     }
 
     /// Sets `start` to `current` clamped into the limits (a joint state's
-    /// rounding may put it just outside).
+    /// rounding may put it just outside), or says why it is no joint
+    /// vector of this arm.
     fn set_start(&mut self, current: &[f64]) -> Result<(), Rejection> {
         self.robot
             .check_dof(current)
@@ -361,14 +222,6 @@ impl Planner {
         self.start.copy_from_slice(current);
         self.robot.clamp(&mut self.start);
         Ok(())
-    }
-
-    /// How far the tool at `q` is from `target` (infinite where FK fails).
-    fn miss(&self, q: &[f64], target: Vec3) -> f64 {
-        match self.robot.fk(q) {
-            Ok(p) if p.iter().all(|v| v.is_finite()) => nik_kinematics::distance(p, target),
-            _ => f64::INFINITY,
-        }
     }
 
     /// Joints that reach `target` from `current`, inside the limits, and
@@ -379,12 +232,13 @@ impl Planner {
         current: &[f64],
     ) -> Result<(&[f64], SolvedBy), Rejection> {
         let [x, y, z] = target;
-        let Some(cascade) = self.cascade.as_mut() else {
-            return self.solve_exact(target, current);
-        };
-        let info = match cascade.solve_into(target, current, &mut self.answer) {
-            Ok(info) => info,
-            Err(IkError::NonFiniteTarget { .. }) => return Err(Rejection::NonFinite { x, y, z }),
+        self.check_position(target)?;
+        self.set_start(current)?;
+        match self
+            .position
+            .solve_into(target, &self.start, &mut self.answer)
+        {
+            Ok(_) => {}
             Err(IkError::OutOfReach {
                 distance_m,
                 reach_m,
@@ -399,49 +253,18 @@ impl Planner {
                 });
             }
             Err(e) => return Err(Rejection::Solver(e.to_string())),
+        }
+        let by = SolvedBy {
+            solver: self.position.name().to_string(),
+            stage: self.position.stage(),
+            pose: false,
         };
-        match cascade.last_stage() {
-            Some(by) if info.converged => Ok((&self.answer, by.into())),
-            _ => Err(Rejection::Unreachable {
-                x,
-                y,
-                z,
-                residual: info.residual,
-                allowed: self.config.max_error,
-            }),
-        }
-    }
-
-    /// A position target without a model: [`PoseDls`] (position rows)
-    /// from the current joints, [`Global`] if that did not converge; the
-    /// closer answer.
-    fn solve_exact(
-        &mut self,
-        target: Vec3,
-        current: &[f64],
-    ) -> Result<(&[f64], SolvedBy), Rejection> {
-        let [x, y, z] = target;
-        self.check_position(target)?;
-        self.set_start(current)?;
-        let info = self
-            .local
-            .solve_into(target, &self.start, &mut self.answer)
-            .map_err(|e| Rejection::Solver(e.to_string()))?;
         self.robot.clamp(&mut self.answer);
-        let mut miss = self.miss(&self.answer, target);
-        let mut by = SolvedBy::Dls;
-        if !(info.converged && miss <= self.config.max_error) {
-            self.global
-                .solve_into(target, &self.start, &mut self.other)
-                .map_err(|e| Rejection::Solver(e.to_string()))?;
-            self.robot.clamp(&mut self.other);
-            let other = self.miss(&self.other, target);
-            if other < miss {
-                std::mem::swap(&mut self.answer, &mut self.other);
-                miss = other;
-                by = SolvedBy::Global;
-            }
-        }
+        // A claim of convergence is not taken on trust: FK decides.
+        let miss = match self.robot.fk(&self.answer) {
+            Ok(p) if p.iter().all(|v| v.is_finite()) => nik_kinematics::distance(p, target),
+            _ => f64::INFINITY,
+        };
         if miss <= self.config.max_error {
             Ok((&self.answer, by))
         } else {
@@ -489,10 +312,8 @@ impl Planner {
         }
     }
 
-    /// Joints that put the tool at the full pose `target` from `current`:
-    /// the learned pose solver where there is one, else [`PoseDls`] from
-    /// the current joints; [`Global`] restarts if it did not converge; refused when the answer misses by more than
-    /// `max_error` or turns by more than `max_orientation_error`.
+    /// Joints that put the tool at the full pose `target` from
+    /// `current`, inside the limits, and the solver that found them.
     pub fn solve_pose(
         &mut self,
         target: &Pose,
@@ -501,41 +322,16 @@ impl Planner {
         let [x, y, z] = target.translation;
         self.check_position(target.translation)?;
         self.set_start(current)?;
-        let solver = |e: IkError| Rejection::Solver(e.to_string());
-        let (info, mut by) = match &mut self.pose {
-            Some(learned) => (
-                learned
-                    .solve_pose_into(target, &self.start, &mut self.answer)
-                    .map_err(solver)?,
-                SolvedBy::Learned,
-            ),
-            None => (
-                self.local
-                    .solve_pose_into(target, &self.start, &mut self.answer)
-                    .map_err(solver)?,
-                SolvedBy::Dls,
-            ),
+        self.pose
+            .solve_pose_into(target, &self.start, &mut self.answer)
+            .map_err(|e| Rejection::Solver(e.to_string()))?;
+        let by = SolvedBy {
+            solver: self.pose.name().to_string(),
+            stage: self.pose.stage(),
+            pose: true,
         };
         self.robot.clamp(&mut self.answer);
-        let mut miss = self.pose_miss(&self.answer, target);
-        // A claim of convergence is not taken on trust: FK decides.
-        let within = |(m, r): (f64, f64)| {
-            m <= self.config.max_error && r <= self.config.max_orientation_error
-        };
-        if !info.converged || !within(miss) {
-            self.global
-                .solve_pose_into(target, &self.start, &mut self.other)
-                .map_err(solver)?;
-            self.robot.clamp(&mut self.other);
-            let other = self.pose_miss(&self.other, target);
-            let merit = |(m, r): (f64, f64)| m * m + r * r;
-            if merit(other) < merit(miss) {
-                std::mem::swap(&mut self.answer, &mut self.other);
-                miss = other;
-                by = SolvedBy::Global;
-            }
-        }
-        let (residual_m, residual_rad) = miss;
+        let (residual_m, residual_rad) = self.pose_miss(&self.answer, target);
         if residual_m <= self.config.max_error && residual_rad <= self.config.max_orientation_error
         {
             Ok((&self.answer, by))
@@ -639,7 +435,7 @@ impl Planner {
             let (q, by) = self
                 .solve(p, &prev)
                 .map_err(|e| Ros2Error::Path(format!("path point {index} ({:?}): {e}", p)))?;
-            if matches!(by, SolvedBy::Fallback | SolvedBy::Global) {
+            if by.is_fallback() {
                 fallbacks += 1;
             }
             prev.copy_from_slice(q);
@@ -681,470 +477,4 @@ pub struct PathPlan {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::msg::Header;
-    use nik_kinematics::{ClosedForm, preset};
-    use std::time::Duration;
-
-    fn sim() -> Robot {
-        preset("sim").unwrap()
-    }
-
-    fn state(names: &[&str], positions: &[f64]) -> JointState {
-        JointState {
-            header: Header::default(),
-            name: names.iter().map(|s| s.to_string()).collect(),
-            position: positions.to_vec(),
-            velocity: vec![],
-            effort: vec![],
-        }
-    }
-
-    /// A primary solver that is deliberately poor (answers the current
-    /// joints), so every real move must come from the fallback.
-    struct Stay(usize);
-    impl Solver for Stay {
-        fn name(&self) -> &str {
-            "stay"
-        }
-        fn dof(&self) -> usize {
-            self.0
-        }
-        fn solve_into(
-            &mut self,
-            target: Vec3,
-            current: &[f64],
-            out: &mut [f64],
-        ) -> Result<nik_kinematics::SolveInfo, nik_kinematics::IkError> {
-            out.copy_from_slice(current);
-            Ok(nik_kinematics::SolveInfo {
-                residual: nik_kinematics::distance([0.0; 3], target) + 1.0,
-                iterations: 0,
-                converged: true,
-            })
-        }
-    }
-
-    fn exact_planner(robot: &Robot) -> Planner {
-        let cf = ClosedForm::new(robot).unwrap();
-        Planner::new(robot, Box::new(cf), PlannerConfig::default()).unwrap()
-    }
-
-    #[test]
-    fn joint_states_are_matched_by_name_not_position() {
-        let robot = sim();
-        let names = robot.joint_names().to_vec();
-        let mut t = JointStateTracker::new(&robot, false);
-        let now = Instant::now();
-        assert_eq!(t.current(now, 1.0), Err(Rejection::NoJointState));
-        // Reversed, with an extra gripper joint in the middle.
-        let msg = state(
-            &[&names[2], "gripper", &names[1], &names[0]],
-            &[0.3, 9.0, 0.2, 0.1],
-        );
-        t.update(&msg, now).unwrap();
-        assert_eq!(t.current(now, 1.0).unwrap(), &[0.1, 0.2, 0.3]);
-        // A message without joint 2 is refused and changes nothing.
-        let bad = state(&[&names[0], &names[2]], &[5.0, 5.0]);
-        assert_eq!(
-            t.update(&bad, now),
-            Err(JointStateError::MissingJoint(names[1].clone()))
-        );
-        assert_eq!(t.current(now, 1.0).unwrap(), &[0.1, 0.2, 0.3]);
-        let nan = state(&[&names[0], &names[1], &names[2]], &[0.0, f64::NAN, 0.0]);
-        assert!(matches!(
-            t.update(&nan, now),
-            Err(JointStateError::NonFinite { .. })
-        ));
-    }
-
-    #[test]
-    fn stale_states_stop_output_and_fresh_ones_resume_it() {
-        let robot = sim();
-        let names: Vec<&str> = robot.joint_names().iter().map(|s| s.as_str()).collect();
-        let mut t = JointStateTracker::new(&robot, false);
-        let t0 = Instant::now();
-        t.update(&state(&names, &[0.0, 0.1, 0.2]), t0).unwrap();
-        let later = t0 + Duration::from_millis(700);
-        assert!(matches!(
-            t.current(later, 0.5),
-            Err(Rejection::StaleJointState { .. })
-        ));
-        t.update(&state(&names, &[0.0, 0.1, 0.2]), later).unwrap();
-        assert!(t.current(later, 0.5).is_ok());
-    }
-
-    #[test]
-    fn assume_home_plans_from_home_before_any_state() {
-        let robot = sim();
-        let t = JointStateTracker::new(&robot, true);
-        assert_eq!(t.current(Instant::now(), 0.5).unwrap(), robot.home());
-        assert!(!t.has_received());
-    }
-
-    #[test]
-    fn reachable_targets_give_trajectories_that_end_on_the_target() {
-        let robot = sim();
-        let mut planner = exact_planner(&robot);
-        let goal = [0.2, 1.0, 1.2];
-        let target = robot.fk(&goal).unwrap();
-        let (m, _) = planner.plan(target, robot.home()).unwrap();
-        let last = m.points.last().unwrap();
-        let reached = robot.fk(&last.positions).unwrap();
-        assert!(nik_kinematics::distance(reached, target) < 1e-9);
-        assert_eq!(m.joint_names, robot.joint_names());
-    }
-
-    #[test]
-    fn non_finite_and_unreachable_targets_are_rejected() {
-        let robot = sim();
-        let mut planner = exact_planner(&robot);
-        for bad in [[f64::NAN, 0.0, 0.1], [0.0, f64::INFINITY, 0.1]] {
-            assert!(matches!(
-                planner.plan(bad, robot.home()),
-                Err(Rejection::NonFinite { .. })
-            ));
-        }
-        assert!(matches!(
-            planner.plan([10.0, 0.0, 0.0], robot.home()),
-            Err(Rejection::OutOfReach { reach_m, .. }) if (reach_m - robot.summed_reach()).abs() < 1e-12
-        ));
-        // Within reach, outside the workspace (sim's base joint turns ±90°
-        // only): every solver tried, then unreachable.
-        assert!(matches!(
-            planner.plan([0.0, -0.3, 0.0], robot.home()),
-            Err(Rejection::Unreachable { .. })
-        ));
-    }
-
-    #[test]
-    fn a_poor_primary_is_rescued_by_the_fallback() {
-        let robot = sim();
-        let mut planner =
-            Planner::new(&robot, Box::new(Stay(3)), PlannerConfig::default()).unwrap();
-        let goal = [0.5, 0.9, 1.4];
-        let target = robot.fk(&goal).unwrap();
-        let (q, by) = planner.solve(target, robot.home()).unwrap();
-        assert_eq!(by, SolvedBy::Fallback);
-        assert!(nik_kinematics::distance(robot.fk(q).unwrap(), target) < 1e-6);
-    }
-
-    /// A stand-in for the network: exact for small moves (within 2 cm of
-    /// the tool's present position), useless beyond.
-    struct LocalOnly(Robot, ClosedForm);
-    impl Solver for LocalOnly {
-        fn name(&self) -> &str {
-            "local"
-        }
-        fn dof(&self) -> usize {
-            self.0.dof()
-        }
-        fn solve_into(
-            &mut self,
-            target: Vec3,
-            current: &[f64],
-            out: &mut [f64],
-        ) -> Result<nik_kinematics::SolveInfo, nik_kinematics::IkError> {
-            let here = self.0.fk(current)?;
-            if nik_kinematics::distance(here, target) < 0.02 {
-                self.1.solve_into(target, current, out)
-            } else {
-                out.copy_from_slice(current);
-                Ok(nik_kinematics::SolveInfo {
-                    residual: nik_kinematics::distance(here, target),
-                    iterations: 0,
-                    converged: true,
-                })
-            }
-        }
-    }
-
-    #[test]
-    fn far_targets_are_reached_by_stepping_the_primary() {
-        let robot = sim();
-        let local = LocalOnly(robot.clone(), ClosedForm::new(&robot).unwrap());
-        let mut planner = Planner::new(&robot, Box::new(local), PlannerConfig::default()).unwrap();
-        let target = robot.fk(&[0.4, 1.1, 1.2]).unwrap();
-        let from = robot.home().to_vec();
-        assert!(nik_kinematics::distance(robot.fk(&from).unwrap(), target) > 0.1);
-        let (q, by) = planner.solve(target, &from).unwrap();
-        assert_eq!(by, SolvedBy::Stepped);
-        assert!(nik_kinematics::distance(robot.fk(q).unwrap(), target) < 1e-9);
-        // Close targets need no steps.
-        let near = robot.fk(&[0.01, 1.58, 1.56]).unwrap();
-        assert_eq!(planner.solve(near, &from).unwrap().1, SolvedBy::Primary);
-    }
-
-    #[test]
-    fn frames_are_checked_only_when_configured() {
-        let robot = sim();
-        let planner = exact_planner(&robot);
-        assert!(planner.check_frame("anything").is_ok());
-        let cf = ClosedForm::new(&robot).unwrap();
-        let strict = Planner::new(
-            &robot,
-            Box::new(cf),
-            PlannerConfig {
-                frame: Some("base_link".into()),
-                ..PlannerConfig::default()
-            },
-        )
-        .unwrap();
-        assert!(strict.check_frame("base_link").is_ok());
-        assert!(strict.check_frame("world").is_err());
-    }
-
-    #[test]
-    fn paths_pass_through_every_point() {
-        let robot = sim();
-        let mut planner = exact_planner(&robot);
-        let points: Vec<Vec3> = (0..40)
-            .map(|k| {
-                let a = k as f64 / 39.0 * std::f64::consts::TAU;
-                robot
-                    .fk(&[0.3 + 0.2 * a.cos(), 1.2 + 0.1 * a.sin(), 1.3])
-                    .unwrap()
-            })
-            .collect();
-        let (m, plan) = planner.plan_path(&points, robot.home(), 4.0).unwrap();
-        assert_eq!(plan.points, 40);
-        assert!(plan.max_error_m < 1e-9);
-        assert!(plan.total_seconds >= 4.0 + plan.approach_seconds - 1e-9);
-        let path_knots = &m.points[trajectory::MOVE_SAMPLES - 1..];
-        for (k, p) in path_knots.iter().zip(&points) {
-            let reached = robot.fk(&k.positions).unwrap();
-            assert!(nik_kinematics::distance(reached, *p) < 1e-9);
-        }
-        let mut bad = points.clone();
-        bad[7] = [5.0, 5.0, 5.0];
-        let e = planner.plan_path(&bad, robot.home(), 4.0).unwrap_err();
-        assert!(e.to_string().contains("path point 7"), "{e}");
-    }
-
-    fn six_axis() -> Robot {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
-        Robot::from_urdf_file(std::path::Path::new(path), None, None).unwrap()
-    }
-
-    /// Position and orientation error of the tool at `q` from `target`.
-    fn pose_error(robot: &Robot, q: &[f64], target: &Pose) -> (f64, f64) {
-        let p = robot.fk_pose(q).unwrap();
-        (
-            nik_kinematics::distance(p.translation, target.translation),
-            angle_between(&target.rotation, &p.rotation),
-        )
-    }
-
-    #[test]
-    fn without_a_model_position_targets_are_solved_exactly() {
-        for robot in [sim(), six_axis()] {
-            let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
-            assert!(!planner.has_model());
-            assert!(planner.describe().starts_with("no model"));
-            let mut goal = robot.home().to_vec();
-            for (i, v) in goal.iter_mut().enumerate() {
-                let (lo, hi) = robot.limit(i);
-                *v = (*v + 0.2).clamp(lo, hi);
-            }
-            let target = robot.fk(&goal).unwrap();
-            let (m, by) = planner.plan(target, robot.home()).unwrap();
-            assert_eq!(by, SolvedBy::Dls, "{}", robot.name());
-            let end = &m.points.last().unwrap().positions;
-            assert!(nik_kinematics::distance(robot.fk(end).unwrap(), target) < 1e-6);
-            assert_eq!(m.joint_names, robot.joint_names());
-            assert!(matches!(
-                planner.plan([9.0, 0.0, 0.0], robot.home()),
-                Err(Rejection::OutOfReach { .. })
-            ));
-            assert!(matches!(
-                planner.plan([f64::NAN, 0.0, 0.0], robot.home()),
-                Err(Rejection::NonFinite { .. })
-            ));
-        }
-    }
-
-    #[test]
-    fn pose_targets_are_reached_in_position_and_orientation() {
-        let robot = six_axis();
-        let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
-        let mut current = vec![0.2, 0.3, 0.4, 0.1, 0.5, 0.2];
-        for k in 0..5 {
-            let goal: Vec<f64> = current
-                .iter()
-                .map(|v| v + 0.05 * (k as f64 - 2.0))
-                .collect();
-            let want = robot.fk_pose(&goal).unwrap();
-            let target = Planner::pose_target(want.translation, want.quaternion()).unwrap();
-            let (m, by) = planner.plan_pose(&target, &current).unwrap();
-            assert_eq!(by, SolvedBy::Dls);
-            let end = m.points.last().unwrap().positions.clone();
-            let (dp, dr) = pose_error(&robot, &end, &want);
-            assert!(dp < 1e-6 && dr < 1e-5, "target {k}: {dp:e} m, {dr:e} rad");
-            trajectory::check_outgoing(&robot, &m, planner.config().limits.max_joint_velocity)
-                .unwrap();
-            current = end;
-        }
-    }
-
-    #[test]
-    fn pose_targets_with_a_model_go_to_the_pose_solvers_too() {
-        // The network (here a closed form) answers positions only: a pose
-        // target is solved by damped least squares whatever the primary.
-        let robot = sim();
-        let mut planner = exact_planner(&robot);
-        assert!(planner.has_model());
-        let want = robot.fk_pose(&[0.3, 1.2, 1.4]).unwrap();
-        let (q, by) = planner.solve_pose(&want, robot.home()).unwrap();
-        assert!(matches!(by, SolvedBy::Dls | SolvedBy::Global));
-        let (dp, dr) = pose_error(&robot, q, &want);
-        assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
-    }
-
-    /// A learned pose solver stand-in: answers `answer` whatever it is
-    /// asked (right for one target, wrong for every other).
-    struct Fixed(Vec<f64>);
-    impl Solver for Fixed {
-        fn name(&self) -> &str {
-            "fixed"
-        }
-        fn dof(&self) -> usize {
-            self.0.len()
-        }
-        fn solve_into(
-            &mut self,
-            _: Vec3,
-            _: &[f64],
-            out: &mut [f64],
-        ) -> Result<nik_kinematics::SolveInfo, IkError> {
-            out.copy_from_slice(&self.0);
-            Ok(nik_kinematics::SolveInfo {
-                residual: 0.0,
-                iterations: 0,
-                converged: true,
-            })
-        }
-        fn solve_pose_into(
-            &mut self,
-            _: &Pose,
-            _: &[f64],
-            out: &mut [f64],
-        ) -> Result<nik_kinematics::PoseSolveInfo, IkError> {
-            out.copy_from_slice(&self.0);
-            Ok(nik_kinematics::PoseSolveInfo {
-                residual_m: 0.0,
-                residual_rad: 0.0,
-                iterations: 0,
-                converged: true,
-            })
-        }
-    }
-
-    #[test]
-    fn a_learned_pose_solver_answers_pose_targets_and_is_checked_by_fk() {
-        let robot = six_axis();
-        let goal = [2.5, 1.5, -2.0, 2.5, -1.5, 2.0];
-        let want = robot.fk_pose(&goal).unwrap();
-        let mut planner = Planner::exact(&robot, PlannerConfig::default())
-            .unwrap()
-            .with_pose_solver(Box::new(Fixed(goal.to_vec())))
-            .unwrap();
-        assert!(
-            planner
-                .describe()
-                .starts_with("solving pose targets with the learned")
-        );
-        // From the limits, far from the answer: the learned solver's answer.
-        let start: Vec<f64> = (0..6).map(|i| robot.limit(i).0).collect();
-        let (q, by) = planner.solve_pose(&want, &start).unwrap();
-        assert_eq!((q.to_vec(), by), (goal.to_vec(), SolvedBy::Learned));
-        // Its claim is not taken on trust: an answer that misses the
-        // target is measured by FK, and the global restarts take over.
-        let near = [0.1, 0.2, 0.3, 0.1, 0.2, 0.3];
-        let other = robot.fk_pose(&near).unwrap();
-        let (q, by) = planner.solve_pose(&other, &near).unwrap();
-        assert_eq!(by, SolvedBy::Global);
-        let (dp, dr) = pose_error(&robot, q, &other);
-        assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
-        // Position targets are not its business: damped least squares.
-        let p = robot.fk(&[0.1, 0.2, 0.3, 0.1, 0.2, 0.3]).unwrap();
-        let (_, by) = planner.plan(p, robot.home()).unwrap();
-        assert_eq!(by, SolvedBy::Dls);
-        // A solver for another arm is refused.
-        let e = Planner::exact(&robot, PlannerConfig::default())
-            .unwrap()
-            .with_pose_solver(Box::new(Fixed(vec![0.0; 3])));
-        assert!(e.is_err());
-    }
-
-    #[test]
-    fn a_far_pose_target_is_found_by_the_global_restarts_when_needed() {
-        // From a start at the joint limits, a pose on another branch: the
-        // answer must reach it whichever solver finds it.
-        let robot = six_axis();
-        let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
-        let start: Vec<f64> = (0..6).map(|i| robot.limit(i).0).collect();
-        let want = robot.fk_pose(&[2.5, 1.5, -2.0, 2.5, -1.5, 2.0]).unwrap();
-        let (q, _) = planner.solve_pose(&want, &start).unwrap();
-        let (dp, dr) = pose_error(&robot, q, &want);
-        assert!(dp < 1e-6 && dr < 1e-5, "{dp:e} m, {dr:e} rad");
-    }
-
-    #[test]
-    fn bad_orientations_and_unreachable_poses_are_rejected_with_the_reason() {
-        let robot = six_axis();
-        let mut planner = Planner::exact(&robot, PlannerConfig::default()).unwrap();
-        let p = robot.fk(robot.home()).unwrap();
-        for q in [
-            [0.0; 4],
-            [f64::NAN, 0.0, 0.0, 1.0],
-            [0.0, f64::INFINITY, 0.0, 1.0],
-        ] {
-            let e = Planner::pose_target(p, q).unwrap_err();
-            assert!(matches!(e, Rejection::BadOrientation { .. }), "{e}");
-            assert!(e.to_string().contains("is not a rotation"), "{e}");
-        }
-        let e = Planner::pose_target([f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]).unwrap_err();
-        assert!(matches!(e, Rejection::NonFinite { .. }), "{e}");
-        // An unnormalised quaternion is a rotation: normalised, solved.
-        let want = robot.fk_pose(&[0.1, 0.2, 0.3, 0.1, 0.2, 0.3]).unwrap();
-        let doubled =
-            Planner::pose_target(want.translation, want.quaternion().map(|v| 2.0 * v)).unwrap();
-        assert!(planner.plan_pose(&doubled, robot.home()).is_ok());
-        // The sim arm has 3 joints: the home position turned about x by
-        // 1 rad is not a pose it can take.
-        let sim = sim();
-        let mut planner = Planner::exact(&sim, PlannerConfig::default()).unwrap();
-        let p = sim.fk(sim.home()).unwrap();
-        let (s, c) = (0.5f64.sin(), 0.5f64.cos());
-        let turned = Planner::pose_target(p, [s, 0.0, 0.0, c]).unwrap();
-        let e = planner.plan_pose(&turned, sim.home()).unwrap_err();
-        match &e {
-            Rejection::PoseUnreachable {
-                residual_rad,
-                allowed_rad,
-                ..
-            } => assert!(residual_rad > allowed_rad, "{e}"),
-            other => panic!("{other}"),
-        }
-        assert!(e.to_string().contains("is unreachable"), "{e}");
-    }
-
-    #[test]
-    fn motion_settings_are_checked() {
-        let robot = sim();
-        for bad in [0.0, -0.1, f64::NAN, 4.0] {
-            let config = PlannerConfig {
-                max_orientation_error: bad,
-                ..PlannerConfig::default()
-            };
-            assert!(Planner::exact(&robot, config).is_err(), "{bad}");
-        }
-        let config = PlannerConfig {
-            max_error: 0.0,
-            ..PlannerConfig::default()
-        };
-        assert!(Planner::exact(&robot, config.clone()).is_err());
-        assert!(PlannerConfig::default().validate().is_ok());
-    }
-}
+mod tests;

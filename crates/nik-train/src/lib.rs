@@ -83,6 +83,7 @@
 //! autodiff computes the steps (same initial weights, batches and Keras
 //! formulas). The default build needs no GPU or toolkit.
 
+mod cold_table;
 mod config;
 pub mod cpu;
 mod engine;
@@ -99,6 +100,10 @@ mod stopping;
 mod train;
 mod validation;
 
+pub use cold_table::{
+    DEFAULT_COLD_START_ROWS, GrownTable, MAX_COLD_START_ROWS, TableConfig, add_cold_start,
+    grow_table,
+};
 pub use config::{
     DEFAULT_BATCH, DEFAULT_EPOCHS, DEFAULT_HIDDEN, DEFAULT_MIN_DELTA, DEFAULT_PATIENCE,
     DEFAULT_VAL_FRACTION, LossKind, MAX_WEIGHTS, NIK_FRESH_EPS, NIK_POSITION_LOSS, OptimizerKind,

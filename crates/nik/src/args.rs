@@ -18,19 +18,6 @@ pub fn is_urdf(name_or_path: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }
 
-/// SHA-256 (hex) of the file behind a URDF ROBOT argument; `None` for
-/// any other robot. What a model records of the file it was trained on.
-pub fn urdf_sha256(name_or_path: &str) -> Result<Option<String>> {
-    use sha2::{Digest, Sha256};
-    if !is_urdf(name_or_path) {
-        return Ok(None);
-    }
-    let bytes =
-        std::fs::read(name_or_path).with_context(|| format!("cannot read {name_or_path}"))?;
-    let digest = Sha256::digest(&bytes);
-    Ok(Some(digest.iter().map(|b| format!("{b:02x}")).collect()))
-}
-
 /// Loads a preset, a TOML robot file or a URDF file (the chain from
 /// `ends.base` to `ends.tip`), with the argument in the error. `--base`
 /// and `--tip` with a DH robot are refused, naming the flag.

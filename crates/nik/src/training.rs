@@ -189,35 +189,28 @@ pub fn grow_cold_start(
     quiet: bool,
 ) -> Result<()> {
     let spinner = crate::progress::spinner(quiet, "learning the cold-start table");
-    let cfg = nik_infer::TableConfig {
+    let cfg = nik_train::TableConfig {
         rows,
         probes_per_round: (rows / 4).max(1),
         seed,
-        ..nik_infer::TableConfig::default()
+        ..nik_train::TableConfig::default()
     };
     let started = std::time::Instant::now();
-    let grown = nik_infer::grow_table(robot, &cfg, &mut |have, failed| {
+    let success = nik_train::add_cold_start(model, robot, &cfg, &mut |have, failed| {
         spinner.set_message(format!(
             "cold-start table: {have} of {rows} rows, {failed} of {} probe poses unsolved",
             cfg.probes_per_round
         ));
     })
-    .context("cannot learn the cold-start table")?;
+    .context("cannot learn the cold-start table (--cold-start-rows)")?;
     spinner.finish_and_clear();
     info!(
         "cold-start table: {rows} rows in {:.1} s; its candidates solve {:.2} % of {} held-out poses \
          (the rest go to the restarts)",
         started.elapsed().as_secs_f64(),
-        100.0 * grown.held_out_success,
+        100.0 * success,
         cfg.held_out
     );
-    model.meta.cold_start = Some(nik_infer::ColdStartMeta {
-        rows,
-        seed,
-        held_out_success: grown.held_out_success,
-    });
-    model.cold_start_joints = Some(grown.joints.iter().map(|&v| v as f32).collect());
-    model.validate()?;
     Ok(())
 }
 

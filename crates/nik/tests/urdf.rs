@@ -228,7 +228,8 @@ fn robot_show_describes_the_chain() {
         "revolute",
         "-350.02",
         "home [0.000000, 0.000000, 0.000000, 0.000000, 0.000000, 0.000000] rad",
-        "solvers: dls, global",
+        "  dls        positions: tolerance 1e-10 m, at most 200 iterations; poses: tolerances \
+         1e-10 m, 1e-10 rad",
     ] {
         assert!(out.contains(want), "no `{want}` in\n{out}");
     }

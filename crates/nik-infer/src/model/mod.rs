@@ -10,19 +10,22 @@
 //! One job per module: `vocab` (activation, output mode), `meta` (the
 //! metadata), `training` (the training record and its vocabulary),
 //! `validate` (the checks), `json` (reading the metadata field by field),
-//! `codec` (safetensors bytes and files), `error`; this module holds the
+//! `codec` (safetensors bytes and files), `provenance` (the URDF file a
+//! model's arm came from), `error`; this module holds the
 //! model itself and its reference forward pass.
 
 mod codec;
 mod error;
 mod json;
 mod meta;
+mod provenance;
 mod training;
 mod validate;
 mod vocab;
 
 pub use error::ModelError;
 pub use meta::{ColdStartMeta, ModelMeta, Normalisation};
+pub use provenance::{UrdfProvenance, urdf_sha256};
 pub use training::{
     LossKind, OptimizerKind, Protocol, Schedule, TrainDevice, TrainRows, TrainingMetrics,
     TrainingRecord,

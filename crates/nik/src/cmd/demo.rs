@@ -147,14 +147,12 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     let kinds = [
         nik_infer::SolverKind::Net,
         nik_infer::SolverKind::NetRefine,
-        nik_infer::SolverKind::exact_for(&robot),
+        nik_infer::SolverKind::default_for(&robot, nik_infer::Target::Position, false, false),
     ];
-    let mut solvers = crate::solvers::build_all(
-        &kinds,
-        &robot,
-        Some(&outcome.model),
-        &nik_infer::SolverSettings::default(),
-    )?;
+    let mut solvers = kinds
+        .iter()
+        .map(|&kind| crate::solvers::build(&robot, Some(&outcome.model), &settings_of(kind)))
+        .collect::<Result<Vec<_>>>()?;
     let evaluations =
         nik_eval::evaluate_all(&robot, &mut solvers, &paths, nik_eval::FAILURE_TOLERANCE_M)?;
     crate::pictures::draw_evaluations(&mut set, robot.name(), &paths, &evaluations, out)?;
@@ -182,4 +180,10 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// The settings the demo runs `kind` with: the registry's defaults for
+/// position targets (the demo takes no solver flags).
+pub(crate) fn settings_of(kind: nik_infer::SolverKind) -> nik_infer::SolverSettings {
+    nik_infer::SolverSettings::defaults(kind, nik_infer::Target::Position)
 }

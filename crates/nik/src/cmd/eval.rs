@@ -3,7 +3,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use nik_eval::Shape;
-use nik_infer::{DEFAULT_REFINE, SolverKind, SolverSettings};
+use nik_infer::{DEFAULT_REFINE, SolverKind, SolverOptions, SolverSettings, Target};
 use tracing::info;
 
 use crate::args::{ModelArgs, RobotArg};
@@ -46,15 +46,13 @@ pub struct EvalArgs {
     /// circle, ellipse, star, all, or a CSV file with header x,y,z.
     #[arg(long, default_value = "all")]
     path: String,
-    /// Solvers to compare, comma-separated: net, net+refine, cascade, cold,
-    /// dls, global, analytic. Default: net,net+refine with --model, else the
-    /// exact solver. `cascade` is what the ROS 2 node runs (net+refine,
-    /// stepped to far targets, DLS last; for a pose network net+refine, its
-    /// cold-start table, restarts); `global` and `cold` stop at their
-    /// cold-start tolerances (1e-5 m, 1e-4 rad). A pose network (trained on
-    /// `nik dataset --pose`) tracks poses: the path's points with the home
-    /// pose's tool orientation, and the table shows the orientation errors.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', help = crate::solvers::solver_help(
+        "net,net+refine with --model, else the exact solver. Comma-separated to compare \
+         several; each runs with the settings `nik ik` gives it by default (`nik robot show` \
+         lists them). A pose network (trained on `nik dataset --pose`) tracks poses: the \
+         path's points with the home pose's tool orientation, and the table shows the \
+         orientation errors"
+    ))]
     solver: Vec<SolverKind>,
     /// Refinement steps of net+refine (and of the cascade's network).
     #[arg(long, default_value_t = DEFAULT_REFINE)]
@@ -77,27 +75,46 @@ pub struct EvalArgs {
     out: Option<PathBuf>,
 }
 
+/// The registry's settings of `kind` with this command's flags (its
+/// --tolerance judges the answers; the solvers keep their own tolerances).
+pub(crate) fn settings_of(
+    args: &EvalArgs,
+    kind: SolverKind,
+    target: Target,
+) -> Result<SolverSettings> {
+    let options = SolverOptions {
+        refine: Some(args.refine),
+        net_passes: Some(args.net_passes),
+        ..SolverOptions::default()
+    };
+    solvers::settings(kind, target, &options)
+}
+
 pub fn eval(args: EvalArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let model = args.model.load(&robot, &args.robot)?;
-    let kinds: Vec<SolverKind> = if !args.solver.is_empty() {
-        args.solver.clone()
-    } else if model.is_some() {
-        vec![SolverKind::Net, SolverKind::NetRefine]
-    } else {
-        vec![SolverKind::exact_for(&robot)]
-    };
-    let settings = SolverSettings {
-        refine: args.refine,
-        net_passes: args.net_passes,
-        ..SolverSettings::default()
-    };
-    let mut solvers = solvers::build_all(&kinds, &robot, model.as_ref(), &settings)?;
     // A pose network tracks poses: the path points with one tool
     // orientation, on paths the exact pose solver tracks.
     let pose = model
         .as_ref()
         .is_some_and(|m| m.target() == nik_infer::Target::Pose);
+    let target = if pose { Target::Pose } else { Target::Position };
+    let kinds: Vec<SolverKind> = if !args.solver.is_empty() {
+        args.solver.clone()
+    } else if model.is_some() {
+        vec![SolverKind::Net, SolverKind::NetRefine]
+    } else {
+        vec![SolverKind::default_for(
+            &robot,
+            Target::Position,
+            false,
+            false,
+        )]
+    };
+    let mut solvers = kinds
+        .iter()
+        .map(|&kind| solvers::build(&robot, model.as_ref(), &settings_of(&args, kind, target)?))
+        .collect::<Result<Vec<_>>>()?;
     let (paths, pose_orientation) = if pose {
         let (paths, r, centre) =
             nik_eval::pose_paths_named(&robot, &args.path).context("--path")?;

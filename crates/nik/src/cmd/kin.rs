@@ -2,13 +2,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use std::path::PathBuf;
 
 use clap::{ArgGroup, Args};
-use nik_infer::{
-    DEFAULT_REFINE, Model, NET_ORIENTATION_TOLERANCE_RAD, NET_TOLERANCE_M, SolverKind,
-    SolverSettings, Target,
-};
+use nik_infer::{Model, SolverKind, SolverOptions, SolverSettings, Target};
 use nik_kinematics::{
-    CASCADE_MAX_ERROR_M, ClosedForm, DlsConfig, Global, GlobalConfig, Pose, PoseDls, PoseDlsConfig,
-    PoseSolveInfo, Robot, Solution, Solver, Vec3, distance, transform::angle_between,
+    ClosedForm, Pose, PoseSolveInfo, Robot, Solution, Solver, Vec3, distance,
+    transform::angle_between,
 };
 use serde_json::json;
 
@@ -104,27 +101,27 @@ pub struct IkArgs {
         conflicts_with_all = ["target", "orientation", "current", "all"]
     )]
     out: Option<PathBuf>,
-    /// Target tool orientation as a quaternion qx,qy,qz,qw (normalised;
-    /// what `nik fk --json` prints): solve for the full pose with
-    /// --solver dls (the default then) or global, or with a pose network
-    /// cold, net, net+refine or cascade.
-    #[arg(long, allow_hyphen_values = true, value_name = "QX,QY,QZ,QW")]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "QX,QY,QZ,QW",
+        help = format!(
+            "Target tool orientation as a quaternion qx,qy,qz,qw (normalised; what `nik fk \
+             --json` prints): solve for the full pose with --solver {} (dls is the default then)",
+            crate::solvers::pose_solvers()
+        )
+    )]
     orientation: Option<String>,
     /// Current joints (start / branch choice); default the robot's home
     /// (a URDF robot's: zero clamped into the limits).
     /// Space- or comma-separated.
     #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true, value_name = "Q")]
     current: Option<Vec<f64>>,
-    /// Solver: analytic, dls, global (dls from the current joints, then
-    /// from seeded, stratified restarts), cold (the model's cold-start
-    /// table, refined; restarts last), net, net+refine or cascade (what
-    /// the ROS 2 node runs: net+refine, stepped to far targets, DLS last).
-    /// cold, net, net+refine and cascade need --model; with a pose network
-    /// they answer full poses only (--orientation), with a position
-    /// network positions only. Default: net with --model (net+refine with
-    /// --refine), else dls with --orientation, else analytic where it
-    /// applies, else dls.
-    #[arg(long)]
+    #[arg(long, help = crate::solvers::solver_help(
+        "net with --model (net+refine with --refine), else dls with --orientation, else \
+         analytic where it applies, else dls. With a pose network the model's solvers answer \
+         full poses only (--orientation), with a position network positions only"
+    ))]
     solver: Option<SolverKind>,
     /// Print every closed-form branch inside the limits (position targets
     /// only).
@@ -158,16 +155,15 @@ pub struct IkArgs {
     /// net, else 1e-10.
     #[arg(long, requires = "pose_input")]
     orientation_tolerance: Option<f64>,
-    /// DLS: most iterations.
-    #[arg(long, default_value_t = DlsConfig::default().max_iterations)]
-    max_iterations: usize,
+    #[arg(long, value_name = "N", help = format!(
+        "dls: most iterations (default {})",
+        nik_infer::SolverSettings::defaults(SolverKind::Dls, Target::Position).dls.max_iterations
+    ))]
+    max_iterations: Option<usize>,
 }
 
-/// `nik ik --orientation`'s default orientation tolerance, rad.
-const ORIENTATION_TOLERANCE_RAD: f64 = 1e-10;
-
 /// What makes an answer a solution: position error (m) and, for a pose,
-/// orientation error (rad) at most these.
+/// orientation error (rad) at most these (the solver's tolerances).
 #[derive(Debug, Clone, Copy)]
 struct Tolerances {
     m: f64,
@@ -175,47 +171,34 @@ struct Tolerances {
 }
 
 impl Tolerances {
+    fn of(settings: &SolverSettings) -> Tolerances {
+        Tolerances {
+            m: settings.tolerance_m,
+            rad: settings.tolerance_rad,
+        }
+    }
+
     fn met(&self, m: f64, rad: Option<f64>) -> bool {
         m <= self.m && rad.is_none_or(|r| r <= self.rad)
     }
 }
 
-/// `--tolerance` and `--orientation-tolerance`, or `kind`'s defaults for
-/// this kind of target, checked (and `--max-iterations`).
-fn tolerances(args: &IkArgs, kind: SolverKind, pose: bool) -> Result<Tolerances> {
-    let m = args.tolerance.unwrap_or(match kind {
-        // The network alone answers to its own precision.
-        SolverKind::Net => NET_TOLERANCE_M,
-        // The position cascade accepts at its max error.
-        SolverKind::Cascade if !pose => CASCADE_MAX_ERROR_M,
-        _ => DlsConfig::default().tolerance,
-    });
-    let rad = args.orientation_tolerance.unwrap_or(match kind {
-        SolverKind::Net => NET_ORIENTATION_TOLERANCE_RAD,
-        _ => ORIENTATION_TOLERANCE_RAD,
-    });
-    if !(m.is_finite() && m > 0.0 && m <= DlsConfig::MAX_TOLERANCE_M) {
-        bail!(
-            "--tolerance {m}: the position tolerance must be a finite number > 0 and at most {} m",
-            DlsConfig::MAX_TOLERANCE_M
-        );
-    }
-    if !(rad.is_finite() && rad > 0.0 && rad <= std::f64::consts::PI) {
-        bail!(
-            "--orientation-tolerance {rad}: the orientation tolerance must be a finite number > 0 \
-             and at most pi rad"
-        );
-    }
-    // --max-iterations too, whatever the solver (a refused value is never
-    // silently unused).
-    DlsConfig {
-        tolerance: m,
-        max_iterations: args.max_iterations,
-        ..DlsConfig::default()
-    }
-    .validate()
-    .context("--tolerance / --max-iterations")?;
-    Ok(Tolerances { m, rad })
+/// The registry's settings of `kind` for this kind of target, with the
+/// command's flags (--tolerance, --orientation-tolerance, --refine,
+/// --max-iterations).
+pub(crate) fn settings(args: &IkArgs, kind: SolverKind, pose: bool) -> Result<SolverSettings> {
+    let target = if pose { Target::Pose } else { Target::Position };
+    crate::solvers::settings(
+        kind,
+        target,
+        &SolverOptions {
+            tolerance_m: args.tolerance,
+            tolerance_rad: args.orientation_tolerance,
+            refine: args.refine,
+            max_iterations: args.max_iterations,
+            net_passes: None,
+        },
+    )
 }
 
 /// Parses `--orientation qx,qy,qz,qw` into a pose at `position`: the
@@ -277,17 +260,18 @@ fn current_arg(args: &IkArgs, robot: &Robot) -> Result<Vec<f64>> {
     Ok(q)
 }
 
-/// The solver when none is named: net with --model (net+refine with
-/// --refine), else dls for pose targets, else the exact one (the closed
-/// form where it applies).
-fn solver_kind(args: &IkArgs, robot: &Robot, pose: bool) -> SolverKind {
-    match (args.solver, &args.model.model) {
-        (Some(kind), _) => kind,
-        (None, Some(_)) if args.refine.is_some() => SolverKind::NetRefine,
-        (None, Some(_)) => SolverKind::Net,
-        (None, None) if pose => SolverKind::Dls,
-        (None, None) => SolverKind::exact_for(robot),
-    }
+/// The solver named by --solver, or the registry's default for this
+/// command's inputs ([`SolverKind::default_for`]).
+pub(crate) fn solver_kind(args: &IkArgs, robot: &Robot, pose: bool) -> SolverKind {
+    args.solver.unwrap_or_else(|| {
+        let target = if pose { Target::Pose } else { Target::Position };
+        SolverKind::default_for(
+            robot,
+            target,
+            args.model.model.is_some(),
+            args.refine.is_some(),
+        )
+    })
 }
 
 /// The one rule for a model's solvers: they answer the kind of target
@@ -332,103 +316,26 @@ fn check_model_used(args: &IkArgs, kind: SolverKind) -> Result<()> {
     Ok(())
 }
 
-/// The solver `kind` for position targets, with the command's settings
-/// (--model, --refine, --tolerance, --max-iterations).
-fn position_solver(
+/// The solver of `settings` for `robot`, with the model of --model where
+/// it needs one (checked against the kind of target).
+fn solver(
     args: &IkArgs,
     robot: &Robot,
-    kind: SolverKind,
-    tol: Tolerances,
+    settings: &SolverSettings,
 ) -> Result<Box<dyn Solver + Send>> {
-    let dls = DlsConfig {
-        tolerance: tol.m,
-        max_iterations: args.max_iterations,
-        ..DlsConfig::default()
-    };
-    dls.validate().context("--tolerance / --max-iterations")?;
+    let kind = settings.kind;
     check_model_used(args, kind)?;
     let model = if kind.needs_model() {
-        Some(model_for(args, robot, kind, false)?)
+        Some(model_for(
+            args,
+            robot,
+            kind,
+            settings.target == Target::Pose,
+        )?)
     } else {
         None
     };
-    let defaults = SolverSettings::default();
-    let settings = SolverSettings {
-        refine: args.refine.unwrap_or(DEFAULT_REFINE),
-        dls,
-        // A position target: the position rows alone, to --tolerance.
-        global: GlobalConfig {
-            local: PoseDlsConfig {
-                position_tolerance: tol.m,
-                orientation_weight: 0.0,
-                ..defaults.global.local
-            },
-            ..defaults.global
-        },
-        cascade_max_error: tol.m,
-        net_tolerances: Some((tol.m, tol.rad)),
-        ..defaults
-    };
-    Ok(nik_infer::build(kind, robot, model.as_ref(), &settings)?)
-}
-
-/// The pose solvers on any arm: [`PoseDls`] (`dls`) and [`Global`]
-/// (`global`), and with --model the learned ones (`cold`, `net`,
-/// `net+refine`, `cascade`), to the tolerances (dls: at most
-/// --max-iterations).
-fn pose_solver(
-    args: &IkArgs,
-    kin: &Robot,
-    kind: SolverKind,
-    tol: Tolerances,
-) -> Result<Box<dyn Solver>> {
-    let tolerances = |local: PoseDlsConfig| PoseDlsConfig {
-        position_tolerance: tol.m,
-        orientation_tolerance: tol.rad,
-        ..local
-    };
-    check_model_used(args, kind)?;
-    if kind.needs_model() {
-        let model = model_for(args, kin, kind, true)?;
-        let defaults = SolverSettings::default();
-        let settings = SolverSettings {
-            refine: args.refine.unwrap_or(DEFAULT_REFINE),
-            global: GlobalConfig {
-                local: tolerances(defaults.global.local),
-                ..defaults.global
-            },
-            net_tolerances: Some((tol.m, tol.rad)),
-            ..defaults
-        };
-        settings
-            .global
-            .local
-            .validate()
-            .context("--tolerance / --orientation-tolerance")?;
-        return Ok(nik_infer::build(kind, kin, Some(&model), &settings)
-            .with_context(|| format!("cannot build solver {kind}"))?);
-    }
-    Ok(if kind == SolverKind::Global {
-        let defaults = GlobalConfig::default();
-        let config = GlobalConfig {
-            local: tolerances(defaults.local),
-            ..defaults
-        };
-        config
-            .local
-            .validate()
-            .context("--tolerance / --orientation-tolerance")?;
-        Box::new(Global::new(kin.clone(), config)?)
-    } else {
-        let config = tolerances(PoseDlsConfig {
-            max_iterations: args.max_iterations,
-            ..PoseDlsConfig::default()
-        });
-        config
-            .validate()
-            .context("--tolerance / --orientation-tolerance / --max-iterations")?;
-        Box::new(PoseDls::new(kin.clone(), config))
-    })
+    crate::solvers::build(robot, model.as_ref(), settings)
 }
 
 /// The one message of a miss, every solver alike: the errors reached,
@@ -487,17 +394,19 @@ fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
     // is an error whatever a solver answers.
     let reach = robot.check_target(target);
     let kind = solver_kind(args, &robot, pose.is_some());
-    let tol = tolerances(args, kind, pose.is_some())?;
+    let settings = settings(args, kind, pose.is_some())?;
+    let tol = Tolerances::of(&settings);
     if let Some(pose) = &pose {
         if !kind.solves_poses() {
             bail!(
-                "--orientation needs a pose solver (--solver dls, global, or with a pose \
-                 model cold, net, net+refine or cascade); {kind} solves for tool positions only"
+                "--orientation needs a pose solver (--solver {}); {kind} solves for tool \
+                 positions only",
+                crate::solvers::pose_solvers()
             );
         }
         check_model_used(args, kind)?;
         reach?;
-        return ik_pose(args, &robot, kind, pose, &current, tol);
+        return ik_pose(args, &robot, &settings, pose, &current);
     }
     if args.all {
         if kind != SolverKind::Analytic {
@@ -527,7 +436,7 @@ fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
         }
         return Ok(());
     }
-    let mut solver = position_solver(args, &robot, kind, tol)?;
+    let mut solver = solver(args, &robot, &settings)?;
     let result = solver.solve(target, &current);
     // FK of the answer is the judge, whatever the solver claims.
     let miss = |sol: &Solution| -> Result<Option<String>> {
@@ -556,12 +465,12 @@ fn ik_one(args: &IkArgs, robot: Robot) -> Result<()> {
 fn ik_pose(
     args: &IkArgs,
     kin: &Robot,
-    kind: SolverKind,
+    settings: &SolverSettings,
     pose: &Pose,
     current: &[f64],
-    tol: Tolerances,
 ) -> Result<()> {
-    let mut solver = pose_solver(args, kin, kind, tol)?;
+    let (kind, tol) = (settings.kind, Tolerances::of(settings));
+    let mut solver = solver(args, kin, settings)?;
     let (joints, info): (Vec<f64>, PoseSolveInfo) = solver.solve_pose(pose, current)?;
     // FK of the answer is the judge, whatever the solver claims.
     let reached = kin.fk_pose(&joints)?;

@@ -15,3 +15,5 @@ pub use crate::args::load_robot;
 pub fn print_json(value: &serde_json::Value) {
     println!("{value}");
 }
+#[cfg(test)]
+mod same_solver;

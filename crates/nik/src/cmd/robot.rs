@@ -2,7 +2,7 @@ use crate::args::RobotArg;
 use crate::joints::format_arm_joints;
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
-use nik_infer::SolverKind;
+use nik_infer::{SolverKind, SolverSettings, Target};
 use nik_kinematics::transform::to_rpy;
 use nik_kinematics::{Chain, ClosedForm, DhTable, PRESETS, Pose, Robot};
 use serde_json::json;
@@ -121,16 +121,69 @@ fn show(args: ShowArgs) -> Result<()> {
         p[2]
     );
     print_dh_frame(dh);
-    match ClosedForm::new(&robot) {
-        Ok(_) => {
-            println!(
-                "solvers: analytic (closed form, every branch), dls, global; {}",
-                net_solvers()
-            )
-        }
-        Err(e) => println!("solvers: dls, global; {} ({e})", net_solvers()),
+    if let Err(e) = ClosedForm::new(&robot) {
+        println!("no closed form: {e}");
     }
+    print_solvers(&robot);
     Ok(())
+}
+
+/// The solvers that apply to `robot` (the closed form only where it
+/// exists), in the registry's order.
+fn solvers_for(robot: &Robot) -> Vec<SolverKind> {
+    let analytic = ClosedForm::new(robot).is_ok();
+    SolverKind::ALL
+        .into_iter()
+        .filter(|&k| k != SolverKind::Analytic || analytic)
+        .collect()
+}
+
+/// One line per solver with its default settings for position and pose
+/// targets, from the registry (what every command runs by that name).
+fn print_solvers(robot: &Robot) {
+    println!(
+        "solvers (their defaults, as every command runs them; {} need a model trained for \
+         the arm, nik train):",
+        crate::solvers::model_solvers()
+    );
+    let w = SolverKind::ALL
+        .iter()
+        .map(|k| k.name().len())
+        .max()
+        .unwrap_or(0);
+    for kind in solvers_for(robot) {
+        let position = SolverSettings::defaults(kind, Target::Position).summary();
+        let pose = if kind.solves_poses() {
+            SolverSettings::defaults(kind, Target::Pose).summary()
+        } else {
+            "-".to_string()
+        };
+        println!(
+            "  {} positions: {position}; poses: {pose}",
+            pad(kind.name(), w)
+        );
+    }
+}
+
+/// The solver list of `--json`: names and default settings.
+fn solvers_json(robot: &Robot) -> serde_json::Value {
+    let list: Vec<_> = solvers_for(robot)
+        .into_iter()
+        .map(|kind| {
+            let defaults = |target| {
+                let s = SolverSettings::defaults(kind, target);
+                json!({ "tolerance_m": s.tolerance_m, "tolerance_rad": s.tolerance_rad,
+                        "summary": s.summary() })
+            };
+            json!({
+                "name": kind.name(),
+                "needs_model": kind.needs_model(),
+                "position": defaults(Target::Position),
+                "pose": if kind.solves_poses() { defaults(Target::Pose) } else { serde_json::Value::Null },
+            })
+        })
+        .collect();
+    serde_json::Value::Array(list)
 }
 
 /// `s` padded with spaces to `w` characters, as `{:w$}` would, for any
@@ -142,20 +195,6 @@ fn pad(s: &str, w: usize) -> String {
         w.saturating_sub(s.chars().count()),
     ));
     out
-}
-
-/// The solvers that need a trained network, for the solver lines: named
-/// by the registry, so a new learned solver cannot be left out.
-fn net_solvers() -> String {
-    let names: Vec<&str> = SolverKind::ALL
-        .into_iter()
-        .filter(|k| k.needs_model())
-        .map(|k| k.name())
-        .collect();
-    format!(
-        "{} with a model trained for it (nik train)",
-        names.join(", ")
-    )
 }
 
 fn print_dh_frame(dh: &DhTable) {
@@ -201,7 +240,7 @@ fn show_chain(args: &ShowArgs, robot: &Robot, chain: &Chain) -> Result<()> {
             "tip": pose(chain.tip()),
             "home": home,
             "home_tool": { "position": tool.translation, "orientation": tool.quaternion() },
-            "solvers": ["dls", "global", "net", "net+refine", "cascade"],
+            "solvers": solvers_json(robot),
         }));
         return Ok(());
     }
@@ -255,10 +294,6 @@ fn show_chain(args: &ShowArgs, robot: &Robot, chain: &Chain) -> Result<()> {
         o[2],
         o[3]
     );
-    println!(
-        "solvers: dls, global (pose and position targets); {}; analytic needs a \
-         3-joint DH robot",
-        net_solvers()
-    );
+    print_solvers(robot);
     Ok(())
 }

@@ -2,9 +2,8 @@
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use nik_infer::{NetSolver, Network, SolverKind, SolverSettings};
-use nik_kinematics::{GlobalConfig, PoseDlsConfig, Robot};
-use nik_ros2::planner::{EXACT_TOLERANCE_M, EXACT_TOLERANCE_RAD};
+use nik_infer::{Model, SolverKind, SolverOptions, SolverSettings, Target};
+use nik_kinematics::Robot;
 use nik_ros2::{
     DrawConfig, IkNodeConfig, MockArmConfig, MotionLimits, NetworkOptions, Planner, PlannerConfig,
     Via,
@@ -79,9 +78,19 @@ pub struct MotionArgs {
     /// squares from the current joints, then global restarts).
     #[arg(long, value_name = "FILE")]
     model: Option<String>,
-    /// Refinement steps after the network (0: network only).
-    #[arg(long, default_value_t = 3, value_name = "N")]
-    refine: usize,
+    /// Refinement steps after the network (0: network only; default 2, as
+    /// for `nik ik --solver cascade`).
+    #[arg(long, value_name = "N", requires = "model")]
+    refine: Option<usize>,
+    /// The solvers' position tolerance, m, as `nik ik --tolerance`
+    /// (default: the registry's for the solver, `nik robot show`). What
+    /// the node sends is judged by --max-error.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    tolerance: Option<f64>,
+    /// The solvers' orientation tolerance for pose targets, rad, as `nik
+    /// ik --orientation-tolerance`.
+    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
+    orientation_tolerance: Option<f64>,
     /// Largest joint speed, rad/s: longer moves are slowed, never cut.
     #[arg(
         long,
@@ -176,46 +185,48 @@ impl MotionArgs {
     /// (where the robot is not known yet, the model is bound to it later).
     fn preflight(&self) -> Result<()> {
         self.config().validate().context("bad motion settings")?;
+        self.settings(None)?;
         if let Some(path) = &self.model {
             load_model(path, None, self.allow_other_robot)?;
         }
         Ok(())
     }
 
-    fn planner(&self, robot: &Robot) -> Result<Planner> {
-        let config = self.config();
-        match &self.model {
-            Some(path) => {
-                let model = load_model(path, Some((robot, None)), self.allow_other_robot)?;
-                if model.target() == nik_infer::Target::Pose {
-                    // A pose network: pose targets go to its cascade (the
-                    // cold start needs no joint-state guess), to the exact
-                    // solvers' tolerances.
-                    let defaults = SolverSettings::default();
-                    let settings = SolverSettings {
-                        refine: self.refine.max(1),
-                        global: GlobalConfig {
-                            local: PoseDlsConfig {
-                                position_tolerance: EXACT_TOLERANCE_M,
-                                orientation_tolerance: EXACT_TOLERANCE_RAD,
-                                ..defaults.global.local
-                            },
-                            ..defaults.global
-                        },
-                        ..defaults
-                    };
-                    let learned =
-                        nik_infer::build(SolverKind::Cascade, robot, Some(&model), &settings)?;
-                    return Planner::exact(robot, config)
-                        .and_then(|p| p.with_pose_solver(learned))
-                        .context("bad motion settings");
-                }
-                let solver = NetSolver::from_network(Network::new(&model), robot, self.refine);
-                Planner::new(robot, Box::new(solver), config)
-            }
-            None => Planner::exact(robot, config),
+    /// The registry's options from the node's flags.
+    fn options(&self) -> SolverOptions {
+        SolverOptions {
+            tolerance_m: self.tolerance,
+            tolerance_rad: self.orientation_tolerance,
+            refine: self.refine,
+            ..SolverOptions::default()
         }
-        .context("bad motion settings")
+    }
+
+    /// The settings of the solvers the node runs, for position targets and
+    /// for full poses: a model's `cascade` for the kind of target its
+    /// network was trained on, `global` otherwise.
+    pub(crate) fn settings(&self, model: Option<&Model>) -> Result<[SolverSettings; 2]> {
+        let kind = |target: Target| match model {
+            Some(m) if m.target() == target => SolverKind::Cascade,
+            _ => SolverKind::Global,
+        };
+        let settings = |target| crate::solvers::settings(kind(target), target, &self.options());
+        Ok([settings(Target::Position)?, settings(Target::Pose)?])
+    }
+
+    fn planner(&self, robot: &Robot) -> Result<Planner> {
+        let model = self
+            .model
+            .as_deref()
+            .map(|path| load_model(path, Some((robot, None)), self.allow_other_robot))
+            .transpose()?;
+        let [position, pose] = self.settings(model.as_ref())?;
+        let build = |settings: &SolverSettings| {
+            crate::solvers::build(robot, model.as_ref(), settings)
+                .with_context(|| format!("the node's solver for {} targets", settings.target))
+        };
+        Planner::new(robot, build(&position)?, build(&pose)?, self.config())
+            .context("bad motion settings")
     }
 }
 
@@ -264,7 +275,7 @@ pub struct IkArgs {
     #[command(flatten)]
     robot: IkRobotArgs,
     #[command(flatten)]
-    motion: MotionArgs,
+    pub(crate) motion: MotionArgs,
     /// The node's name.
     #[arg(long, default_value = "nik_ik", value_name = "NAME")]
     node_name: String,

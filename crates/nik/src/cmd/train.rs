@@ -28,23 +28,18 @@ pub struct TrainArgs {
     #[arg(long)]
     cold_start: bool,
     /// Rows of the cold-start table (4 bytes per joint each in the file).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_COLD_START_ROWS, requires = "cold_start")]
+    #[arg(long, value_name = "N", default_value_t = nik_train::DEFAULT_COLD_START_ROWS, requires = "cold_start")]
     cold_start_rows: usize,
 }
-
-/// Rows of a cold-start table unless told: 65,536 (1.8 MB for 7 joints),
-/// where the measured table share flattens out (docs/BENCHMARKS.md).
-const DEFAULT_COLD_START_ROWS: usize = 65_536;
-/// Largest table accepted: 4M rows, 112 MB for 7 joints.
-const MAX_COLD_START_ROWS: usize = 1 << 22;
 
 pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
     let robot = args.robot.load()?;
     args.options.config(threads).validate()?;
-    if args.cold_start && !(1..=MAX_COLD_START_ROWS).contains(&args.cold_start_rows) {
+    if args.cold_start && !(1..=nik_train::MAX_COLD_START_ROWS).contains(&args.cold_start_rows) {
         anyhow::bail!(
-            "--cold-start-rows {}: must be 1 to {MAX_COLD_START_ROWS}",
-            args.cold_start_rows
+            "--cold-start-rows {}: must be 1 to {}",
+            args.cold_start_rows,
+            nik_train::MAX_COLD_START_ROWS
         );
     }
     // The outputs must not be the inputs, nor anything but files: checked
@@ -72,7 +67,13 @@ pub fn run(args: TrainArgs, threads: usize, quiet: bool) -> Result<()> {
             quiet,
         )?;
     }
-    outcome.model.meta.urdf_sha256 = crate::args::urdf_sha256(&args.robot.robot)?;
+    if crate::args::is_urdf(&args.robot.robot) {
+        let urdf = std::path::Path::new(&args.robot.robot);
+        outcome
+            .model
+            .record_urdf(urdf)
+            .with_context(|| format!("cannot read {}", urdf.display()))?;
+    }
     let written = save_outcome(&mut out, &outcome, &args.out)?;
     out.commit()?;
     info!(

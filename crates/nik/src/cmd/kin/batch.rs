@@ -5,9 +5,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use nik_kinematics::Solver;
 
-use super::{IkArgs, pose_solver, position_solver, solver_kind, tolerances};
+use super::{IkArgs, Tolerances, settings, solver, solver_kind};
 use crate::cmd::print_json;
 
 /// `nik ik --targets FILE --out ANSWERS`: every target solved once, the
@@ -26,20 +25,17 @@ pub(super) fn ik_batch(args: &IkArgs, targets_file: &Path, out: &Path) -> Result
     let targets = nik_eval::read_targets(targets_file, &robot).context("--targets")?;
     let pose = targets.iter().any(|t| t.orientation.is_some());
     let kind = solver_kind(args, &robot, pose);
-    let tol = tolerances(args, kind, pose)?;
-    let mut solver: Box<dyn Solver> = if pose {
-        if !kind.solves_poses() {
-            bail!(
-                "--targets {}: pose targets (columns qx,qy,qz,qw) need a pose solver \
-                 (--solver dls, global, or with a pose model cold, net, net+refine or \
-                 cascade); {kind} solves for tool positions only",
-                targets_file.display()
-            );
-        }
-        pose_solver(args, &robot, kind, tol)?
-    } else {
-        position_solver(args, &robot, kind, tol)?
-    };
+    let settings = settings(args, kind, pose)?;
+    let tol = Tolerances::of(&settings);
+    if pose && !kind.solves_poses() {
+        bail!(
+            "--targets {}: pose targets (columns qx,qy,qz,qw) need a pose solver (--solver {}); \
+             {kind} solves for tool positions only",
+            targets_file.display(),
+            crate::solvers::pose_solvers()
+        );
+    }
+    let mut solver = solver(args, &robot, &settings)?;
     // Every row is judged by FK against the same tolerances as the single
     // form: the summary's `solved` counts exactly the converged rows.
     let answers = nik_eval::solve_batch(

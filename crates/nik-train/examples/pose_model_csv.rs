@@ -2,10 +2,10 @@
 //! (scripts/bench-pose-ik.sh), every answer written to a CSV that the
 //! peers' script judges with Pinocchio's FK exactly as it judges the peers:
 //!
-//!   cargo run --release -p nik-infer --example pose_model_csv -- \
+//!   cargo run --release -p nik-train --example pose_model_csv -- \
 //!       ARM.urdf TIP (MODEL.nikm | --table TABLE.f64) POSES.csv ANSWERS.csv [POSES.csv ANSWERS.csv ...]
-//!   cargo run --release -p nik-infer --example pose_model_csv -- ARM.urdf TIP --grow ROWS TABLE.f64
-//!   cargo run --release -p nik-infer --example pose_model_csv -- --kernel
+//!   cargo run --release -p nik-train --example pose_model_csv -- ARM.urdf TIP --grow ROWS TABLE.f64
+//!   cargo run --release -p nik-train --example pose_model_csv -- --kernel
 //!
 //! `--grow ROWS TABLE.f64` learns a cold-start table for an arm without a
 //! model and writes it (row-major little-endian f64): [`grow_table`] with
@@ -16,8 +16,7 @@
 //!
 //! (`--kernel` prints the network kernel this process would use:
 //! `nik_infer::Kernel::from_env()`, i.e. `NIK_KERNEL` or the best this CPU
-//! runs.) POSES.csv is pose_csv's (nik-kinematics' example):
-//! `x,y,z,qx,qy,qz,qw`, then `warm_<joint>` and `cold_<joint>` per joint.
+//! runs.) POSES.csv and ANSWERS.csv are `pose_rows`'s (shared with pose_csv).
 //! Runs:
 //!
 //! - `nik-cold` (cold, 1e-5 m / 1e-4 rad): the learned cold start
@@ -38,78 +37,32 @@
 //! `converged` flag at the run's tolerances, iterations, joints). Nothing
 //! is judged here: nik's FK is not the oracle.
 
+mod pose_rows;
+
 use std::fmt::Write as _;
 use std::time::Instant;
 
 use nik_infer::{
-    ColdStage, ColdStart, ColdTable, Kernel, Model, NetSolver, TableConfig, grow_table,
+    ColdStart, ColdTable, Kernel, Model, Network, SolverKind, SolverOptions, SolverSettings, Target,
 };
-use nik_kinematics::{GlobalConfig, Pose, PoseSolveInfo, Robot, Solver};
+use nik_kinematics::{GlobalConfig, Robot, Solver};
+use nik_train::{TableConfig, grow_table};
 
-struct Row {
-    target: Pose,
-    warm: Vec<f64>,
-    cold: Vec<f64>,
-}
-
-fn read(path: &str, robot: &Robot) -> Vec<Row> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .unwrap_or_else(|| panic!("{path}: no column {name}"))
+/// `kind` on full poses as the registry builds it, at `(m, rad)`: the
+/// solver `nik ik --solver KIND --tolerance M --orientation-tolerance RAD`
+/// runs.
+fn settings(kind: SolverKind, (m, rad): (f64, f64), refine: Option<usize>) -> SolverSettings {
+    let options = SolverOptions {
+        tolerance_m: Some(m),
+        tolerance_rad: Some(rad),
+        refine,
+        ..SolverOptions::default()
     };
-    let pose_cols: Vec<usize> = ["x", "y", "z", "qx", "qy", "qz", "qw"]
-        .iter()
-        .map(|c| col(c))
-        .collect();
-    let joint_cols = |prefix: &str| -> Vec<usize> {
-        robot
-            .joint_names()
-            .iter()
-            .map(|j| col(&format!("{prefix}_{j}")))
-            .collect()
-    };
-    let (warm_cols, cold_cols) = (joint_cols("warm"), joint_cols("cold"));
-    lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|s| s.trim().parse().unwrap()).collect();
-            let p = |i: usize| v[pose_cols[i]];
-            Row {
-                target: Pose::from_quaternion([p(0), p(1), p(2)], [p(3), p(4), p(5), p(6)])
-                    .unwrap(),
-                warm: warm_cols.iter().map(|&c| v[c]).collect(),
-                cold: cold_cols.iter().map(|&c| v[c]).collect(),
-            }
-        })
-        .collect()
+    SolverSettings::new(kind, Target::Pose, &options).unwrap()
 }
 
-/// One answer row of ANSWERS.csv.
-fn answer(
-    text: &mut String,
-    run: (&str, &str),
-    i: usize,
-    us: f64,
-    info: &PoseSolveInfo,
-    q: &[f64],
-) {
-    let (name, mode) = run;
-    write!(
-        text,
-        "{name},{mode},{i},{us:.3},{},{}",
-        info.converged as u8, info.iterations
-    )
-    .unwrap();
-    for v in q {
-        write!(text, ",{v}").unwrap();
-    }
-    text.push('\n');
-}
+/// The cold start's tolerances: the judge's (1e-5 m, 1e-4 rad).
+const COLD_TOL: (f64, f64) = (1e-5, 1e-4);
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -144,30 +97,32 @@ fn main() {
         eprintln!("{usage}");
         std::process::exit(2);
     }
-    let (model, mut cold, table_source) = if from_table {
+    let (model, joints, table_source) = if from_table {
         let bytes = std::fs::read(&args[4]).unwrap_or_else(|e| panic!("{}: {e}", args[4]));
         let joints: Vec<f64> = bytes
             .chunks_exact(8)
             .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
             .collect();
-        let table = ColdTable::new(&robot, &joints).unwrap();
-        let cold = ColdStart::new(
-            &robot,
-            table,
-            nik_infer::COLD_CANDIDATES,
-            GlobalConfig::default(),
-        )
-        .unwrap();
-        (None, cold, "grown")
+        (None, joints, "grown")
     } else {
         let model = Model::load(std::path::Path::new(&args[3]))
             .unwrap_or_else(|e| panic!("{}: {e}", args[3]));
         model.check_robot(&robot).unwrap();
-        let cold = ColdStart::from_model(&model, &robot, GlobalConfig::default()).unwrap();
-        (Some(model), cold, "model")
+        let joints = model
+            .cold_start_joints
+            .as_ref()
+            .unwrap_or_else(|| panic!("{}: no cold-start table", args[3]))
+            .iter()
+            .map(|&v| v as f64)
+            .collect();
+        (Some(model), joints, "model")
     };
+    // `cold` as the registry builds it, over this table.
+    let cold_settings = settings(SolverKind::Cold, COLD_TOL, None);
+    let table = ColdTable::new(&robot, &joints).unwrap();
+    let mut cold = nik_infer::cold_start(&robot, table, &cold_settings).unwrap();
     for pair in pairs.chunks(2) {
-        let rows = read(&pair[0], &robot);
+        let rows = pose_rows::read(&pair[0], &robot);
         run(
             &robot,
             model.as_ref(),
@@ -210,34 +165,28 @@ fn run(
     model: Option<&Model>,
     cold: &mut ColdStart,
     table_source: &str,
-    rows: &[Row],
+    rows: &[pose_rows::Row],
     answers: &str,
 ) {
     let n = robot.dof();
-    let mut body = String::from("solver,mode,pose,time_us,claimed,iterations");
-    for j in robot.joint_names() {
-        write!(body, ",q_{j}").unwrap();
-    }
-    body.push('\n');
+    let mut body = pose_rows::header(robot);
     let mut out = vec![0.0; n];
 
-    let cold_tol = (1e-5, 1e-4);
-    let config = GlobalConfig::default();
+    let cold_tol = COLD_TOL;
+    // The sittings before the registry ran GlobalConfig's defaults: the
+    // registry's `cold` at the judge's tolerances is that same solver.
     assert_eq!(
-        (
-            config.local.position_tolerance,
-            config.local.orientation_tolerance
-        ),
-        cold_tol,
-        "the cold start's tolerances are GlobalConfig's defaults"
+        settings(SolverKind::Cold, COLD_TOL, None).global,
+        GlobalConfig::default(),
+        "the registry's cold at 1e-5 m / 1e-4 rad is the benchmarked cold start"
     );
     let mut table = 0usize;
     for (i, r) in rows.iter().enumerate() {
         let t0 = Instant::now();
         let info = cold.solve_pose_into(&r.target, &r.cold, &mut out).unwrap();
         let us = t0.elapsed().as_secs_f64() * 1e6;
-        table += (cold.last_stage() == Some(ColdStage::Table)) as usize;
-        answer(&mut body, ("nik-cold", "cold"), i, us, &info, &out);
+        table += (cold.stage() == Some("table")) as usize;
+        pose_rows::answer(&mut body, ("nik-cold", "cold"), i, us, &info, &out);
     }
     let share = table as f64 / rows.len().max(1) as f64;
     let mut meta = format!(
@@ -254,19 +203,16 @@ fn run(
             let warm_tol = (1e-9, 1e-9);
             let net_tol = (1e-3, 0.5f64.to_radians());
             let refine = 8;
-            let mut net = NetSolver::for_robot(model, robot, refine)
-                .unwrap()
-                .with_tolerances(warm_tol.0, warm_tol.1)
-                .unwrap();
-            let mut alone = NetSolver::for_robot(model, robot, 0)
-                .unwrap()
-                .with_tolerances(net_tol.0, net_tol.1)
-                .unwrap();
+            let build = |kind, tol, refine| {
+                nik_infer::build(robot, Some(model), &settings(kind, tol, refine)).unwrap()
+            };
+            let mut net = build(SolverKind::NetRefine, warm_tol, Some(refine));
+            let mut alone = build(SolverKind::Net, net_tol, None);
             write!(
                 meta,
                 ", \"kernel\": \"{}\", \"refine\": {refine}, \"warm_tol\": [{:e}, {:e}], \
                  \"net_tol\": [{:e}, {:e}]",
-                net.network().kernel(),
+                Network::new(model).kernel(),
                 warm_tol.0,
                 warm_tol.1,
                 net_tol.0,
@@ -280,7 +226,7 @@ fn run(
                         .solve_pose_into(&r.target, &r.warm, &mut out)
                         .unwrap();
                     let us = t0.elapsed().as_secs_f64() * 1e6;
-                    answer(&mut body, (name, "warm"), i, us, &info, &out);
+                    pose_rows::answer(&mut body, (name, "warm"), i, us, &info, &out);
                 }
             }
         }
