@@ -1,12 +1,13 @@
 //! Time to draw and write each figure (both files), at the sizes nik uses:
 //! the default data set's 135,000 end-effector points, a 400-point path,
-//! 170-epoch curves and a 4x4 grid-search heat map.
+//! 170-epoch curves and a grid search's heat maps (four optimizers, each a
+//! 4x4 panel of activation x loss, as `nik search report` draws them).
 
 use std::f64::consts::PI;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nik_plot::{Series, Vec3};
+use nik_plot::{HeatCell, HeatPanel, HeatPanels, Series, Vec3};
 
 fn figures(c: &mut Criterion) {
     let robot = nik_kinematics::preset("sim").unwrap();
@@ -48,9 +49,23 @@ fn figures(c: &mut Criterion) {
     let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
     let rows = names(&["relu", "tanh", "swish", "sigmoid"]);
     let cols = names(&["mse", "mae", "huber", "log_cosh"]);
-    let values: Vec<Vec<f64>> = (0..4)
-        .map(|r| (0..4).map(|c| 1e-5 * (1 + r * 4 + c) as f64).collect())
+    let panels: Vec<HeatPanel> = (0..4)
+        .map(|p| HeatPanel {
+            title: format!("optimizer {p}"),
+            cells: (0..4)
+                .map(|r| {
+                    (0..4)
+                        .map(|c| {
+                            let v = 1e-6 * (1 + p * 16 + r * 4 + c) as f64;
+                            HeatCell::new(v, vec![format!("{v:.1e}"), "1.23 mm".to_owned()])
+                        })
+                        .collect()
+                })
+                .collect(),
+        })
         .collect();
+    let mut heat = HeatPanels::new("ISE", &rows, &cols, &panels);
+    heat.log_colour = true;
 
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -67,10 +82,8 @@ fn figures(c: &mut Criterion) {
             nik_plot::lines(black_box(&series), "loss", "epoch", "loss", true, d, "l").unwrap()
         })
     });
-    g.bench_function("heatmap_4x4", |b| {
-        b.iter(|| {
-            nik_plot::heatmap(&rows, &cols, black_box(&values), "ISE", "ISE", true, d, "h").unwrap()
-        })
+    g.bench_function("heat_panels_4x4x4", |b| {
+        b.iter(|| nik_plot::heat_panels(black_box(&heat), d, "h").unwrap())
     });
     g.finish();
 }

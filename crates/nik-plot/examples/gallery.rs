@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use nik_plot::{CellFormat, Heatmap, Series, Vec3};
+use nik_plot::{HeatCell, HeatPanel, HeatPanels, Outline, Series, Vec3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = PathBuf::from(
@@ -106,34 +106,66 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let w = nik_plot::line_panels(&panels, "Training history", "epoch", &dir, "panels")?;
     println!("{}", w.png.display());
 
-    // Grid-search heat map (seed Figure 4.4 shape).
+    // Grid-search heat map (seed Figure 4.4 shape), as `nik search report`
+    // draws it: one panel per optimizer on one log colour scale, the best
+    // cell outlined, a failed one hatched.
     let rows: Vec<String> = ["relu", "tanh", "swish", "sigmoid"]
         .map(String::from)
         .to_vec();
     let cols: Vec<String> = ["mse", "mae", "huber", "log_cosh"]
         .map(String::from)
         .to_vec();
-    let values = vec![
-        vec![2.1e-5, 8.4e-6, 1.9e-5, 3.3e-5],
-        vec![4.5e-5, 1.2e-5, f64::NAN, 2.2e-5],
-        vec![6.1e-6, 3.9e-6, 7.7e-6, 5.0e-6],
-        vec![3.1e-4, 1.1e-4, 2.6e-4, 1.9e-4],
+    let ise = [
+        [2.1e-5, 8.4e-6, 1.9e-5, 3.3e-5],
+        [4.5e-5, 1.2e-5, f64::NAN, 2.2e-5],
+        [6.1e-6, 3.9e-6, 7.7e-6, 5.0e-6],
+        [3.1e-4, 1.1e-4, 2.6e-4, 1.9e-4],
     ];
-    let mut map = Heatmap::new(
-        "Circle ISE by activation and loss (adam)",
+    let panels: Vec<HeatPanel> = [("adam", 1.0), ("nadam", 0.7)]
+        .iter()
+        .map(|&(opt, f)| HeatPanel {
+            title: format!("optimizer: {opt}"),
+            cells: ise
+                .iter()
+                .map(|row| {
+                    row.iter()
+                        .map(|&v| {
+                            if v.is_finite() {
+                                let v = v * f;
+                                let mm = 1e3 * (v / 400.0).sqrt();
+                                HeatCell::new(v, vec![format!("{v:.2e}"), format!("{mm:.2} mm")])
+                            } else {
+                                HeatCell::marked(vec!["failed".to_owned()])
+                            }
+                        })
+                        .collect()
+                })
+                .collect(),
+        })
+        .collect();
+    let outlines = [Outline {
+        panel: 1,
+        row: 2,
+        col: 1,
+        colour: (230, 30, 30),
+        legend: "lowest mean ISE".to_owned(),
+    }];
+    let mut fig = HeatPanels::new(
+        "Circle: mean ISE by activation and loss",
         &rows,
         &cols,
-        &values,
+        &panels,
     );
-    map.row_title = "activation";
-    map.col_title = "loss";
-    map.colour_label = "ISE [m^2]";
-    map.log_colour = true;
-    map.format = CellFormat::Sci(2);
-    let w = nik_plot::heatmap_with(&map, &dir, "heatmap")?;
+    fig.row_title = "activation";
+    fig.col_title = "loss";
+    fig.colour_label = "mean ISE [m^2]";
+    fig.log_colour = true;
+    fig.outlines = &outlines;
+    fig.hatch_legend = "failed";
+    let w = nik_plot::heat_panels(&fig, &dir, "heatmap")?;
     println!("{}", w.png.display());
 
-    // Long column labels turn vertical instead of overlapping.
+    // Long column labels turn vertical instead of overlapping; a linear scale.
     let cols: Vec<String> = [
         "sgd, lr 0.01, constant",
         "rmsprop, lr 1e-3, cosine",
@@ -142,21 +174,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ]
     .map(String::from)
     .to_vec();
-    let values = vec![
-        vec![0.12, 0.031, 0.0102, 0.0095],
-        vec![0.2, 0.05, 0.012, f64::NAN],
-    ];
+    let errors_mm = [[120.0, 31.0, 10.2, 9.5], [200.0, 50.0, 12.0, f64::NAN]];
+    let cells = errors_mm
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|&v| {
+                    if v.is_finite() {
+                        HeatCell::new(v, vec![format!("{v:.1}")])
+                    } else {
+                        HeatCell::marked(vec!["-".to_owned()])
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let panels = [HeatPanel {
+        title: String::new(),
+        cells,
+    }];
     let rows: Vec<String> = ["ellipse", "star"].map(String::from).to_vec();
-    let mut map = Heatmap::new(
+    let mut fig = HeatPanels::new(
         "Mean tracking error [mm] by optimizer",
         &rows,
         &cols,
-        &values,
+        &panels,
     );
-    map.row_title = "path";
-    map.colour_label = "mean error [mm]";
-    map.format = CellFormat::Custom(|v| format!("{:.1}", v * 1e3));
-    let w = nik_plot::heatmap_with(&map, &dir, "heatmap-long")?;
+    fig.row_title = "path";
+    fig.colour_label = "mean error [mm]";
+    let w = nik_plot::heat_panels(&fig, &dir, "heatmap-long")?;
     println!("{}", w.png.display());
     Ok(())
 }

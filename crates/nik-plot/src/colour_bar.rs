@@ -1,15 +1,54 @@
-//! The vertical viridis colour bar both heat-map figures draw beside their
-//! grids: the gradient, its frame, ticks with labels on the right and the
-//! rotated quantity label beyond them.
+//! The viridis colour scale of the heat maps and the vertical colour bar
+//! drawn beside their grids: the gradient, its frame, ticks with labels on
+//! the right and the rotated quantity label beyond them.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::heat::{text_w, viridis};
 use crate::render::DrawResult;
-use crate::style::font;
+use crate::style::{font, text_w};
+
+/// Viridis at 11 stops (matplotlib's table sampled at 0.0, 0.1, ..., 1.0):
+/// perceptually uniform and readable in grey scale.
+const VIRIDIS: [(u8, u8, u8); 11] = [
+    (68, 1, 84),
+    (72, 36, 117),
+    (65, 68, 135),
+    (53, 95, 141),
+    (42, 120, 142),
+    (33, 145, 140),
+    (34, 168, 132),
+    (68, 190, 112),
+    (122, 209, 81),
+    (189, 223, 38),
+    (253, 231, 37),
+];
+
+/// Viridis colour for `t` in [0, 1] (clamped), linearly interpolated.
+pub(crate) fn viridis(t: f64) -> RGBColor {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * 10.0;
+    let i = (x.floor() as usize).min(9);
+    let f = x - i as f64;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    let mix = |p: u8, q: u8| (f64::from(p) + f * (f64::from(q) - f64::from(p))).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// The fill of a cell whose value cannot be placed on the scale.
+pub(crate) const MISSING: RGBColor = RGBColor(205, 205, 205);
+
+/// Relative luminance (Rec. 709 weights on sRGB, good enough to pick black
+/// or white ink).
+pub(crate) fn luminance(c: RGBColor) -> f64 {
+    (0.2126 * f64::from(c.0) + 0.7152 * f64::from(c.1) + 0.0722 * f64::from(c.2)) / 255.0
+}
 
 /// The bar's width in pixels.
 pub(crate) const BAR_W: i32 = 34;
@@ -96,5 +135,25 @@ impl ColourBar<'_> {
             style,
         ))?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viridis_hits_its_stops_and_interpolates() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        assert_eq!(viridis(0.5), RGBColor(33, 145, 140));
+        assert_eq!(viridis(0.05), RGBColor(70, 19, 101)); // halfway between the first two stops
+        assert_eq!(viridis(-3.0), viridis(0.0));
+        assert_eq!(viridis(f64::NAN), viridis(0.0));
+        // Brightness rises monotonically, which is what makes the scale readable.
+        let l: Vec<f64> = (0..=20)
+            .map(|k| luminance(viridis(f64::from(k) / 20.0)))
+            .collect();
+        assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
     }
 }

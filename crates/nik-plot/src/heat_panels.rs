@@ -2,8 +2,9 @@
 //! on one shared colour scale with one colour bar (seed Figure 4.4, one
 //! panel per optimizer), so that panels are comparable at a glance. Cells
 //! carry several lines of text and can be hatched (incomplete or failed)
-//! or outlined (the best, a reference). Laid out in pixels, like
-//! [`crate::Heatmap`]: the figure grows with the measured text.
+//! or outlined (the best, a reference). Laid out in pixels: the figure
+//! grows with the measured label and annotation widths, so long labels
+//! widen the cells (or turn vertical) instead of overlapping.
 //!
 //! Layout and drawing stay in one file (about 600 lines): both read the
 //! same measured sizes, which would otherwise cross a module boundary.
@@ -16,11 +17,12 @@ use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::PlotError;
-use crate::colour_bar::{AXIS_TITLE_SIZE, BAR_W, ColourBar, Scale, TICK_SIZE};
+use crate::colour_bar::{
+    AXIS_TITLE_SIZE, BAR_W, ColourBar, MISSING, Scale, TICK_SIZE, luminance, viridis,
+};
 use crate::data::{bounds, log_ticks, nice_ticks};
-use crate::heat::{MISSING, luminance, text_w, viridis};
 use crate::render::{DrawResult, Figure, Target, ensure_font};
-use crate::style::font;
+use crate::style::{font, text_w};
 
 /// One cell of a panel: the value it is coloured by and the lines written
 /// on it, top to bottom.
@@ -122,6 +124,7 @@ impl<'a> HeatPanels<'a> {
     }
 }
 
+/// Largest figure side: 12,000 px is a ~430 MB RGB buffer at the limit.
 const MAX_SIDE: i32 = 12_000;
 const MARGIN: i32 = 30;
 const TITLE_H: i32 = 70;

@@ -27,7 +27,6 @@
 mod chart;
 mod colour_bar;
 mod data;
-mod heat;
 mod heat_panels;
 mod render;
 mod space;
@@ -35,7 +34,6 @@ mod style;
 
 use std::path::{Path, PathBuf};
 
-pub use heat::{CellFormat, Heatmap};
 pub use heat_panels::{HeatCell, HeatPanel, HeatPanels, Outline};
 pub use nik_fs::OutputSet;
 
@@ -240,42 +238,9 @@ pub fn line_panels_into(
     render::stage_figure(set, &fig, &base)
 }
 
-/// Seed Figure 4.4: a heat map of `rows x columns` cells (e.g. activation x
-/// loss), `values[row][col]`, colour = value on a viridis scale (logarithmic
-/// with `log_colour`), each cell annotated with its value as `{:.2e}`, NaN
-/// drawn as a grey "-" cell, with row and column labels and a colour bar
-/// labelled `colour_label`. [`heatmap_with`] takes a [`Heatmap`] for axis
-/// titles and other [`CellFormat`]s.
-/// Errors: no rows or columns, a row of the wrong length, labels not matching
-/// the shape, no finite value (or, with `log_colour`, no positive one); a bad
-/// `stem`; I/O.
-#[allow(clippy::too_many_arguments)] // the figure's natural inputs; heatmap_with bundles them
-pub fn heatmap(
-    row_labels: &[String],
-    col_labels: &[String],
-    values: &[Vec<f64>],
-    title: &str,
-    colour_label: &str,
-    log_colour: bool,
-    dir: &Path,
-    stem: &str,
-) -> Result<Written, PlotError> {
-    let mut map = Heatmap::new(title, row_labels, col_labels, values);
-    map.colour_label = colour_label;
-    map.log_colour = log_colour;
-    heatmap_with(&map, dir, stem)
-}
-
-/// [`heatmap`] with every option: axis titles and the cell [`CellFormat`].
-pub fn heatmap_with(map: &Heatmap<'_>, dir: &Path, stem: &str) -> Result<Written, PlotError> {
-    let base = render::figure_base(dir, stem)?;
-    let fig = heat::HeatFigure::new(map, &base)?;
-    render::write_figure(&fig, &base)
-}
-
-/// Seed Figure 4.4 for several panels at once (e.g. one per optimizer):
-/// heat maps of the same rows and columns side by side (`columns` panels a
-/// row, about square by default), all on one colour scale (viridis,
+/// Seed Figure 4.4: annotated heat maps of the same rows and columns, one
+/// panel or several side by side (e.g. one per optimizer; `columns` panels
+/// a row, about square by default), all on one colour scale (viridis,
 /// logarithmic with `log_colour`) with one colour bar, so panels compare
 /// at a glance. Each cell writes its [`HeatCell::lines`] centred; cells
 /// whose value cannot be coloured are grey, [`HeatCell::hatched`] ones are

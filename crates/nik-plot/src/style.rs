@@ -16,6 +16,16 @@ pub(crate) fn font(size: f64) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
 
+/// Width in pixels of `text` at `size`.
+pub(crate) fn text_w(text: &str, size: f64) -> i32 {
+    // Measured with the bundled font, so the layout matches the PNG.
+    let fallback = (size * 0.6) as i32 * text.chars().count() as i32;
+    (FAMILY, size)
+        .into_font()
+        .box_size(text)
+        .map_or(fallback, |(w, _)| w as i32)
+}
+
 /// The tab10 palette: distinct on screen and in grey-scale print.
 pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),

@@ -10,9 +10,7 @@ use std::f64::consts::PI;
 use std::fs;
 use std::path::Path;
 
-use nik_plot::{
-    CellFormat, HeatCell, HeatPanel, HeatPanels, Heatmap, Outline, PlotError, Series, Vec3, Written,
-};
+use nik_plot::{HeatCell, HeatPanel, HeatPanels, Outline, PlotError, Series, Vec3, Written};
 
 struct Image {
     width: u32,
@@ -512,45 +510,73 @@ fn labels(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| (*s).to_owned()).collect()
 }
 
+/// One panel of `values[row][col]`, each cell annotated with `{:.2e}`
+/// (non-finite values: "-").
+fn one_panel(values: &[Vec<f64>]) -> Vec<HeatPanel> {
+    let cells = values
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|&v| {
+                    let text = if v.is_finite() {
+                        format!("{v:.2e}")
+                    } else {
+                        "-".to_owned()
+                    };
+                    HeatCell::new(v, vec![text])
+                })
+                .collect()
+        })
+        .collect();
+    vec![HeatPanel {
+        title: "panel".to_owned(),
+        cells,
+    }]
+}
+
+/// The opening tag of the SVG `<text>` element whose content is `text`.
+fn text_tag<'s>(svg: &'s str, text: &str) -> &'s str {
+    let mut rest = svg;
+    while let Some(start) = rest.find("<text") {
+        let open_end = start + rest[start..].find('>').expect("unterminated <text");
+        let close = open_end + rest[open_end..].find("</text>").expect("no </text>");
+        if rest[open_end + 1..close].trim() == text {
+            return &rest[start..open_end];
+        }
+        rest = &rest[close + 7..];
+    }
+    panic!("no <text> {text:?}")
+}
+
 #[test]
-fn heatmap_annotates_cells_and_colours_by_value() {
+fn a_heat_panel_on_a_linear_scale_colours_by_value() {
     let dir = tempfile::tempdir().unwrap();
     let rows = labels(&["relu", "tanh", "swish"]);
-    let cols = labels(&["mse", "mae"]);
-    let values = vec![vec![0.0, 1.0], vec![0.25, f64::NAN], vec![0.5, 0.75]];
-    let w = nik_plot::heatmap(
-        &rows,
-        &cols,
-        &values,
-        "val error",
-        "error [rad]",
-        false,
-        dir.path(),
-        "hm",
-    )
-    .unwrap();
-    let (w_px, h_px) = {
+    let cols = labels(&["mse", "a rather long column label, wider than any cell"]);
+    let panels = one_panel(&[vec![0.0, 1.0], vec![0.25, f64::NAN], vec![0.5, 0.75]]);
+    let mut fig = HeatPanels::new("val error", &rows, &cols, &panels);
+    fig.colour_label = "error [rad]";
+    let w = nik_plot::heat_panels(&fig, dir.path(), "hm").unwrap();
+    let size = {
         let img = decode(&w.png);
         (img.width, img.height)
     };
-    let (img, _) = check(
+    let (img, svg) = check(
         &w,
         dir.path(),
         "hm",
-        (w_px, h_px),
+        size,
         &[
             "val error",
             "error [rad]",
             "relu",
-            "tanh",
             "swish",
             "mse",
-            "mae",
             "0.00e0",
             "1.00e0",
             "2.50e-1",
             "7.50e-1",
-            "0.2", // colour-bar ticks, compact style
+            "0.2", // colour-bar ticks: plain decimals on a linear scale
             "0.8",
             "-",
         ],
@@ -563,95 +589,18 @@ fn heatmap_annotates_cells_and_colours_by_value() {
         ([33, 145, 140], "0.5"),
         ([205, 205, 205], "NaN"),
     ] {
-        // Cells are 80 px tall; allow for the annotation text and the colour bar.
+        // Cells are at least 110 x 80 px; allow for the annotation text and the colour bar.
         assert!(
             img.find(colour, img.everywhere()).len() > 3000,
             "cell for {what} not painted {colour:?}"
         );
     }
-}
-
-#[test]
-fn heatmap_with_options_and_log_colour() {
-    let dir = tempfile::tempdir().unwrap();
-    let rows = labels(&["relu", "swish"]);
-    let cols = labels(&["mse", "mae", "a rather long column label"]);
-    let values = vec![vec![1e-5, 1e-3, 3e-4], vec![-1.0, 1e-4, 5e-5]];
-    let mut map = Heatmap::new("ISE", &rows, &cols, &values);
-    map.row_title = "activation";
-    map.col_title = "loss";
-    map.colour_label = "ISE [m^2]";
-    map.log_colour = true;
-    map.format = CellFormat::Custom(|v| format!("{:.1} mm2", v * 1e6));
-    let w = nik_plot::heatmap_with(&map, dir.path(), "hm").unwrap();
-    let size = {
-        let img = decode(&w.png);
-        (img.width, img.height)
-    };
-    let (img, _) = check(
-        &w,
-        dir.path(),
-        "hm",
-        size,
-        &[
-            "ISE [m^2]",
-            "activation",
-            "loss",
-            "a rather long column label",
-            "10.0 mm2",
-            "1000.0 mm2",
-            "-1000000.0 mm2",
-            "100.0 mm2",
-        ],
-    );
-    // The custom format labels the colour bar too: 1e-4 is a cell and a bar tick.
-    let texts = svg_texts(&fs::read_to_string(&w.svg).unwrap());
-    assert_eq!(
-        texts.iter().filter(|t| *t == "100.0 mm2").count(),
-        2,
-        "{texts:?}"
-    );
-    // Log scale from 1e-5 to 1e-3: ends get the ends of viridis, 1e-4 its middle;
-    // the negative value cannot be placed and is grey (but still annotated).
-    for colour in [[68, 1, 84], [253, 231, 37], [33, 145, 140], [205, 205, 205]] {
-        assert!(
-            img.find(colour, img.everywhere()).len() > 3000,
-            "{colour:?}"
-        );
-    }
-}
-
-#[test]
-fn heatmap_rejects_bad_shapes_and_missing_data() {
-    let dir = tempfile::tempdir().unwrap();
-    let rows = labels(&["a", "b"]);
-    let cols = labels(&["x", "y"]);
-    let run = |r: &[String], c: &[String], v: &[Vec<f64>], log: bool| {
-        nik_plot::heatmap(r, c, v, "t", "c", log, dir.path(), "hm")
-            .unwrap_err()
-            .to_string()
-    };
-    assert!(run(&rows, &cols, &[], false).contains("0 rows"));
-    assert!(run(&rows, &cols, &[vec![1.0, 2.0], vec![3.0]], false).contains("row 1 has 1 values"));
-    assert!(
-        run(&rows[..1], &cols, &[vec![1.0, 2.0], vec![3.0, 4.0]], false)
-            .contains("1 row labels for 2 rows")
-    );
-    assert!(
-        run(&rows, &cols[..1], &[vec![1.0, 2.0], vec![3.0, 4.0]], false)
-            .contains("1 column labels for 2 columns")
-    );
-    assert!(
-        run(
-            &rows,
-            &cols,
-            &[vec![f64::NAN; 2], vec![f64::INFINITY; 2]],
-            false
-        )
-        .contains("no finite value")
-    );
-    assert!(run(&rows, &cols, &[vec![0.0, -1.0], vec![f64::NAN; 2]], true).contains("positive"));
-    assert_no_files(dir.path());
+    // A column label wider than a cell turns the column labels vertical
+    // (all of them, so they line up); row labels stay level.
+    let long = "a rather long column label, wider than any cell";
+    assert!(text_tag(&svg, long).contains("rotate"), "{}", text_tag(&svg, long));
+    assert!(text_tag(&svg, "mse").contains("rotate"));
+    assert!(!text_tag(&svg, "relu").contains("rotate"));
 }
 
 #[test]
@@ -673,26 +622,15 @@ fn extreme_values_neither_panic_nor_hang() {
     let _ = nik_plot::lines(&s, "huge", "x", "y", true, dir.path(), "ll");
     let rows = labels(&["a"]);
     let cols = labels(&["b", "c"]);
-    let _ = nik_plot::heatmap(
-        &rows,
-        &cols,
-        &[vec![f64::MAX, -f64::MAX]],
-        "huge",
-        "v",
-        false,
-        dir.path(),
-        "h",
-    );
-    let _ = nik_plot::heatmap(
-        &rows,
-        &cols,
-        &[vec![f64::MAX, 1e-320]],
-        "huge",
-        "v",
-        true,
-        dir.path(),
-        "hl",
-    );
+    for (stem, values, log) in [
+        ("h", [f64::MAX, -f64::MAX], false),
+        ("hl", [f64::MAX, 1e-320], true),
+    ] {
+        let panels = one_panel(&[values.to_vec()]);
+        let mut fig = HeatPanels::new("huge", &rows, &cols, &panels);
+        fig.log_colour = log;
+        let _ = nik_plot::heat_panels(&fig, dir.path(), stem);
+    }
     for stem in ["ws", "tr", "l", "ll", "h", "hl"] {
         let png = dir.path().join(format!("{stem}.png")).exists();
         let svg = dir.path().join(format!("{stem}.svg")).exists();
@@ -725,13 +663,9 @@ fn oversized_heat_maps_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let cols: Vec<String> = (0..200).map(|c| format!("c{c}")).collect();
     let rows = labels(&["r"]);
-    let err = nik_plot::heatmap(
-        &rows,
-        &cols,
-        &[vec![1.0; 200]],
-        "t",
-        "v",
-        false,
+    let panels = one_panel(&[vec![1.0; 200]]);
+    let err = nik_plot::heat_panels(
+        &HeatPanels::new("t", &rows, &cols, &panels),
         dir.path(),
         "h",
     )
@@ -846,6 +780,8 @@ fn heat_panels_share_one_colour_scale_and_mark_cells() {
         );
     }
     assert_eq!(texts.iter().filter(|x| *x == "activation").count(), 2);
+    // Short column labels stay level.
+    assert!(!text_tag(&svg, "mse").contains("rotate"));
     // One scale for both panels: only a00 (1e-6) is the darkest colour and
     // only b01, b11 (1e-3) the brightest; per-panel scales would paint two
     // darkest and four brightest cells.
