@@ -22,6 +22,8 @@ pub enum DataError {
         column: String,
         value: f64,
     },
+    /// Reading a dataset file, or writing its content into the staged
+    /// file, failed.
     #[error("cannot {action} {path}")]
     Io {
         action: &'static str,
@@ -73,6 +75,10 @@ pub enum DataError {
     Unsupported { path: PathBuf, message: String },
     #[error("{path}: not a valid Parquet dataset: {message}")]
     Corrupt { path: PathBuf, message: String },
+    /// An output refused or not written by nik-fs (its message names the
+    /// file and what it is, or the I/O error as its source).
+    #[error(transparent)]
+    Fs(#[from] nik_fs::FsError),
     #[error("forward kinematics: {0}")]
     Kinematics(#[from] nik_kinematics::IkError),
 }
@@ -82,27 +88,5 @@ pub(crate) fn io_error(action: &'static str, path: &Path, source: std::io::Error
         action,
         path: path.to_path_buf(),
         source,
-    }
-}
-
-/// An output refused or not written by nik-fs: an I/O error about the file.
-impl From<nik_fs::FsError> for DataError {
-    fn from(e: nik_fs::FsError) -> DataError {
-        match e {
-            nik_fs::FsError::Io {
-                action,
-                path,
-                source,
-            } => DataError::Io {
-                action,
-                path,
-                source,
-            },
-            other => DataError::Io {
-                action: "write",
-                path: other.path().to_path_buf(),
-                source: other.into(),
-            },
-        }
     }
 }

@@ -412,20 +412,27 @@ fn no_single_byte_corruption_panics_or_passes_non_finite_values() {
 }
 
 #[test]
-fn unwritable_paths_give_io_errors_and_leave_nothing() {
+fn unwritable_paths_give_file_errors_and_leave_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let ds = small(7);
     let missing = dir.path().join("no/such/dir/d.parquet");
     let err = write(&ds, &missing).unwrap_err();
-    assert!(matches!(err, DataError::Io { .. }), "{err}");
+    assert!(
+        matches!(&err, DataError::Fs(f) if f.kind() == std::io::ErrorKind::NotFound),
+        "{err:?}"
+    );
     assert!(err.to_string().contains("no/such/dir/d.parquet"), "{err}");
 
-    // The rename fails when the target is a directory: the temporary file
-    // must be removed and the directory untouched.
+    // A directory at the target is refused, naming it and what it is: no
+    // temporary file is left and the directory is untouched.
     let target = dir.path().join("taken.csv");
     fs::create_dir(&target).unwrap();
     let err = write(&ds, &target).unwrap_err();
-    assert!(matches!(err, DataError::Io { .. }), "{err}");
+    assert!(
+        matches!(err, DataError::Fs(nik_fs::FsError::NotRegular { .. })),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("taken.csv") && err.to_string().contains("a directory"));
     let entries: Vec<_> = fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(entries.len(), 1, "{entries:?}");
     assert!(target.is_dir());

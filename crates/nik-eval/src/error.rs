@@ -5,6 +5,7 @@ use nik_kinematics::{IkError, Vec3};
 /// Why an evaluation step failed.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
+    /// Reading a file failed.
     #[error("cannot {action} {path}")]
     Io {
         action: &'static str,
@@ -81,30 +82,12 @@ pub enum EvalError {
         shape: String,
         reason: String,
     },
+    /// An output refused or not written by nik-fs (its message names the
+    /// file and what it is, or the I/O error as its source).
+    #[error(transparent)]
+    Fs(#[from] nik_fs::FsError),
     #[error(transparent)]
     Kinematics(#[from] IkError),
     #[error("cannot encode metrics as JSON: {0}")]
     Json(#[from] serde_json::Error),
-}
-
-/// An output refused or not written by nik-fs: an I/O error about the file.
-impl From<nik_fs::FsError> for EvalError {
-    fn from(e: nik_fs::FsError) -> EvalError {
-        match e {
-            nik_fs::FsError::Io {
-                action,
-                path,
-                source,
-            } => EvalError::Io {
-                action,
-                path,
-                source,
-            },
-            other => EvalError::Io {
-                action: "write",
-                path: other.path().to_path_buf(),
-                source: other.into(),
-            },
-        }
-    }
 }

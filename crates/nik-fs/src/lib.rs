@@ -34,6 +34,11 @@
 //! appending (nik-search's crash-safe results tables) are not written here,
 //! but their paths are checked with [`check_output`] before opening.
 //!
+//! A crate folds [`FsError`] into its own error enum one way, as
+//! `#[error(transparent)] Fs(#[from] nik_fs::FsError)`: the message (the
+//! path, what it is or what nik was doing, the I/O error as the source)
+//! reaches the user unchanged and `?` converts.
+//!
 //! This crate depends on nothing of nik and on no other crate but
 //! `thiserror`; every nik crate may use it.
 

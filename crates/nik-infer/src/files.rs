@@ -1,21 +1,8 @@
-//! Model files and the robot they belong to.
+//! A model and the robot it belongs to.
 
-use nik_fs::FsError;
 use nik_kinematics::Robot;
 
 use crate::model::{Model, ModelError};
-
-/// A refused or failed write as [`ModelError::Write`], naming the file.
-pub(crate) fn write_error(e: FsError) -> ModelError {
-    let path = e.path().display().to_string();
-    match e {
-        FsError::Io { source, .. } => ModelError::Write { path, source },
-        other => ModelError::Write {
-            path,
-            source: other.into(),
-        },
-    }
-}
 
 impl Model {
     /// Checks that this model may answer for `robot`: the robot it was

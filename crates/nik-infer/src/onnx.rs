@@ -354,7 +354,7 @@ pub fn onnx_bytes(model: &Model) -> Result<Vec<u8>, ModelError> {
 pub fn export_onnx(model: &Model, path: &Path) -> Result<(), ModelError> {
     let mut set = nik_fs::OutputSet::new();
     export_onnx_into(&mut set, model, path)?;
-    set.commit().map_err(crate::files::write_error)?;
+    set.commit()?;
     Ok(())
 }
 
@@ -365,5 +365,5 @@ pub fn export_onnx_into(
     path: &Path,
 ) -> Result<(), ModelError> {
     let bytes = onnx_bytes(model)?;
-    set.stage(path, &bytes).map_err(crate::files::write_error)
+    Ok(set.stage(path, &bytes)?)
 }

@@ -81,7 +81,10 @@ fn model_export_to_a_fifo_is_refused_not_replaced() {
         3,
     );
     let err = export_onnx(&model, &fifo).unwrap_err();
-    assert!(matches!(err, ModelError::Write { .. }), "{err}");
+    assert!(
+        matches!(err, ModelError::Fs(nik_fs::FsError::NotRegular { .. })),
+        "{err}"
+    );
     let err = model.save(&fifo).unwrap_err();
     assert!(err.to_string().contains("m.onnx"), "{err}");
     assert!(

@@ -205,7 +205,11 @@ fn save_is_atomic_and_refuses_invalid_models() {
     // Unwritable destination: a clean error naming it.
     let bad = dir.path().join("no such dir").join("m.nikm");
     let e = m.save(&bad).unwrap_err();
-    assert!(matches!(e, ModelError::Write { .. }) && e.to_string().contains("no such dir"));
+    assert!(
+        matches!(&e, ModelError::Fs(f) if f.kind() == std::io::ErrorKind::NotFound)
+            && e.to_string().contains("no such dir"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -54,19 +54,16 @@ pub enum PlotError {
     /// No data, or no finite data, where the figure needs some.
     #[error("{}.png/.svg: nothing to draw: {what}", figure.display())]
     Empty { figure: PathBuf, what: String },
-    /// Inconsistent input (a heat map row of the wrong length, a bad stem...).
+    /// Inconsistent input (a heat-map panel of the wrong shape, a bad stem...).
     #[error("{}.png/.svg: {what}", figure.display())]
     Invalid { figure: PathBuf, what: String },
     /// plotters failed while drawing into memory.
     #[error("{}: drawing failed: {message}", file.display())]
     Draw { file: PathBuf, message: String },
-    /// Writing or renaming a file failed.
-    #[error("cannot write {}", file.display())]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// A figure file refused or not written by nik-fs (its message names
+    /// the file and what it is, or the I/O error as its source).
+    #[error(transparent)]
+    Fs(#[from] nik_fs::FsError),
     /// The bundled font did not parse (a broken build, never bad input).
     #[error("the bundled DejaVu Sans font could not be registered with plotters")]
     Font,
@@ -79,7 +76,7 @@ fn committed(
 ) -> Result<Written, PlotError> {
     let mut set = OutputSet::new();
     let written = stage(&mut set)?;
-    set.commit().map_err(render::fs_error)?;
+    set.commit()?;
     Ok(written)
 }
 

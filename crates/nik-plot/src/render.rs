@@ -4,7 +4,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use nik_fs::{FsError, OutputSet};
+use nik_fs::OutputSet;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
@@ -95,7 +95,7 @@ fn with_ext(base: &Path, ext: &str) -> PathBuf {
 pub(crate) fn write_figure<F: Figure>(fig: &F, base: &Path) -> Result<Written, PlotError> {
     let mut set = OutputSet::new();
     let written = stage_figure(&mut set, fig, base)?;
-    set.commit().map_err(fs_error)?;
+    set.commit()?;
     Ok(written)
 }
 
@@ -133,24 +133,12 @@ pub(crate) fn stage_figure<F: Figure>(
     })
     .map_err(|m| draw_err(&svg_path, m))?;
 
-    set.stage(&png_path, &png_bytes).map_err(fs_error)?;
-    set.stage(&svg_path, svg.as_bytes()).map_err(fs_error)?;
+    set.stage(&png_path, &png_bytes)?;
+    set.stage(&svg_path, svg.as_bytes())?;
     Ok(Written {
         png: png_path,
         svg: svg_path,
     })
-}
-
-/// A refused or failed write as [`PlotError::Io`], naming the file.
-pub(crate) fn fs_error(e: FsError) -> PlotError {
-    let file = e.path().to_path_buf();
-    match e {
-        FsError::Io { source, .. } => PlotError::Io { file, source },
-        other => PlotError::Io {
-            file,
-            source: other.into(),
-        },
-    }
 }
 
 /// Runs a drawing closure, turning a panic inside plotters into an error:

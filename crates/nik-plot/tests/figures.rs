@@ -684,7 +684,10 @@ fn bad_stems_and_missing_directories_write_nothing() {
     }
     let missing = dir.path().join("no-such-dir");
     let err = nik_plot::lines(&s, "t", "x", "y", false, &missing, "l").unwrap_err();
-    assert!(matches!(err, PlotError::Io { .. }), "{err}");
+    assert!(
+        matches!(&err, PlotError::Fs(f) if f.kind() == std::io::ErrorKind::NotFound),
+        "{err:?}"
+    );
     assert!(err.to_string().contains("no-such-dir"), "{err}");
     assert_no_files(dir.path());
 }

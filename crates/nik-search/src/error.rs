@@ -56,13 +56,18 @@ pub enum SearchError {
     /// `search.json` did not parse.
     #[error("{}: {message}", file.display())]
     Json { file: PathBuf, message: String },
-    /// Reading, writing, renaming or syncing a file failed.
+    /// Reading or appending to a file failed.
     #[error("file {}", file.display())]
     Io {
         file: PathBuf,
         #[source]
         source: std::io::Error,
     },
+    /// An output path refused by nik-fs, or a whole file it did not write
+    /// (its message names the file and what it is, or the I/O error as its
+    /// source).
+    #[error(transparent)]
+    Fs(#[from] nik_fs::FsError),
     /// A heat map could not be drawn.
     #[error(transparent)]
     Plot(#[from] nik_plot::PlotError),

@@ -8,21 +8,12 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{SearchError, io_err};
 
-/// A refused or failed nik-fs write as [`SearchError::Io`] naming the file.
-fn fs_err(e: nik_fs::FsError) -> SearchError {
-    let file = e.path().to_path_buf();
-    match e {
-        nik_fs::FsError::Io { source, .. } => io_err(&file)(source),
-        other => io_err(&file)(other.into()),
-    }
-}
-
 /// Writes `file` whole through nik-fs: a temporary file in the same
 /// directory, fsynced, renamed over `file`, the directory fsynced, so
 /// readers see the old or the new content; a path that is not a regular
 /// file is refused.
 pub(crate) fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SearchError> {
-    nik_fs::write(file, bytes).map_err(fs_err)
+    Ok(nik_fs::write(file, bytes)?)
 }
 
 /// Creates `file` with `bytes` unless it exists; `Ok(false)` if it did
@@ -30,7 +21,7 @@ pub(crate) fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SearchError>
 /// two processes never both create it and a reader never sees it half
 /// written).
 pub(crate) fn create_new_atomic(file: &Path, bytes: &[u8]) -> Result<bool, SearchError> {
-    nik_fs::create_new(file, bytes).map_err(fs_err)
+    Ok(nik_fs::create_new(file, bytes)?)
 }
 
 /// Reads `file`, `None` if it does not exist.
@@ -69,7 +60,7 @@ impl Appender {
     pub(crate) fn open(path: &Path, header: &str) -> Result<Appender, SearchError> {
         // Appending never replaces the file, but a FIFO or device there
         // would block or swallow the results: refuse it like nik-fs does.
-        nik_fs::check_output(path, &[]).map_err(fs_err)?;
+        nik_fs::check_output(path, &[])?;
         let mut file = OpenOptions::new()
             .read(true)
             .append(true)

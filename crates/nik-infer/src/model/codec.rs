@@ -19,7 +19,7 @@ impl Model {
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
         let mut set = nik_fs::OutputSet::new();
         self.save_into(&mut set, path)?;
-        set.commit().map_err(crate::files::write_error)?;
+        set.commit()?;
         Ok(())
     }
 
@@ -27,7 +27,7 @@ impl Model {
     /// committed, with the command's other outputs, or not at all).
     pub fn save_into(&self, set: &mut nik_fs::OutputSet, path: &Path) -> Result<(), ModelError> {
         let bytes = self.encode(&path.display().to_string())?;
-        set.stage(path, &bytes).map_err(crate::files::write_error)
+        Ok(set.stage(path, &bytes)?)
     }
 
     /// The model file's bytes (validated first).

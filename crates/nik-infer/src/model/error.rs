@@ -9,12 +9,10 @@ pub enum ModelError {
         #[source]
         source: std::io::Error,
     },
-    #[error("cannot write {path}")]
-    Write {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    /// A model or ONNX file refused or not written by nik-fs (its message
+    /// names the file and what it is, or the I/O error as its source).
+    #[error(transparent)]
+    Fs(#[from] nik_fs::FsError),
     #[error("model file {path} is not a valid safetensors file: {message}")]
     Format { path: String, message: String },
     #[error("model file {path}: metadata: {message}")]
