@@ -43,10 +43,11 @@ pub use cold::{
 };
 pub use model::{
     Activation, COLD_START_TENSOR, ColdStartMeta, Dense, ERROR_LEVER_M, FORMAT_VERSION, LossKind,
-    METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta, Normalisation, OptimizerKind,
-    OutputMode, POSE_FEATURES, Protocol, SCALED_POSE_FEATURES, Schedule, Target, TrainDevice,
-    TrainRows, TrainingMetrics, TrainingRecord, UrdfProvenance, bias_name, encode_pose,
-    glorot_limit, pose_features, scaled_pose_features, urdf_sha256, weight_name,
+    METADATA_KEY, MODEL_EXTENSION, Model, ModelError, ModelMeta, Normalisation,
+    OLDEST_FORMAT_VERSION, OptimizerKind, OutputMode, POSE_FEATURES, Protocol,
+    SCALED_POSE_FEATURES, Schedule, Target, TrainDevice, TrainRows, TrainingMetrics,
+    TrainingRecord, UrdfProvenance, bias_name, encode_pose, glorot_limit, pose_features,
+    scaled_pose_features, urdf_sha256, weight_name,
 };
 pub use network::{KERNEL_ENV, Kernel, KernelChoiceError, Network, Scratch};
 pub use nik_names::{Named, ParseNameError};

@@ -1,5 +1,6 @@
 //! Fixtures for tests and benchmarks, here and in the crates above: random
-//! models, a sample training record, and the lane functions and kernel
+//! models, a sample training record, model files with other metadata, and
+//! the lane functions and kernel
 //! outputs that the kernel tests compare. Hidden from the documentation:
 //! not part of nik-infer's API, and free to change with its tests.
 
@@ -112,6 +113,28 @@ pub fn random_model_for(
         layers,
         cold_start_joints: None,
     }
+}
+
+/// A model file's bytes with its `nik` metadata entry replaced by `json`
+/// (the safetensors header rewritten, tensors untouched): files as other
+/// writers, or other nik versions, wrote them.
+///
+/// # Panics
+/// If `file` is not a safetensors file with a JSON header.
+pub fn with_metadata(file: &[u8], json: &str) -> Vec<u8> {
+    let n = u64::from_le_bytes(file[..8].try_into().expect("an 8-byte header length")) as usize;
+    let mut header: serde_json::Value =
+        serde_json::from_slice(&file[8..8 + n]).expect("a JSON header");
+    header["__metadata__"][crate::METADATA_KEY] = json.into();
+    let mut h = serde_json::to_vec(&header).expect("JSON");
+    // safetensors pads the header to 8 bytes with spaces.
+    while !h.len().is_multiple_of(8) {
+        h.push(b' ');
+    }
+    let mut out = (h.len() as u64).to_le_bytes().to_vec();
+    out.extend(h);
+    out.extend(&file[8 + n..]);
+    out
 }
 
 /// A plausible training record and metrics for `model` (nik's protocol,

@@ -3,7 +3,8 @@
 //! reads back and writes again byte for byte; metadata from before SPEC 3.1
 //! (no protocol, early stopping, training rows, fresh rows, EMA or
 //! position loss) still loads, with the values those models were trained
-//! with, and round-trips.
+//! with, and round-trips. All three are format 1 (`format_version` 1, as
+//! nik wrote them before format 2) and stay format 1 when written again.
 
 use nik_infer::{
     Activation, LossKind, METADATA_KEY, Model, OptimizerKind, OutputMode, Protocol, Schedule,
@@ -24,18 +25,7 @@ const PRE_3_1: &str = include_str!("data/meta-pre-3.1.json");
 fn file_with_meta(hidden: &[usize], json: &str) -> Vec<u8> {
     let robot = nik_kinematics::preset("sim").unwrap();
     let m = testing::random_model(&robot, hidden, Activation::Relu, OutputMode::Absolute, 3);
-    let bytes = m.to_bytes().unwrap();
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
-    header["__metadata__"][METADATA_KEY] = json.into();
-    let mut h = serde_json::to_vec(&header).unwrap();
-    while !h.len().is_multiple_of(8) {
-        h.push(b' ');
-    }
-    let mut out = (h.len() as u64).to_le_bytes().to_vec();
-    out.extend(h);
-    out.extend(&bytes[8 + n..]);
-    out
+    testing::with_metadata(&m.to_bytes().unwrap(), json)
 }
 
 /// The metadata JSON inside a model file's bytes.
@@ -47,7 +37,9 @@ fn meta_text(bytes: &[u8]) -> String {
 #[test]
 fn todays_metadata_writes_back_byte_for_byte() {
     for (hidden, json) in [(&[16, 8][..], NIK), (&[128, 128, 64][..], SEED)] {
+        assert!(json.starts_with(r#"{"format_version":1,"#));
         let model = Model::from_bytes(&file_with_meta(hidden, json), "fixture.nikm").unwrap();
+        assert_eq!(model.meta.format_version, 1);
         assert_eq!(serde_json::to_string(&model.meta).unwrap(), json);
         let again = model.to_bytes().unwrap();
         assert_eq!(meta_text(&again), json);

@@ -156,6 +156,83 @@ fn corrupt_and_truncated_model_files_are_clear_errors() {
         .stderr(predicate::str::contains("garbage.nikm"));
 }
 
+/// `file`'s bytes with the metadata's `format_version` set to `version`.
+fn with_format_version(file: &Path, version: u64) -> Vec<u8> {
+    let model = nik_infer::Model::load(file).unwrap();
+    let mut meta = serde_json::to_value(&model.meta).unwrap();
+    meta["format_version"] = version.into();
+    nik_infer::testing::with_metadata(&std::fs::read(file).unwrap(), &meta.to_string())
+}
+
+#[test]
+fn model_files_say_format_2_read_format_1_and_refuse_a_newer_format_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = nik_kinematics::preset("sim").unwrap();
+    let model = nik_infer::testing::random_model(
+        &robot,
+        &[8],
+        nik_infer::Activation::Tanh,
+        nik_infer::OutputMode::Residual,
+        4,
+    );
+    let v2 = dir.path().join("v2.nikm");
+    model.save(&v2).unwrap();
+    let shown = |file: &Path| {
+        let out = nik().args(["model", "show"]).arg(file).output().unwrap();
+        assert!(out.status.success(), "{out:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    assert!(
+        shown(&v2).contains("format 2 written by nik"),
+        "{}",
+        shown(&v2)
+    );
+    // A position network is all format 1: labelled so, it loads and exports.
+    let v1 = dir.path().join("v1.nikm");
+    std::fs::write(&v1, with_format_version(&v2, 1)).unwrap();
+    assert!(
+        shown(&v1).contains("format 1 written by nik"),
+        "{}",
+        shown(&v1)
+    );
+    nik()
+        .args(["model", "export"])
+        .arg(&v1)
+        .arg("--onnx")
+        .arg(dir.path().join("v1.onnx"))
+        .assert()
+        .success();
+    // Format 3: refused, naming the file and both formats, by every command.
+    let v3 = dir.path().join("v3.nikm");
+    std::fs::write(&v3, with_format_version(&v2, 3)).unwrap();
+    let refusal = format!(
+        "model {} was written by a newer nik (format 3); this nik reads formats 1–2",
+        v3.display()
+    );
+    nik()
+        .args(["model", "show"])
+        .arg(&v3)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(refusal.as_str()));
+    nik()
+        .args(["ik", "sim", "--target", "0.1,0.2,0.05", "--model"])
+        .arg(&v3)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(refusal.as_str()));
+    let onnx = dir.path().join("v3.onnx");
+    nik()
+        .args(["model", "export"])
+        .arg(&v3)
+        .arg("--onnx")
+        .arg(&onnx)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(refusal.as_str()));
+    assert!(!onnx.exists());
+}
+
 const SEARCH: &[&str] = &[
     "search",
     "sim",

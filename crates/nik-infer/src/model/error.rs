@@ -17,14 +17,20 @@ pub enum ModelError {
     Format { path: String, message: String },
     #[error("model file {path}: metadata: {message}")]
     Metadata { path: String, message: String },
+    /// The file's `format_version` is newer than this nik reads (nothing
+    /// else of the metadata was read: a newer format may change anything).
     #[error(
-        "model file {path} has format version {found} but this nik reads version {supported}: \
-         it was written by a newer nik ({writer}); upgrade nik to load it"
+        "model {path} was written by a newer nik (format {found}); this nik reads formats \
+         {oldest}–{newest}: upgrade nik to load it (the file names its writer: {writer})"
     )]
     NewerFormat {
         path: String,
         found: u64,
-        supported: u32,
+        /// [`OLDEST_FORMAT_VERSION`](super::OLDEST_FORMAT_VERSION).
+        oldest: u32,
+        /// [`FORMAT_VERSION`](super::FORMAT_VERSION).
+        newest: u32,
+        /// `nik <version>` of the writer, or `unknown nik version`.
         writer: String,
     },
     #[error("model file {path}: tensor `{tensor}`: {message}")]
@@ -50,6 +56,17 @@ pub enum ModelError {
         field: String,
         message: String,
     },
+}
+
+/// A file of format `found`, newer than this nik reads, written by `writer`.
+pub(crate) fn newer_format(path: &str, found: u64, writer: String) -> ModelError {
+    ModelError::NewerFormat {
+        path: path.to_string(),
+        found,
+        oldest: super::OLDEST_FORMAT_VERSION,
+        newest: super::FORMAT_VERSION,
+        writer,
+    }
 }
 
 pub(crate) fn invalid(

@@ -5,7 +5,8 @@
 use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 
-use super::error::invalid;
+use super::error::{invalid, newer_format};
+use super::validate::format_2_field;
 use super::{FORMAT_VERSION, METADATA_KEY, ModelError, ModelMeta, Normalisation};
 
 /// Parses the `"nik"` JSON field by field, so errors name the field.
@@ -37,12 +38,7 @@ pub(crate) fn parse_meta(json: &str, path: &str) -> Result<ModelMeta, ModelError
             Some(v) => format!("nik {v}"),
             None => "unknown nik version".to_string(),
         };
-        return Err(ModelError::NewerFormat {
-            path: path.to_string(),
-            found: version,
-            supported: FORMAT_VERSION,
-            writer,
-        });
+        return Err(newer_format(path, version, writer));
     }
     let mut norm_obj = match obj.remove("normalisation") {
         Some(Value::Object(m)) => m,
@@ -62,7 +58,7 @@ pub(crate) fn parse_meta(json: &str, path: &str) -> Result<ModelMeta, ModelError
         output_std: take(&mut norm_obj, "normalisation.", "output_std", path)?,
     };
     reject_unknown(&norm_obj, "normalisation.", path)?;
-    let meta = ModelMeta {
+    let mut meta = ModelMeta {
         format_version: take(&mut obj, "", "format_version", path)?,
         nik_version: take(&mut obj, "", "nik_version", path)?,
         robot: take(&mut obj, "", "robot", path)?,
@@ -78,6 +74,11 @@ pub(crate) fn parse_meta(json: &str, path: &str) -> Result<ModelMeta, ModelError
         cold_start: take_optional(&mut obj, "cold_start", path)?,
     };
     reject_unknown(&obj, "", path)?;
+    // nik wrote pose networks, cold-start tables, … under format 1 before
+    // the number was raised: what the file holds is format 2.
+    if meta.format_version == 1 && format_2_field(&meta).is_some() {
+        meta.format_version = 2;
+    }
     Ok(meta)
 }
 

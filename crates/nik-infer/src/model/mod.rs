@@ -7,6 +7,27 @@
 //! holding the JSON of [`ModelMeta`]. Loading checks everything and every
 //! error names the file and the tensor or field at fault.
 //!
+//! # Format versions
+//!
+//! The metadata's `format_version` says which fields a file may hold; this
+//! nik reads formats [`OLDEST_FORMAT_VERSION`] to [`FORMAT_VERSION`] and
+//! writes [`FORMAT_VERSION`]. A file of a newer format is refused before
+//! any other field is read ([`ModelError::NewerFormat`]), since a newer
+//! format may have changed anything.
+//!
+//! * **1**: a position network (`x, y, z, q_in` in, `absolute` or
+//!   `residual` outputs) with its robot, normalisation, seed, training
+//!   record and metrics.
+//! * **2** adds pose networks and what came with them: the `target` field,
+//!   the `scaled` output mode, the cold-start table (`cold_start` field and
+//!   `cold_start.joints` tensor), `urdf_sha256` and the validation
+//!   orientation error in `metrics` (`validate::format_2_field` names them).
+//!
+//! nik wrote format-2 fields under `format_version` 1 before the number
+//! was raised; such a file is read as format 2 (its `format_version`
+//! becomes 2 in memory, and so in any file written from it), while a model
+//! that says format 1 and holds a format-2 field is refused when written.
+//!
 //! One job per module: `vocab` (activation, output mode), `meta` (the
 //! metadata), `training` (the training record and its vocabulary),
 //! `validate` (the checks), `json` (reading the metadata field by field),
@@ -37,8 +58,11 @@ pub use vocab::{
 
 use nik_kinematics::Robot;
 
-/// The model-file format version this nik writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The model-file format version this nik writes, and the newest it reads
+/// (see the module doc for what each version holds).
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest model-file format version this nik reads.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 /// Conventional file extension of model files (any name is accepted).
 pub const MODEL_EXTENSION: &str = "nikm";
 /// The safetensors `__metadata__` key holding the JSON of [`ModelMeta`].

@@ -3,11 +3,11 @@
 
 use nik_kinematics::LIMIT_SLACK_RAD;
 
-use super::error::{invalid, tensor_err};
+use super::error::{invalid, newer_format, tensor_err};
 use super::vocab::{OutputMode, Target};
 use super::{
-    COLD_START_TENSOR, FORMAT_VERSION, IN_MEMORY, Model, ModelError, ModelMeta, bias_name,
-    weight_name,
+    COLD_START_TENSOR, FORMAT_VERSION, IN_MEMORY, Model, ModelError, ModelMeta,
+    OLDEST_FORMAT_VERSION, bias_name, weight_name,
 };
 
 impl Model {
@@ -160,24 +160,50 @@ impl Model {
     }
 }
 
+/// The first field of `meta` that format 1 lacks (see the model module's
+/// doc), as the file names it; `None` when the metadata is all format 1.
+pub(crate) fn format_2_field(meta: &ModelMeta) -> Option<&'static str> {
+    let orientation = meta.metrics.as_ref().is_some_and(|m| {
+        m.val_orientation_error_deg_max.is_some() || m.val_orientation_error_deg_mean.is_some()
+    });
+    [
+        (meta.target != Target::Position, "target"),
+        (meta.output_mode == OutputMode::Scaled, "output_mode"),
+        (meta.cold_start.is_some(), "cold_start"),
+        (meta.urdf_sha256.is_some(), "urdf_sha256"),
+        (orientation, "metrics.val_orientation_error_deg_mean"),
+    ]
+    .into_iter()
+    .find_map(|(present, field)| present.then_some(field))
+}
+
 /// The checks that need only the metadata.
 pub(crate) fn check_meta(meta: &ModelMeta, path: &str) -> Result<(), ModelError> {
     if meta.format_version > FORMAT_VERSION {
-        return Err(ModelError::NewerFormat {
-            path: path.to_string(),
-            found: meta.format_version as u64,
-            supported: FORMAT_VERSION,
-            writer: format!("nik {}", meta.nik_version),
-        });
+        let writer = format!("nik {}", meta.nik_version);
+        return Err(newer_format(path, meta.format_version.into(), writer));
     }
-    if meta.format_version != FORMAT_VERSION {
+    if meta.format_version < OLDEST_FORMAT_VERSION {
         return Err(invalid(
             path,
             "format_version",
             format!(
-                "{} is not a model format version (this nik reads {FORMAT_VERSION})",
+                "{} is not a model format version (this nik reads formats \
+                 {OLDEST_FORMAT_VERSION}–{FORMAT_VERSION})",
                 meta.format_version
             ),
+        ));
+    }
+    // A file's format-1 label on format-2 fields was corrected when it was
+    // read (parse_meta); a model built in memory that says format 1 must
+    // not write a file an older nik would refuse field by field.
+    if meta.format_version == 1
+        && let Some(field) = format_2_field(meta)
+    {
+        return Err(invalid(
+            path,
+            field,
+            "is part of format 2 but format_version says 1 (set it to 2)",
         ));
     }
     let dof = meta.robot.dof();
