@@ -625,7 +625,8 @@ fn format_1_files_read_and_format_2_fields_under_format_1_read_as_format_2() {
     // written again.
     let home: Vec<f32> = m.robot().home().iter().map(|&v| v as f32).collect();
     let table = || ("cold_start.joints".to_string(), f32_tensor(&[1, 3], &home));
-    let cases: [(&str, &dyn Fn(&mut Value), bool); 3] = [
+    type AddField<'a> = &'a dyn Fn(&mut Value);
+    let cases: [(&str, AddField, bool); 3] = [
         (
             "urdf_sha256",
             &|v| v["urdf_sha256"] = json!("ab".repeat(32)),

@@ -598,7 +598,11 @@ fn a_heat_panel_on_a_linear_scale_colours_by_value() {
     // A column label wider than a cell turns the column labels vertical
     // (all of them, so they line up); row labels stay level.
     let long = "a rather long column label, wider than any cell";
-    assert!(text_tag(&svg, long).contains("rotate"), "{}", text_tag(&svg, long));
+    assert!(
+        text_tag(&svg, long).contains("rotate"),
+        "{}",
+        text_tag(&svg, long)
+    );
     assert!(text_tag(&svg, "mse").contains("rotate"));
     assert!(!text_tag(&svg, "relu").contains("rotate"));
 }

@@ -128,10 +128,17 @@ pub enum Ros2Error {
     Timeout(String),
     #[error("action goal was rejected by the controller")]
     GoalRejected,
+    /// Nothing published the robot description in time.
     #[error(
-        "no robot description on {topic} within {waited:.1} s (std_msgs/String, reliable, transient local: is robot_state_publisher, or `nik ros2 mock-arm ARM.urdf`, running on this domain?)"
+        "no robot description on {topic} within {waited:.1} s (std_msgs/String, reliable, transient local: is robot_state_publisher, or another publisher of the arm's URDF, running on this domain?)"
     )]
     NoRobotDescription { topic: String, waited: f64 },
+    /// No reader of a target topic matched in time, so a target sent
+    /// would be lost.
+    #[error(
+        "nobody subscribes to {topic} within {waited:.1} s (no IK node, or other reader of targets, on this domain)"
+    )]
+    NoSubscriber { topic: String, waited: f64 },
     /// The URDF problem is the source (printed after the topic).
     #[error("the robot description on {topic} is not a usable URDF")]
     BadRobotDescription {

@@ -101,11 +101,10 @@ fn send_once<T: RosType + std::fmt::Debug + 'static>(
     // moment for the reader's side: volatile data sent before both ends
     // know each other is lost.
     if !crate::action::poll_until(limit, || crate::action::subscribed(&publisher, node)) {
-        return Err(Ros2Error::Timeout(format!(
-            "nobody subscribes to {} within {:.1} s (is `nik ros2 ik` running?)",
-            topic_label(&name),
-            limit.as_secs_f64()
-        )));
+        return Err(Ros2Error::NoSubscriber {
+            topic: topic_label(&name),
+            waited: limit.as_secs_f64(),
+        });
     }
     std::thread::sleep(Duration::from_millis(200));
     publisher

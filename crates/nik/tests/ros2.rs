@@ -794,6 +794,17 @@ fn robot_description_and_pose_targets_refuse_bad_input() {
             "1",
             "no robot description on /robot_description within 3.0 s",
         ),
+        // The library says what is missing, the CLI which command provides it.
+        (
+            "$NIK ros2 ik --robot-description --robot-description-wait 1 --loopback-only",
+            "1",
+            "on this domain?); `nik ros2 mock-arm ARM.urdf` publishes one for a URDF arm",
+        ),
+        (
+            "$NIK ros2 target 0.1 0.2 0.3 --wait 1 --loopback-only",
+            "1",
+            "within 1.0 s (no IK node, or other reader of targets, on this domain); is `nik ros2 ik` running?",
+        ),
         (
             "$NIK ros2 ik --robot-description --robot-description-wait -1 --loopback-only",
             "1",

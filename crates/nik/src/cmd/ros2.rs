@@ -523,7 +523,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
             match &a.orientation {
                 None => {
                     let topic = a.topic.as_deref().unwrap_or("~/target");
-                    nik_ros2::send_target(p, &a.frame, topic, &net, a.wait)?;
+                    nik_ros2::send_target(p, &a.frame, topic, &net, a.wait).map_err(with_hint)?;
                 }
                 Some(text) => {
                     let q = parse_quaternion(text)?;
@@ -533,7 +533,8 @@ pub fn run(command: Ros2Command) -> Result<()> {
                         tracing::warn!("sending an orientation that is not a rotation {q:?}");
                     }
                     let topic = a.topic.as_deref().unwrap_or("~/target_pose");
-                    nik_ros2::send_pose_target(p, q, &a.frame, topic, &net, a.wait)?;
+                    nik_ros2::send_pose_target(p, q, &a.frame, topic, &net, a.wait)
+                        .map_err(with_hint)?;
                 }
             }
             Ok(())
@@ -582,7 +583,8 @@ fn run_ik(a: IkArgs, stop: &std::sync::atomic::AtomicBool) -> Result<()> {
                 &r.robot_description_topic,
                 r.robot_description_wait,
                 stop,
-            )?;
+            )
+            .map_err(with_hint)?;
             let robot = nik_ros2::robot_from_description(
                 &text,
                 &topic,
@@ -613,6 +615,20 @@ fn run_ik(a: IkArgs, stop: &std::sync::atomic::AtomicBool) -> Result<()> {
         stats.global
     );
     Ok(())
+}
+
+/// The library says what is missing; the command that provides it is the
+/// CLI's to name.
+fn with_hint(e: nik_ros2::Ros2Error) -> anyhow::Error {
+    match e {
+        e @ nik_ros2::Ros2Error::NoSubscriber { .. } => {
+            anyhow::anyhow!("{e}; is `nik ros2 ik` running?")
+        }
+        e @ nik_ros2::Ros2Error::NoRobotDescription { .. } => {
+            anyhow::anyhow!("{e}; `nik ros2 mock-arm ARM.urdf` publishes one for a URDF arm")
+        }
+        e => e.into(),
+    }
 }
 
 /// `--orientation QX,QY,QZ,QW`: four numbers (not checked for being a
