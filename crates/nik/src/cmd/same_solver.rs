@@ -40,6 +40,11 @@ fn model(robot: &Robot, target: Target) -> nik_infer::Model {
         .map(|(lo, hi)| rng.uniform(lo, hi) as f32)
         .collect();
     m.cold_start_joints = Some(rows);
+    m.meta.cold_start = Some(nik_infer::ColdStartMeta {
+        rows: 64,
+        seed: 7,
+        held_out_success: 0.0,
+    });
     m
 }
 
