@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 
 n=${1:-50}
 case "$n" in '' | *[!0-9]*) echo "usage: $0 [ITERATIONS]" >&2; exit 2 ;; esac
-tests=(nik_drives_its_mock_arm_to_targets_and_draws_through_the_action cyclone_peer_action_succeeds)
+tests=(nik_to_nik::nik_drives_its_mock_arm_to_targets_and_draws_through_the_action peers::cyclone_peer_action_succeeds)
 
 # The venv and the test binary, once (scripts/test with a filter that runs nothing).
 mkdir -p target/action-loop

@@ -1,3 +1,10 @@
+//! [`Robot`]: one arm, a DH table or a chain, with the robot file forms
+//! it reads and writes ([`RobotSpec`], [`ChainSpec`], [`RobotFile`]), its
+//! constructors and checks, and the joint-space helpers solvers use.
+//!
+//! Just over 600 lines on purpose: the robot and its file forms are one
+//! unit, each constructor beside the spec it checks.
+
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};

@@ -8,7 +8,7 @@
 //! symlinks and device nodes (the case's own, never the machine's) as
 //! `--out`, an input given again as the
 //! output, and corrupted robot, dataset, model and path files. Every
-//! invocation is judged by the oracle of `common/fuzz.rs`: no panic,
+//! invocation is judged by the oracle of `common/fuzz/`: no panic,
 //! abort or hang; a refusal with a message and nothing left behind; no
 //! non-finite output; no silent acceptance of an absurd value; every IK
 //! answer checked by forward kinematics against what it claims.
@@ -30,7 +30,7 @@
 use std::path::Path;
 
 mod common;
-#[path = "common/fuzz.rs"]
+#[path = "common/fuzz/mod.rs"]
 mod fuzz;
 use fuzz::{Absurd, Builder, Case, Clamp, Fine, Fixtures, Pool, Rng};
 
