@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use nik_infer::TrainDevice;
+
 /// What went wrong in [`crate::train`] or [`crate::write_history_csv`].
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
@@ -10,6 +12,16 @@ pub enum TrainError {
         field: &'static str,
         value: String,
         reason: String,
+    },
+    /// A device other than the CPU, asked of a build without the Cargo
+    /// feature that brings its engine (burn's backend for it).
+    #[error(
+        "training on `{device}` needs nik-train built with its `{feature}` Cargo feature, \
+         which this build lacks"
+    )]
+    DeviceNotBuilt {
+        device: TrainDevice,
+        feature: &'static str,
     },
     #[error("the dataset has {dataset} joints but robot `{robot_name}` has {robot}")]
     DofMismatch {

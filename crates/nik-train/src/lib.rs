@@ -12,15 +12,15 @@
 //!
 //! This crate must not depend on ROS, plotting or the CLI; it knows
 //! kinematics (`nik-kinematics`), data (`nik-data`), the model file
-//! (`nik-infer`), seeds (`nik-rng`) and, for GPUs and as a test oracle,
-//! burn.
+//! (`nik-infer`), seeds (`nik-rng`) and, with the `gpu` feature only (for
+//! GPUs and as its tests' oracle), burn.
 //!
 //! # Two protocols (SPEC 3.1)
 //!
 //! * [`TrainConfig::seed`] reruns the seed's Keras experiment: inputs
 //!   standardised on the training split, raw radian outputs and losses,
 //!   Glorot-uniform weights and zero biases, the constant Keras rate and
-//!   Keras 3's optimizer formulas ([`KerasOptimizer`]), SPEC 3 early
+//!   Keras 3's optimizer formulas ([`KerasConfig`]), SPEC 3 early
 //!   stopping.
 //! * [`TrainConfig::nik`] (the default) is nik's recipe: standardised
 //!   inputs and residual outputs, rows drawn fresh from the forward
@@ -54,7 +54,7 @@
 //!   max in mm.
 //!
 //! Optimizers: SGD, RMSprop, Adam and Nadam in Keras 3's formulation
-//! ([`KerasOptimizer`]) with Keras's defaults. Losses: mse, mae, Huber
+//! ([`KerasConfig`]) with Keras's defaults. Losses: mse, mae, Huber
 //! (delta 1) and a stable log-cosh. Schedules: see [`Schedule`].
 //!
 //! # Speed and reproducibility
@@ -81,18 +81,25 @@
 //! The `wgpu` and `cuda` Cargo features (off by default) make
 //! [`TrainDevice::Wgpu`] / [`TrainDevice::Cuda`] available: there burn's
 //! autodiff computes the steps (same initial weights, batches and Keras
-//! formulas). The default build needs no GPU or toolkit.
+//! formulas). Both imply the `gpu` feature, which brings burn in; alone it
+//! compiles burn's CPU backend, the oracle the CPU engine's tests compare
+//! against (the test command enables it). The default build compiles no
+//! burn and needs no GPU or toolkit; a GPU device asked of a build without
+//! its feature is [`TrainError::DeviceNotBuilt`].
 
+#[doc(hidden)]
+pub mod bench;
 mod cold_table;
 mod config;
 pub mod cpu;
 mod engine;
 mod error;
-mod fused;
+#[cfg(feature = "gpu")]
+mod gpu;
 mod history;
+mod init;
 mod keras;
 mod loss;
-mod net;
 mod position;
 mod rows;
 mod schedule;
@@ -110,10 +117,10 @@ pub use config::{
     POSE_OUTPUT_MODE, Protocol, SGD_CLIP_NORM, Schedule, TrainConfig, TrainDevice, TrainRows,
 };
 pub use error::TrainError;
+#[cfg(feature = "gpu")]
+pub use gpu::{KerasOptimizer, KerasState};
 pub use history::{HISTORY_HEADER, history_csv, write_history_csv};
-pub use keras::{
-    KERAS3_MOMENTUM_DECAY, KerasConfig, KerasOptimizer, KerasState, LEGACY_MOMENTUM_DECAY,
-};
+pub use keras::{KERAS3_MOMENTUM_DECAY, KerasConfig, LEGACY_MOMENTUM_DECAY};
 pub use loss::loss_reference;
 pub use schedule::{
     COSINE_END_DIVISOR, ONE_CYCLE_DIV, ONE_CYCLE_FINAL_DIV, ONE_CYCLE_PEAK_FACTOR,

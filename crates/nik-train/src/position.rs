@@ -111,7 +111,10 @@ impl PositionLoss<'_> {
     }
 
     /// Loss sum and `d loss_sum / d output` (into `grad`, resized) of the
-    /// rows of `x` (normalised inputs) and `out` (outputs), row-major.
+    /// rows of `x` (normalised inputs) and `out` (outputs), row-major: for
+    /// burn's engine, which takes the gradient whole (the CPU engine calls
+    /// [`Self::row`] per row), and the tests.
+    #[cfg(any(test, feature = "gpu"))]
     pub(crate) fn loss_and_gradient(&self, x: &[f32], out: &[f32], grad: &mut Vec<f32>) -> f64 {
         let n = self.norm.output_mean.len();
         let inputs = self.target.width(self.mode) + n;

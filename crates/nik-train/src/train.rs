@@ -15,9 +15,9 @@ use crate::config::{Protocol, TrainConfig, TrainRows};
 use crate::cpu::{CpuMlp, MatKernel, Workspace};
 use crate::engine::Engine;
 use crate::error::TrainError;
-use crate::net::Init;
+use crate::init::Init;
 use crate::position::PositionLoss;
-use crate::rows::{STREAM_INIT, STREAM_SHUFFLE, derive_seed, prepare, shuffle};
+use crate::rows::{Prepared, STREAM_INIT, STREAM_SHUFFLE, derive_seed, prepare, shuffle};
 use crate::schedule::LrSchedule;
 use crate::stopping::EarlyStopping;
 use crate::validation::{EVAL_CHUNK, evaluate};
@@ -55,7 +55,11 @@ pub struct TrainOutcome {
     pub seconds: f64,
 }
 
-fn check_config(robot: &Robot, data: &Dataset, cfg: &TrainConfig) -> Result<(), TrainError> {
+pub(crate) fn check_config(
+    robot: &Robot,
+    data: &Dataset,
+    cfg: &TrainConfig,
+) -> Result<(), TrainError> {
     cfg.validate()?;
     if data.dof() != robot.dof() {
         return Err(TrainError::DofMismatch {
@@ -136,17 +140,146 @@ pub fn train(
 ) -> Result<TrainOutcome, TrainError> {
     check_config(robot, data, cfg)?;
     let threads = resolve_threads(cfg.threads);
-    // A private pool: the part gradients (and flex's matmul threading on
-    // the burn path) run on exactly `threads` threads, which is what makes
-    // runs reproducible. The loop itself runs on one of them: a batch's
-    // parts then start without waking a thread outside the pool (on a VM
-    // each wake-up costs tens of µs, and there are 270 batches an epoch).
-    let pool = rayon::ThreadPoolBuilder::new()
+    let pool = training_pool(threads)?;
+    pool.install(|| train_in_pool(robot, data, cfg, threads, &pool, on_epoch))
+}
+
+/// A private pool of `threads` threads that flush denormals: the part
+/// gradients run on exactly `threads` threads, which is what makes runs
+/// reproducible. The loop itself runs on one of them: a batch's parts then
+/// start without waking a thread outside the pool (on a VM each wake-up
+/// costs tens of µs, and there are 270 batches an epoch).
+pub(crate) fn training_pool(threads: usize) -> Result<rayon::ThreadPool, TrainError> {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .start_handler(|_| flush_denormals())
         .build()
-        .map_err(|e| TrainError::ThreadPool(e.to_string()))?;
-    pool.install(|| train_in_pool(robot, data, cfg, threads, &pool, on_epoch))
+        .map_err(|e| TrainError::ThreadPool(e.to_string()))
+}
+
+/// A run from its setup through its epochs' batch steps: what [`train`]
+/// and the benchmark of its epochs ([`crate::bench`]) share.
+pub(crate) struct Run<'a> {
+    robot: &'a Robot,
+    cfg: &'a TrainConfig,
+    pub(crate) prep: Prepared,
+    pub(crate) engine: Engine,
+    /// Layer widths, inputs first.
+    pub(crate) sizes: Vec<usize>,
+    /// The base learning rate.
+    pub(crate) lr: f64,
+    pub(crate) n_train: usize,
+    fresh_rows: Option<usize>,
+    schedule: LrSchedule,
+    order: Vec<usize>,
+    shuffle_rng: ChaCha8Rng,
+    /// Optimizer steps taken.
+    step: usize,
+}
+
+impl<'a> Run<'a> {
+    /// The split, normalisation, first rows and seeded initial weights of
+    /// `cfg` on `data` (checked by [`check_config`]).
+    pub(crate) fn new(
+        robot: &'a Robot,
+        data: &Dataset,
+        cfg: &'a TrainConfig,
+        threads: usize,
+        pool: &rayon::ThreadPool,
+    ) -> Result<Run<'a>, TrainError> {
+        let mut prep = prepare(robot, data, cfg)?;
+        let (inputs, dof) = (prep.inputs, prep.dof);
+        let fresh_rows = match cfg.rows {
+            TrainRows::Dataset => None,
+            TrainRows::Fresh => Some(cfg.fresh_rows.unwrap_or(prep.train_x.len() / inputs)),
+        };
+        if let Some(rows) = fresh_rows {
+            pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, 0))?;
+        }
+        let mut sizes = vec![inputs];
+        sizes.extend(&cfg.hidden);
+        sizes.push(dof);
+        let init = match cfg.protocol {
+            Protocol::Seed => Init::Glorot,
+            Protocol::Nik => Init::PyTorch,
+        };
+        let n_train = prep.train_x.len() / inputs;
+        // Buffers for the largest batch there is: a batch size beyond the
+        // training rows means one batch of all of them.
+        let engine = Engine::new(
+            cfg,
+            threads,
+            &sizes,
+            derive_seed(cfg.seed, STREAM_INIT),
+            init,
+            cfg.batch.min(n_train),
+        )?;
+        let lr = match (cfg.lr, prep.target) {
+            (None, nik_infer::Target::Pose) => POSE_LR,
+            _ => cfg.resolved_lr(),
+        };
+        let steps_per_epoch = n_train.div_ceil(cfg.batch);
+        Ok(Run {
+            robot,
+            cfg,
+            prep,
+            engine,
+            sizes,
+            lr,
+            n_train,
+            fresh_rows,
+            schedule: LrSchedule::new(cfg.schedule, lr, cfg.epochs, steps_per_epoch),
+            order: (0..n_train).collect(),
+            shuffle_rng: ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, STREAM_SHUFFLE)),
+            step: 0,
+        })
+    }
+
+    /// The batch steps of epoch `epoch` (1-based): its fresh rows where the
+    /// config draws them ([`Run::new`] drew the first epoch's), the rows
+    /// reshuffled, one optimizer step per batch. Returns the training loss
+    /// (the mean over the epoch's elements) and the last batch's rate.
+    pub(crate) fn epoch(
+        &mut self,
+        pool: &rayon::ThreadPool,
+        epoch: usize,
+    ) -> Result<(f64, f64), TrainError> {
+        let (robot, cfg) = (self.robot, self.cfg);
+        if let Some(rows) = self.fresh_rows
+            && epoch > 1
+        {
+            let prep = &mut self.prep;
+            pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, epoch - 1))?;
+        }
+        shuffle(&mut self.order, &mut self.shuffle_rng);
+        let prep = &self.prep;
+        let position = (cfg.position_loss > 0.0).then(|| PositionLoss {
+            robot,
+            norm: &prep.norm,
+            mode: cfg.output_mode,
+            target: prep.target,
+            weight: cfg.position_loss,
+            scale: robot.summed_reach()
+                * prep.norm.output_std.iter().map(|&s| s as f64).sum::<f64>()
+                / prep.dof as f64,
+        });
+        let mut loss_total = 0.0;
+        let mut batch_lr = self.lr;
+        for batch in self.order.chunks(cfg.batch) {
+            batch_lr = self.schedule.lr(self.step);
+            self.step += 1;
+            loss_total += self
+                .engine
+                .step(pool, prep, cfg, batch, position.as_ref(), batch_lr);
+        }
+        Ok((loss_total / (self.n_train * prep.dof) as f64, batch_lr))
+    }
+
+    /// Tells the schedule the epoch is over, `stall` epochs since early
+    /// stopping last counted an improvement.
+    pub(crate) fn end_epoch(&mut self, stall: usize) {
+        self.schedule.end_epoch(stall, self.step);
+    }
 }
 
 fn train_in_pool(
@@ -158,82 +291,24 @@ fn train_in_pool(
     on_epoch: &mut (dyn FnMut(&EpochRecord) + Send),
 ) -> Result<TrainOutcome, TrainError> {
     let started = Instant::now();
-    let mut prep = prepare(robot, data, cfg)?;
-    let (inputs, dof) = (prep.inputs, prep.dof);
-    let fresh_rows = match cfg.rows {
-        TrainRows::Dataset => None,
-        TrainRows::Fresh => Some(cfg.fresh_rows.unwrap_or(prep.train_x.len() / inputs)),
-    };
-    if let Some(rows) = fresh_rows {
-        pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, 0))?;
-    }
-    let mut sizes = vec![inputs];
-    sizes.extend(&cfg.hidden);
-    sizes.push(dof);
-    let init = match cfg.protocol {
-        Protocol::Seed => Init::Glorot,
-        Protocol::Nik => Init::PyTorch,
-    };
-    let n_train = prep.train_x.len() / inputs;
-    // Buffers for the largest batch there is: a batch size beyond the
-    // training rows means one batch of all of them.
-    let mut engine = Engine::new(
-        cfg,
-        threads,
-        &sizes,
-        derive_seed(cfg.seed, STREAM_INIT),
-        init,
-        cfg.batch.min(n_train),
-    )?;
-    let lr = match (cfg.lr, prep.target) {
-        (None, nik_infer::Target::Pose) => POSE_LR,
-        _ => cfg.resolved_lr(),
-    };
-    let steps_per_epoch = n_train.div_ceil(cfg.batch);
-    let mut schedule = LrSchedule::new(cfg.schedule, lr, cfg.epochs, steps_per_epoch);
-    let mut order: Vec<usize> = (0..n_train).collect();
-    let norm = prep.norm.clone();
-    let position = (cfg.position_loss > 0.0).then(|| PositionLoss {
-        robot,
-        norm: &norm,
-        mode: cfg.output_mode,
-        target: prep.target,
-        weight: cfg.position_loss,
-        scale: robot.summed_reach() * norm.output_std.iter().map(|&s| s as f64).sum::<f64>()
-            / dof as f64,
-    });
+    let mut run = Run::new(robot, data, cfg, threads, pool)?;
     let mut eval_ws = Workspace::new(
-        &engine.current(),
-        EVAL_CHUNK.min(prep.val_rows.len()),
+        &run.engine.current(),
+        EVAL_CHUNK.min(run.prep.val_rows.len()),
         MatKernel::detect(),
     );
-    let mut shuffle_rng = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, STREAM_SHUFFLE));
 
     let mut history = Vec::new();
     let mut best: Option<(usize, f64, CpuMlp)> = None;
     let mut stopper = EarlyStopping::new(cfg.patience, cfg.min_delta);
     let mut stopped_early = false;
-    let mut step = 0usize;
 
     for epoch in 1..=cfg.epochs {
         let t0 = Instant::now();
-        if let Some(rows) = fresh_rows
-            && epoch > 1
-        {
-            pool.install(|| prep.draw_fresh(robot, rows, &cfg.fresh_eps, cfg.seed, epoch - 1))?;
-        }
-        shuffle(&mut order, &mut shuffle_rng);
-        let mut loss_total = 0.0;
-        let mut batch_lr = lr;
-        for batch in order.chunks(cfg.batch) {
-            batch_lr = schedule.lr(step);
-            step += 1;
-            loss_total += engine.step(pool, &prep, cfg, batch, position.as_ref(), batch_lr);
-        }
-        let train_loss = loss_total / (n_train * dof) as f64;
+        let (train_loss, batch_lr) = run.epoch(pool, epoch)?;
         // The model validated and kept: the weight average where there is one.
-        let current = engine.current();
-        let eval = evaluate(&current, &mut eval_ws, &prep, data, cfg, false);
+        let current = run.engine.current();
+        let eval = evaluate(&current, &mut eval_ws, &run.prep, data, cfg, false);
         let record = EpochRecord {
             epoch,
             train_loss,
@@ -253,13 +328,21 @@ fn train_in_pool(
             best = Some((epoch, eval.mae_rad, current));
         }
         let stop = stopper.update(eval.mae_rad);
-        schedule.end_epoch(stopper.wait(), step);
+        run.end_epoch(stopper.wait());
         if stop && cfg.early_stopping && epoch < cfg.epochs {
             stopped_early = true;
             break;
         }
     }
 
+    let Run {
+        prep,
+        sizes,
+        lr,
+        n_train,
+        ..
+    } = run;
+    let dof = prep.dof;
     let (best_epoch, best_mae, best_model) = best.expect("at least one finite epoch");
     let eval = evaluate(&best_model, &mut eval_ws, &prep, data, cfg, true);
     let joints = eval.joints.expect("joints requested");
@@ -331,17 +414,13 @@ fn train_in_pool(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::LossKind;
-    use crate::cpu::tests::loss_f64;
-    use crate::engine::{PartGrads, part_gradients, tensor2};
-    use crate::loss::elementwise;
-    use crate::net::{Mlp, to_vec};
-    use burn::tensor::{Device, Tensor, TensorData};
+    use crate::cpu::loss_gradient;
+    use crate::init::initial_layers;
     use nik_data::{DatasetConfig, Sampling, generate};
     use nik_infer::{Activation, OutputMode};
-    use rand::Rng;
 
     #[test]
     fn split_is_seeded_random_and_disjoint() {
@@ -427,19 +506,20 @@ mod tests {
         let nik = prepare(&robot, &data, &TrainConfig::nik()).unwrap();
         assert_ne!(nik.train_y, prep.train_y);
         // Huber with delta 1 rad on errors of 0.5 rad and 2 rad:
-        // 0.5 * 0.5² = 0.125 and 1 * 2 - 0.5 = 1.5 (Keras's formula).
-        let dev = Device::flex();
-        let e = Tensor::<1>::from_data(TensorData::new(vec![0.5f32, -2.0], [2]), &dev);
-        let h = to_vec(elementwise(LossKind::Huber, e).into_data());
-        assert_eq!(h, vec![0.125, 1.5]);
+        // 0.5 * 0.5² = 0.125 and 1 * 2 - 0.5 = 1.5 (Keras's formula), and
+        // the gradients 0.5 and -1 (scaled by 1).
+        let mut d = [0.0f32; 2];
+        let sum = loss_gradient(LossKind::Huber, &[0.5, -2.0], &[0.0, 0.0], 1.0, &mut d);
+        assert_eq!((sum, d), (1.625, [0.5, -1.0]));
     }
 
-    #[test]
-    fn validation_forward_matches_the_model_file_and_inference_engine() {
-        // burn -> Model -> f64 reference, through the training code's own
-        // normalisation and de-normalisation, for both output modes: a
-        // 3-joint position network (6 inputs) and a 6-joint pose network
-        // (9 + 6 inputs, the rotation columns from the quaternions).
+    /// A robot, its dataset, and the output modes and activations its
+    /// validation is checked in.
+    pub(crate) type ValidationCase = (Robot, Dataset, Vec<(OutputMode, Activation)>);
+
+    /// A 3-joint position network (6 inputs) and a 6-joint pose network
+    /// (9 + 6 inputs, the rotation columns from the quaternions).
+    pub(crate) fn validation_cases() -> Vec<ValidationCase> {
         let real = nik_kinematics::preset("real").unwrap();
         let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/six-axis.urdf");
         let six = Robot::from_urdf_file(std::path::Path::new(urdf), None, None).unwrap();
@@ -458,68 +538,55 @@ mod tests {
             },
             ..grid
         };
-        let cases = [
-            (
-                real.clone(),
-                generate(&real, &grid).unwrap(),
-                nik_infer::Target::Position,
-            ),
+        let both = [
+            (OutputMode::Residual, Activation::Swish),
+            (OutputMode::Absolute, Activation::Tanh),
+        ];
+        let mut pose_runs = both.to_vec();
+        pose_runs.push((OutputMode::Scaled, Activation::Swish));
+        vec![
+            (real.clone(), generate(&real, &grid).unwrap(), both.to_vec()),
             (
                 six.clone(),
                 nik_data::generate_pose(&six, &random).unwrap(),
-                nik_infer::Target::Pose,
+                pose_runs,
             ),
-        ];
-        for (robot, data, target) in cases {
+        ]
+    }
+
+    /// The config and layer widths of one validation case.
+    pub(crate) fn validation_config(
+        data: &Dataset,
+        dof: usize,
+        mode: OutputMode,
+        act: Activation,
+    ) -> (TrainConfig, Vec<usize>) {
+        let target = crate::rows::target_of(data);
+        let cfg = TrainConfig {
+            output_mode: mode,
+            activation: act,
+            ..TrainConfig::default()
+        };
+        (cfg, vec![target.width(mode) + dof, 128, 128, 64, dof])
+    }
+
+    #[test]
+    fn validation_forward_matches_the_model_file_and_inference_engine() {
+        // The CPU engine's validation -> Model -> f64 reference, through the
+        // training code's own normalisation and de-normalisation, for every
+        // output mode (against burn's forward: `crate::gpu`'s tests).
+        for (robot, data, runs) in validation_cases() {
             let dof = robot.dof();
-            let mut runs = vec![
-                (OutputMode::Residual, Activation::Swish),
-                (OutputMode::Absolute, Activation::Tanh),
-            ];
-            if target == nik_infer::Target::Pose {
-                runs.push((OutputMode::Scaled, Activation::Swish));
-            }
+            let target = crate::rows::target_of(&data);
             for (mode, act) in runs {
-                let sizes = vec![target.width(mode) + dof, 128, 128, 64, dof];
-                let cfg = TrainConfig {
-                    output_mode: mode,
-                    activation: act,
-                    ..TrainConfig::default()
-                };
+                let (cfg, sizes) = validation_config(&data, dof, mode, act);
                 let prep = prepare(&robot, &data, &cfg).unwrap();
                 assert_eq!((prep.target, prep.inputs), (target, sizes[0]));
-                let mlp = Mlp::init(&sizes, 5, Init::PyTorch, &Device::flex());
-                let cpu = CpuMlp::from_dense(&mlp.export());
+                let layers = initial_layers(&sizes, 5, Init::PyTorch);
+                let cpu = CpuMlp::from_dense(&layers);
                 let mut ws = Workspace::new(&cpu, 16, MatKernel::detect());
                 let eval = evaluate(&cpu, &mut ws, &prep, &data, &cfg, true);
                 let joints = eval.joints.unwrap();
-                // burn's own forward pass on the same rows.
-                let n_val = prep.val_rows.len();
-                let x = Tensor::<2>::from_data(
-                    TensorData::new(prep.val_x.clone(), [n_val, sizes[0]]),
-                    &Device::flex(),
-                );
-                let y = to_vec(mlp.forward(act, false, x).into_data());
-                let mut burn_worst = 0.0f64;
-                let inputs = sizes[0];
-                for (k, &row) in prep.val_rows.iter().enumerate() {
-                    let size =
-                        prep.raw_input(&prep.val_x[k * inputs..(k + 1) * inputs], inputs - dof - 1);
-                    for j in 0..dof {
-                        let step = y[k * dof + j] as f64 * prep.norm.output_std[j] as f64
-                            + prep.norm.output_mean[j] as f64;
-                        let q = match mode {
-                            OutputMode::Absolute => step,
-                            OutputMode::Residual => data.inputs(row)[j] + step,
-                            OutputMode::Scaled => data.inputs(row)[j] + size * step,
-                        };
-                        burn_worst = burn_worst.max((q - joints[k * dof + j]).abs());
-                    }
-                }
-                assert!(
-                    burn_worst <= 1e-5,
-                    "{target} {mode}: burn and nik-train's CPU engine differ by {burn_worst}"
-                );
                 let model = Model {
                     meta: ModelMeta {
                         format_version: FORMAT_VERSION,
@@ -536,7 +603,7 @@ mod tests {
                         metrics: None,
                         cold_start: None,
                     },
-                    layers: mlp.export(),
+                    layers,
                     cold_start_joints: None,
                 };
                 // Through the file: save, load, then the f64 reference.
@@ -559,7 +626,7 @@ mod tests {
                 }
                 assert!(
                     worst <= 1e-5,
-                    "{target} {mode}: burn and reference differ by {worst}"
+                    "{target} {mode}: validation and reference differ by {worst}"
                 );
                 // And the inference engine that evaluation, the CLI and ROS use.
                 let net = nik_infer::Network::new(&model);
@@ -573,101 +640,8 @@ mod tests {
                     .fold(0.0, f64::max);
                 assert!(
                     engine_worst <= 1e-5,
-                    "{target} {mode}: burn and the inference engine differ by {engine_worst}"
+                    "{target} {mode}: validation and the inference engine differ by {engine_worst}"
                 );
-            }
-        }
-    }
-
-    #[test]
-    fn network_gradients_match_finite_differences_and_split_exactly() {
-        let dev = Device::flex().autodiff();
-        let sizes = [6, 8, 5, 3];
-        let mlp = Mlp::init(&sizes, 11, Init::PyTorch, &dev);
-        let dense = mlp.export();
-        let rows = 10;
-        let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let mut u = || ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32) * 4.0 - 2.0;
-        let x: Vec<f32> = (0..rows * 6).map(|_| u()).collect();
-        let y: Vec<f32> = (0..rows * 3).map(|_| u()).collect();
-        for (act, loss) in [
-            (Activation::Swish, LossKind::Mse),
-            (Activation::Tanh, LossKind::LogCosh),
-        ] {
-            let whole = part_gradients(
-                &mlp.tensors(),
-                act,
-                true,
-                loss,
-                tensor2(x.clone(), rows, 6, &dev),
-                tensor2(y.clone(), rows, 3, &dev),
-                rows * 3,
-                None,
-            );
-            let halves: Vec<PartGrads> = [(0, 4), (4, 10)]
-                .iter()
-                .map(|&(a, b)| {
-                    part_gradients(
-                        &mlp.tensors(),
-                        act,
-                        true,
-                        loss,
-                        tensor2(x[a * 6..b * 6].to_vec(), b - a, 6, &dev),
-                        tensor2(y[a * 3..b * 3].to_vec(), b - a, 3, &dev),
-                        rows * 3,
-                        None,
-                    )
-                })
-                .collect();
-            let l0 = loss_f64(&dense, act, loss, &x, &y);
-            assert!((whole.loss_sum / 30.0 - l0).abs() < 1e-5 * (1.0 + l0));
-            assert!((halves[0].loss_sum + halves[1].loss_sum - whole.loss_sum).abs() < 1e-4);
-            for (k, layer) in dense.iter().enumerate() {
-                let gw = to_vec(whole.grads[k].0.clone().into_data());
-                let gb = to_vec(whole.grads[k].1.clone().into_data());
-                let hw: Vec<f32> = to_vec(halves[0].grads[k].0.clone().into_data())
-                    .iter()
-                    .zip(to_vec(halves[1].grads[k].0.clone().into_data()))
-                    .map(|(a, b)| a + b)
-                    .collect();
-                for (a, b) in gw.iter().zip(&hw) {
-                    assert!(
-                        (a - b).abs() <= 1e-6 * (1.0 + a.abs()),
-                        "split gradient {a} vs {b}"
-                    );
-                }
-                // Central differences in f64 on a few weights and every bias.
-                let h = 1e-3;
-                let fd = |weight: Option<usize>, bias: Option<usize>| {
-                    let mut plus = dense.clone();
-                    let mut minus = dense.clone();
-                    if let Some(i) = weight {
-                        plus[k].weight[i] += h as f32;
-                        minus[k].weight[i] -= h as f32;
-                    }
-                    if let Some(o) = bias {
-                        plus[k].bias[o] += h as f32;
-                        minus[k].bias[o] -= h as f32;
-                    }
-                    (loss_f64(&plus, act, loss, &x, &y) - loss_f64(&minus, act, loss, &x, &y))
-                        / (2.0 * h)
-                };
-                for idx in [0, layer.inputs + 1, layer.weight.len() - 1] {
-                    let (o, i) = (idx / layer.inputs, idx % layer.inputs);
-                    let got = gw[i * layer.outputs + o] as f64; // burn stores [in, out]
-                    let want = fd(Some(idx), None);
-                    assert!(
-                        (got - want).abs() < 2e-4 * (1.0 + want.abs()),
-                        "layer {k} w[{o}][{i}]: {got} vs {want}"
-                    );
-                }
-                for (o, &g) in gb.iter().enumerate() {
-                    let (got, want) = (g as f64, fd(None, Some(o)));
-                    assert!(
-                        (got - want).abs() < 2e-4 * (1.0 + want.abs()),
-                        "layer {k} b[{o}]: {got} vs {want}"
-                    );
-                }
             }
         }
     }

@@ -39,12 +39,6 @@ fn main() {
         avx512("transposes_are_transposes", || {
             checks::transposes_are_transposes(Kernel::Avx512)
         }),
-        avx512("forward_matches_burn", || {
-            checks::forward_matches_burn(MatKernel::Avx512)
-        }),
-        avx512("gradients_match_burn", || {
-            checks::gradients_match_burn(MatKernel::Avx512)
-        }),
         avx512("gradients_match_finite_differences", || {
             checks::gradients_match_finite_differences(MatKernel::Avx512)
         }),
@@ -52,5 +46,19 @@ fn main() {
             checks::parts_sum_to_the_whole_batch(MatKernel::Avx512)
         }),
     ];
+    // Against burn's autodiff where the `gpu` feature brings burn (the
+    // test command turns it on).
+    #[cfg(feature = "gpu")]
+    let trials: Vec<Trial> = trials
+        .into_iter()
+        .chain([
+            avx512("forward_matches_burn", || {
+                nik_train::cpu::burn_checks::forward_matches_burn(MatKernel::Avx512)
+            }),
+            avx512("gradients_match_burn", || {
+                nik_train::cpu::burn_checks::gradients_match_burn(MatKernel::Avx512)
+            }),
+        ])
+        .collect();
     libtest_mimic::run(&args, trials).exit();
 }

@@ -424,25 +424,30 @@ fn bad_inputs_are_clear_errors() {
             other => panic!("{field}: {other:?}"),
         }
     }
-    #[cfg(not(feature = "cuda"))]
-    {
-        let cfg = TrainConfig {
-            device: TrainDevice::Cuda,
-            ..quick(1)
-        };
+    // A GPU device without its feature names the device and the feature.
+    let missing = [
+        (TrainDevice::Cuda, cfg!(feature = "cuda")),
+        (TrainDevice::Wgpu, cfg!(feature = "wgpu")),
+    ];
+    for (device, built) in missing {
+        if built {
+            continue;
+        }
+        let cfg = TrainConfig { device, ..quick(1) };
         let e = train(&robot, &data, &cfg, &mut |_| {}).unwrap_err();
-        assert!(e.to_string().contains("`cuda` feature"), "{e}");
+        match &e {
+            TrainError::DeviceNotBuilt { device: d, feature } => {
+                assert_eq!((*d, *feature), (device, device.name()))
+            }
+            other => panic!("{device}: {other:?}"),
+        }
+        let words = e.to_string();
+        assert!(
+            words.contains(&format!("training on `{device}`"))
+                && words.contains(&format!("`{device}` Cargo feature")),
+            "{words}"
+        );
     }
-    #[cfg(not(feature = "wgpu"))]
-    {
-        let cfg = TrainConfig {
-            device: TrainDevice::Wgpu,
-            ..quick(1)
-        };
-        let e = train(&robot, &data, &cfg, &mut |_| {}).unwrap_err();
-        assert!(e.to_string().contains("`wgpu` feature"), "{e}");
-    }
-    let _ = TrainDevice::Cpu;
 }
 
 /// nik's protocol with plain SGD: the one-cycle peak (10x Keras's 0.01)

@@ -269,7 +269,7 @@ unsafe fn tile<const R: usize, const V: usize>(t: Tile) {
 
 /// `1 / (1 + exp(-x))` on 16 lanes: nik-infer's one Cephes `exp`, rounded
 /// as this kernel always has (`Variant::TrainFma`: same clamp, reduction
-/// and polynomial as [`crate::fused`], with fused multiply-adds; NaN stays
+/// and polynomial as [`super::kernels::exp_f32`], with fused multiply-adds; NaN stays
 /// NaN), and an IEEE division (no `rcp14` estimate: its bits differ
 /// between CPU vendors).
 #[inline]
@@ -307,7 +307,7 @@ macro_rules! rows_loop {
 }
 
 /// `z = f(z + bias)`, `d = f'(z + bias)` row by row (`bias.len()` wide),
-/// the formulas of [`crate::fused`] on 16 lanes.
+/// the formulas of [`super::kernels`]' portable activations on 16 lanes.
 #[target_feature(enable = "avx512f")]
 pub(super) fn activate(act: nik_infer::Activation, z: &mut [f32], bias: &[f32], d: &mut [f32]) {
     use nik_infer::Activation;

@@ -16,10 +16,10 @@
 //! for one kernel the bits do not depend on the CPU's vendor; the `gemm`
 //! crate's own dispatch is its own (see [`MatKernel::Gemm`]).
 
+use nik_infer::simd::{self, Variant};
 use nik_infer::{Activation, Kernel};
 
 use crate::config::LossKind;
-use crate::fused::{exp_f32, sigmoid_f32};
 
 /// The kernel of this process ([`Kernel::detect`], read once).
 ///
@@ -74,8 +74,8 @@ pub enum MatKernel {
     Avx512,
     /// The `gemm` crate (the one burn's flex backend uses), single-threaded:
     /// portable, with its own run-time dispatch, which `NIK_KERNEL` does not
-    /// reach: its AVX-512 microkernel where the CPU has AVX-512F (built with
-    /// burn's `x86-v4`), its FMA one where it has FMA, else scalar code. Its
+    /// reach: its AVX-512 microkernel where the CPU has AVX-512F (its
+    /// `x86-v4` feature), its FMA one where it has FMA, else scalar code. Its
     /// depth blocking reads the cache sizes, but blocks are at least 512
     /// deep, so a product of depth up to 512 (a batch part of up to 512
     /// rows: the weight gradients) is one block on every CPU. It allocates
@@ -225,8 +225,25 @@ pub(crate) fn matmul(
 
 // ------------------------------------------------------- element-wise
 
+/// Branch-free `exp` for `f32`: nik-infer's one Cephes `expf`
+/// (`x = n ln2 + r`, `exp(x) = 2^n p(r)`), rounded as nik-train always has
+/// (`Variant::Train`). Inputs are clamped to [-87, 88] so the result stays
+/// a normal float; NaN stays NaN.
+#[inline(always)]
+pub(crate) fn exp_f32(x: f32) -> f32 {
+    // SAFETY: f32 needs no CPU features.
+    unsafe { simd::exp(Variant::Train, x) }
+}
+
+#[inline(always)]
+pub(crate) fn sigmoid_f32(x: f32) -> f32 {
+    // SAFETY: f32 needs no CPU features.
+    unsafe { simd::sigmoid(Variant::Train, x) }
+}
+
 /// `z = f(z + bias)` and `d = f'(z + bias)` row by row (`bias.len()` wide),
-/// with [`crate::fused`]'s formulas and polynomial `exp`.
+/// with [`sigmoid_f32`]'s polynomial `exp` (swish `x s`, sigmoid `s`, tanh
+/// `2 sigmoid(2x) - 1`).
 #[inline(always)]
 fn activate_impl(act: Activation, z: &mut [f32], bias: &[f32], d: &mut [f32]) {
     #[inline(always)]
@@ -426,4 +443,25 @@ pub(crate) fn loss_gradient(
         *d = g * scale;
     }
     sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polynomial_exp_is_accurate_over_the_whole_range() {
+        let mut worst = 0.0f64;
+        let mut x = -87.0f64;
+        while x <= 88.0 {
+            let got = exp_f32(x as f32) as f64;
+            let want = (x as f32 as f64).exp();
+            worst = worst.max(((got - want) / want).abs());
+            x += 0.013;
+        }
+        assert!(worst < 3e-7, "worst relative error {worst}");
+        // Saturation instead of overflow, NaN propagation.
+        assert!(exp_f32(1000.0).is_finite() && exp_f32(-1000.0) > 0.0);
+        assert!(exp_f32(f32::NAN).is_nan());
+    }
 }

@@ -4,12 +4,13 @@
 //! splitting over threads ([`DataParallel`]) and the Keras optimizers on
 //! the flat parameter vector ([`CpuOptimizer`]).
 //!
-//! It computes what the burn path of [`crate::train`] computes (the same
-//! activation formulas and polynomial `exp` as [`crate::fused`], the same
-//! loss formulas as [`crate::loss`], the optimizer steps of
-//! [`crate::keras`] operation for operation), without burn's per-op
-//! allocations and autodiff graph. [`crate::train`] uses it whenever the
-//! device is the CPU; burn remains the engine on a GPU.
+//! It computes what burn's autodiff computes for the same network (the
+//! engine on a GPU, with the `gpu` feature, and the oracle of this
+//! engine's tests there: the same activation formulas and polynomial `exp`
+//! as its fused activations, the loss formulas of [`crate::loss`], the
+//! optimizer steps of [`crate::keras`] operation for operation), without
+//! burn's per-op allocations and autodiff graph. [`crate::train`] uses it
+//! whenever the device is the CPU.
 //!
 //! # Layout
 //!
@@ -55,22 +56,26 @@
 //! its microkernel from the CPU's features, and the portable activations,
 //! the same bits on both), not on the CPU's vendor. One epoch of the
 //! default problem (135,000 rows, batch 450, 6-128-128-64-3, swish, mse,
-//! adam) costs about 0.2 s of CPU in all, against about 0.4 s for the burn
-//! path (`benches/train.rs`, group `epoch`).
+//! adam) cost about 0.2 s of CPU in all when measured against burn's flex
+//! backend, which took about 0.4 s; `benches/train.rs` (group `epoch`)
+//! times this engine's epochs as `nik train` runs them.
 
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 mod input;
-mod kernels;
+// `pub(crate)`: burn's fused activations (`gpu` feature) use its `sigmoid`.
+pub(crate) mod kernels;
 mod optim;
 mod parallel;
 
-#[doc(hidden)]
-pub mod bench;
 // The checks that take a kernel, for the unit tests and for
 // tests/cpu_kernels.rs (which needs them public); not an API.
 #[doc(hidden)]
 pub mod checks;
+// Those against burn's autodiff, where the `gpu` feature brings burn.
+#[cfg(feature = "gpu")]
+#[doc(hidden)]
+pub mod burn_checks;
 
 #[cfg(test)]
 pub(crate) mod tests;
@@ -507,7 +512,7 @@ impl CpuMlp {
     /// `rows` rows into `grads` (overwritten); returns the loss sum (not
     /// divided). With `batch_elements` the whole batch's `rows × outputs`,
     /// the gradients of a batch's parts add up to the batch mean's, as
-    /// `part_gradients` in the burn path.
+    /// `part_gradients` in burn's engine (`gpu` feature).
     #[allow(clippy::too_many_arguments)]
     pub fn gradients(
         &self,

@@ -5,9 +5,10 @@ use crate::config::OptimizerKind;
 use crate::keras::KerasConfig;
 
 /// SGD, RMSprop, Adam or Nadam with Keras 3's formulas (see
-/// [`crate::keras`]), step for step the same f32 operations as
-/// [`crate::KerasOptimizer`] on burn tensors (scalars computed in f64 and
-/// rounded to f32 as burn's `mul_scalar` does), so both give the same bits.
+/// [`crate::keras`]), step for step the same f32 operations as the burn
+/// optimizer `KerasOptimizer` of the `gpu` feature (scalars computed in f64
+/// and rounded to f32 as burn's `mul_scalar` does), so both give the same
+/// bits.
 #[derive(Debug, Clone)]
 pub struct CpuOptimizer {
     cfg: KerasConfig,
@@ -112,9 +113,8 @@ impl CpuOptimizer {
                 );
             }
             OptimizerKind::Nadam => {
-                let o = self.cfg.build();
-                let u_t = o.momentum_cache(self.time);
-                let u_next = o.momentum_cache(self.time + 1);
+                let u_t = self.cfg.momentum_cache(self.time);
+                let u_next = self.cfg.momentum_cache(self.time + 1);
                 let prod_t = self.u_product * u_t;
                 let prod_next = prod_t * u_next;
                 self.u_product = prod_t;

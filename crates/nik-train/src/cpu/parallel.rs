@@ -19,7 +19,7 @@ struct Part {
 }
 
 /// Per-part workspaces and gradient buffers for batches of up to
-/// `max_batch` rows split into `parts` contiguous parts (as the burn path
+/// `max_batch` rows split into `parts` contiguous parts (as burn's engine
 /// splits them: `parts.min(rows)` parts of `rows.div_ceil(parts)` rows, the
 /// last one shorter). The parts run in parallel on the pool given to each
 /// call and are summed in part order, so the same network, batch and part

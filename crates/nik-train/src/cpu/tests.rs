@@ -1,33 +1,20 @@
-//! The engine against burn's autodiff (`part_gradients`), f64 finite
-//! differences and the Keras optimizers of `crate::keras`. The checks that
-//! take a kernel, and the references and fixtures they share with these
-//! tests, are in `checks.rs` (public for tests/cpu_kernels.rs).
+//! The engine against f64 references, finite differences and the Keras
+//! optimizers' hand-evaluated steps (against burn's autodiff: `crate::gpu`'s
+//! tests, with the `gpu` feature). The checks that take a kernel, and the
+//! references and fixtures they share with these tests, are in `checks.rs`
+//! (public for tests/cpu_kernels.rs).
 
-use burn::tensor::{Device, Tensor, TensorData};
 use nik_infer::{Activation, Kernel};
 
 use super::checks::{self, assert_close, uniform};
 use super::*;
 use crate::config::OptimizerKind;
-use crate::keras::{KerasConfig, KerasState};
-use crate::net::{Init, Mlp, to_vec};
+use crate::init::{Init, initial_layers};
+use crate::keras::KerasConfig;
 
 // The checks that take a kernel run here on the portable ones; their
 // AVX-512 runs are in tests/cpu_kernels.rs (ignored, with the reason, on a
 // CPU without AVX-512).
-
-#[test]
-fn forward_matches_burn() {
-    checks::forward_matches_burn(MatKernel::Gemm);
-}
-
-#[test]
-fn gradients_match_burns_part_gradients_for_every_activation_and_loss() {
-    checks::gradients_match_burn(MatKernel::Gemm);
-}
-
-/// f64 loss of a batch (for `train.rs`'s tests too).
-pub(crate) use checks::loss_f64;
 
 #[test]
 fn gradients_match_f64_finite_differences() {
@@ -55,7 +42,7 @@ fn portable_transposes_are_transposes() {
 
 #[test]
 fn dense_round_trip_and_layout() {
-    let dense = Mlp::init(&[6, 7, 5, 3], 2, Init::PyTorch, &Device::flex()).export();
+    let dense = initial_layers(&[6, 7, 5, 3], 2, Init::PyTorch);
     let mlp = CpuMlp::from_dense(&dense);
     assert_eq!(mlp.sizes(), &[6, 7, 5, 3]);
     assert_eq!(mlp.len(), 7 * 7 + 8 * 5 + 6 * 3);
@@ -162,7 +149,7 @@ fn parts_sum_to_the_whole_batch_and_are_reproducible() {
 
 #[test]
 fn caller_supplied_output_gradient_matches_the_built_in_loss() {
-    let dense = Mlp::init(&[6, 20, 3], 8, Init::PyTorch, &Device::flex()).export();
+    let dense = initial_layers(&[6, 20, 3], 8, Init::PyTorch);
     let mlp = CpuMlp::from_dense(&dense);
     let rows = 12;
     let x = uniform(rows * 6, 9);
@@ -295,89 +282,4 @@ fn optimizers_take_keras_two_steps() {
             [-6.701_924_298e-4, -2.053_368_232e-3, 6.429_398_321e-4],
         ],
     );
-}
-
-#[test]
-fn optimizers_give_the_bits_of_the_burn_implementation() {
-    use burn::optim::Optimizer;
-    let dev = Device::flex();
-    let n = 1000;
-    let t1 = |v: &[f32]| Tensor::<1>::from_data(TensorData::new(v.to_vec(), [n]), &dev);
-    for kind in OptimizerKind::ALL {
-        let cfg = KerasConfig::new(kind);
-        let burn_opt = cfg.build();
-        let mut opt = CpuOptimizer::new(cfg, n);
-        let mut p = uniform(n, 20);
-        let mut bp = t1(&p);
-        let mut state: Option<KerasState<1>> = None;
-        for step in 0..6 {
-            // Gradients over many magnitudes (epsilon's placement matters).
-            let g: Vec<f32> = uniform(n, 30 + step)
-                .iter()
-                .enumerate()
-                .map(|(i, v)| v * 10f32.powi(-((i % 8) as i32)))
-                .collect();
-            let lr = 0.001 * (1.0 + step as f64);
-            opt.step(lr, &mut p, &g);
-            let (np, ns) = burn_opt.step(lr, bp, t1(&g), state);
-            bp = np;
-            state = ns;
-            assert_eq!(
-                p,
-                to_vec(bp.clone().into_data()),
-                "{kind} step {}",
-                step + 1
-            );
-        }
-        let s = state.unwrap_or(KerasState {
-            time: 6,
-            u_product: 1.0,
-            momentum: None,
-            velocity: None,
-        });
-        if kind != OptimizerKind::Sgd {
-            assert_eq!(opt.time(), s.time);
-        }
-        assert_eq!(opt.u_product(), s.u_product, "{kind}");
-    }
-}
-
-#[test]
-fn epochs_track_the_burn_path() {
-    // The same seed, batches and optimizer through both paths: the epoch
-    // losses agree closely (f32 rounding differs, so not to the bit).
-    use super::bench::{BurnEpoch, CpuEpoch, EpochData, Setup};
-    let data = EpochData::synthetic(1200, 6, 3, 5);
-    for (optimizer, act, loss) in [
-        (OptimizerKind::Adam, Activation::Swish, LossKind::Mse),
-        (OptimizerKind::Nadam, Activation::Tanh, LossKind::LogCosh),
-        (OptimizerKind::Rmsprop, Activation::Relu, LossKind::Huber),
-        (OptimizerKind::Sgd, Activation::Sigmoid, LossKind::Mae),
-    ] {
-        let setup = Setup {
-            hidden: vec![24, 16],
-            act,
-            loss,
-            optimizer,
-            lr: optimizer.default_lr(),
-            batch: 100,
-            threads: 2,
-            seed: 4,
-        };
-        let mut burn = BurnEpoch::new(setup.clone(), &data);
-        let mut cpu = CpuEpoch::new(setup, &data);
-        let mut losses = Vec::new();
-        for epoch in 1..=3 {
-            let (lb, lc) = (burn.run(&data), cpu.run(&data));
-            assert!(
-                (lb - lc).abs() <= 1e-4 * lb,
-                "{optimizer}/{act}/{loss} epoch {epoch}: burn {lb} vs cpu {lc}"
-            );
-            losses.push(lc);
-        }
-        assert!(
-            losses[2] < losses[0],
-            "{optimizer}/{act}/{loss} trains: {losses:?}"
-        );
-    }
 }

@@ -1,25 +1,13 @@
-//! The MLP as a burn module, its seeded initialisation and its export to
-//! nik-infer's [`Dense`] layout.
+//! The MLP as a burn module: loaded from nik-infer's [`Dense`] layout (the
+//! seeded initial weights of [`crate::init`]) and exported back to it.
 
 use burn::module::{Module, Param};
 use burn::nn::Linear;
 use burn::tensor::{Device, Tensor, TensorData};
 use nik_infer::{Activation, Dense};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
-use crate::loss::activate;
-
-/// How the initial weights are drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Init {
-    /// PyTorch's `nn.Linear` default: weights and biases uniform in
-    /// `±1/sqrt(fan_in)`.
-    PyTorch,
-    /// Keras's `Dense` default: Glorot-uniform weights in
-    /// `±sqrt(6 / (fan_in + fan_out))`, zero biases.
-    Glorot,
-}
+use super::loss::activate;
+use crate::init::{Init, initial_layers};
 
 /// `[inputs] -> hidden... -> outputs`, the last layer linear. burn's
 /// `Linear` stores its weight as `[inputs, outputs]` (`y = x W + b`).
@@ -32,7 +20,7 @@ pub struct Mlp {
 pub(crate) type LayerTensors = (Tensor<2>, Tensor<1>);
 
 /// The forward pass over explicit layer tensors: hidden layers activated,
-/// the last linear. `fused` selects [`crate::fused`]'s activations (flex
+/// the last linear. `fused` selects [`super::fused`]'s activations (flex
 /// tensors only) over burn's composite ones.
 pub(crate) fn forward_layers(
     layers: &[LayerTensors],
@@ -51,38 +39,30 @@ pub(crate) fn forward_layers(
 }
 
 impl Mlp {
-    /// Seeded initial weights, drawn from a ChaCha8 stream of `seed` layer
-    /// by layer (weight row-major `[inputs][outputs]`, then bias), so the
-    /// result depends on the seed only.
+    /// The seeded initial weights of [`initial_layers`] on `device`.
     pub fn init(sizes: &[usize], seed: u64, init: Init, device: &Device) -> Mlp {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut uniform = |bound: f64| {
-            let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-            ((2.0 * u - 1.0) * bound) as f32
-        };
-        let layers = sizes
-            .windows(2)
-            .map(|w| {
-                let (i, o) = (w[0], w[1]);
-                let (weight_bound, bias_bound) = match init {
-                    Init::PyTorch => {
-                        let b = 1.0 / (i as f64).sqrt();
-                        (b, Some(b))
+        Mlp::from_dense(&initial_layers(sizes, seed, init), device)
+    }
+
+    /// Layers in nik-infer's layout on `device`: [`Mlp::export`]'s inverse.
+    pub fn from_dense(layers: &[Dense], device: &Device) -> Mlp {
+        let layers = layers
+            .iter()
+            .map(|l| {
+                let (inputs, outputs) = (l.inputs, l.outputs);
+                let mut weight = vec![0.0f32; inputs * outputs];
+                for i in 0..inputs {
+                    for o in 0..outputs {
+                        weight[i * outputs + o] = l.weight[o * inputs + i];
                     }
-                    Init::Glorot => (nik_infer::glorot_limit(i, o), None),
-                };
-                let weight: Vec<f32> = (0..i * o).map(|_| uniform(weight_bound)).collect();
-                let bias: Vec<f32> = match bias_bound {
-                    Some(b) => (0..o).map(|_| uniform(b)).collect(),
-                    None => vec![0.0; o],
-                };
+                }
                 Linear {
                     weight: Param::from_tensor(Tensor::from_data(
-                        TensorData::new(weight, [i, o]),
+                        TensorData::new(weight, [inputs, outputs]),
                         device,
                     )),
                     bias: Some(Param::from_tensor(Tensor::from_data(
-                        TensorData::new(bias, [o]),
+                        TensorData::new(l.bias.clone(), [outputs]),
                         device,
                     ))),
                 }
@@ -166,28 +146,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn init_is_seeded_bounded_and_export_transposes() {
+    fn init_has_the_bits_of_the_burn_free_draws_and_export_transposes() {
         let dev = Device::flex();
-        let a = Mlp::init(&[6, 5, 3], 7, Init::PyTorch, &dev).export();
-        let b = Mlp::init(&[6, 5, 3], 7, Init::PyTorch, &dev).export();
-        let c = Mlp::init(&[6, 5, 3], 8, Init::PyTorch, &dev).export();
-        assert_eq!(a, b);
-        assert_ne!(a, c);
-        assert_eq!(
-            (a[0].inputs, a[0].outputs, a[1].inputs, a[1].outputs),
-            (6, 5, 5, 3)
-        );
-        for (layer, bound) in a.iter().zip([1.0 / 6f32.sqrt(), 1.0 / 5f32.sqrt()]) {
-            assert!(
-                layer
-                    .weight
-                    .iter()
-                    .chain(&layer.bias)
-                    .all(|v| v.abs() <= bound)
-            );
+        for init in [Init::PyTorch, Init::Glorot] {
+            for (sizes, seed) in [(vec![6, 5, 3], 7), (vec![15, 128, 128, 64, 6], 3)] {
+                let want = initial_layers(&sizes, seed, init);
+                let got = Mlp::init(&sizes, seed, init, &dev).export();
+                assert_eq!(got, want, "{sizes:?} seed {seed} {init:?}");
+            }
         }
         // Export is the transpose of burn's [in, out] storage: check with a
         // hand forward of one input against burn's.
+        let a = initial_layers(&[6, 5, 3], 7, Init::PyTorch);
         let mlp = Mlp::init(&[6, 5, 3], 7, Init::PyTorch, &dev);
         let x = [0.3f32, -0.2, 0.9, 0.1, -0.7, 0.5];
         let t = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [1, 6]), &dev);
@@ -207,50 +177,5 @@ mod tests {
         for (b, r) in burn_out.iter().zip(&h) {
             assert!((*b as f64 - r).abs() < 1e-5, "{b} vs {r}");
         }
-    }
-
-    #[test]
-    fn glorot_init_has_keras_statistics() {
-        // Keras's GlorotUniform: U(-l, l) with l = sqrt(6 / (fan_in + fan_out)),
-        // so mean 0 and variance l² / 3 = 2 / (fan_in + fan_out); zero biases.
-        let dev = Device::flex();
-        let layers = Mlp::init(&[6, 128, 128, 64, 3], 3, Init::Glorot, &dev).export();
-        for l in &layers {
-            let limit = (6.0 / (l.inputs + l.outputs) as f64).sqrt();
-            let n = l.weight.len() as f64;
-            let mean = l.weight.iter().map(|&w| w as f64).sum::<f64>() / n;
-            let var = l
-                .weight
-                .iter()
-                .map(|&w| (w as f64 - mean).powi(2))
-                .sum::<f64>()
-                / n;
-            let max = l.weight.iter().fold(0f64, |m, &w| m.max((w as f64).abs()));
-            let want_var = 2.0 / (l.inputs + l.outputs) as f64;
-            // Standard error of the mean: sqrt(var / n); of the variance: ~var * sqrt(0.8 / n).
-            assert!(
-                mean.abs() < 4.0 * (want_var / n).sqrt(),
-                "{}x{}: mean {mean}",
-                l.inputs,
-                l.outputs
-            );
-            assert!(
-                (var - want_var).abs() < 4.0 * want_var * (0.8 / n).sqrt(),
-                "{}x{}: variance {var} vs {want_var}",
-                l.inputs,
-                l.outputs
-            );
-            assert!(
-                max <= limit && max > 0.9 * limit,
-                "{}x{}: max {max} vs limit {limit}",
-                l.inputs,
-                l.outputs
-            );
-            assert!(l.bias.iter().all(|&b| b == 0.0));
-        }
-        // The 6x128 layer's limit is sqrt(6 / 134) = 0.2116, not PyTorch's 1/sqrt(6) = 0.408.
-        let pytorch = Mlp::init(&[6, 128, 128, 64, 3], 3, Init::PyTorch, &dev).export();
-        assert!(pytorch[0].weight.iter().any(|w| w.abs() > 0.3));
-        assert!(pytorch[0].bias.iter().any(|&b| b != 0.0));
     }
 }

@@ -1,5 +1,6 @@
 //! Fused, vectorised swish / sigmoid / tanh for burn's flex (CPU) backend,
-//! with their own autodiff backward.
+//! with their own autodiff backward, on the CPU engine's scalar `sigmoid`
+//! (`crate::cpu::kernels`), so burn's oracle computes the same formulas.
 //!
 //! Why: flex evaluates `sigmoid` element by element through libm `expf`
 //! behind a sign branch, and burn's autodiff recomputes it in the
@@ -22,7 +23,8 @@ use burn::backend::{
     Autodiff, Backend, Bytes, DType, Dispatch, Flex, TensorData, backend_extension,
 };
 use burn::tensor::Tensor;
-use nik_infer::simd::{self, Variant};
+
+use crate::cpu::kernels::sigmoid_f32;
 
 /// Which fused activation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,22 +56,6 @@ pub trait FusedKernels: Backend {
 }
 
 // ---------------------------------------------------------------- kernels
-
-/// Branch-free `exp` for `f32`: nik-infer's one Cephes `expf`
-/// (`x = n ln2 + r`, `exp(x) = 2^n p(r)`), rounded as nik-train always has
-/// (`Variant::Train`). Inputs are clamped to [-87, 88] so the result stays
-/// a normal float; NaN stays NaN.
-#[inline(always)]
-pub(crate) fn exp_f32(x: f32) -> f32 {
-    // SAFETY: f32 needs no CPU features.
-    unsafe { simd::exp(Variant::Train, x) }
-}
-
-#[inline(always)]
-pub(crate) fn sigmoid_f32(x: f32) -> f32 {
-    // SAFETY: f32 needs no CPU features.
-    unsafe { simd::sigmoid(Variant::Train, x) }
-}
 
 #[inline(always)]
 fn kernel(kind: Fused, x: &[f32], y: &mut [f32], d: Option<&mut [f32]>) {
@@ -258,22 +244,6 @@ pub(crate) fn fused<const D: usize>(kind: Fused, x: Tensor<D>) -> Tensor<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn polynomial_exp_is_accurate_over_the_whole_range() {
-        let mut worst = 0.0f64;
-        let mut x = -87.0f64;
-        while x <= 88.0 {
-            let got = exp_f32(x as f32) as f64;
-            let want = (x as f32 as f64).exp();
-            worst = worst.max(((got - want) / want).abs());
-            x += 0.013;
-        }
-        assert!(worst < 3e-7, "worst relative error {worst}");
-        // Saturation instead of overflow, NaN propagation.
-        assert!(exp_f32(1000.0).is_finite() && exp_f32(-1000.0) > 0.0);
-        assert!(exp_f32(f32::NAN).is_nan());
-    }
 
     #[test]
     fn vector_and_scalar_kernels_agree_and_match_f64() {
