@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use nik_infer::TrainDevice;
+use nik_infer::{OutputMode, TrainDevice};
 
 /// What went wrong in [`crate::train`] or [`crate::write_history_csv`].
 #[derive(Debug, thiserror::Error)]
@@ -23,6 +23,13 @@ pub enum TrainError {
         device: TrainDevice,
         feature: &'static str,
     },
+    /// An output mode that needs the pose a position dataset lacks.
+    #[error(
+        "`output_mode` = {mode} needs a pose dataset: this one has no orientation columns \
+         (qx, qy, qz, qw), and a {mode} step is measured in the tool's pose error, which a \
+         position network's inputs lack"
+    )]
+    NeedsPose { mode: OutputMode },
     #[error("the dataset has {dataset} joints but robot `{robot_name}` has {robot}")]
     DofMismatch {
         dataset: usize,

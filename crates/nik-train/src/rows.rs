@@ -152,13 +152,7 @@ pub(crate) fn prepare(
     let target = target_of(data);
     let mode = cfg.output_mode;
     if mode == OutputMode::Scaled && target == Target::Position {
-        return Err(TrainError::Config {
-            field: "output_mode",
-            value: "scaled".into(),
-            reason: "needs a pose dataset (nik dataset --pose): a scaled step is measured \
-                     in the tool's error, which a position network's inputs lack"
-                .into(),
-        });
+        return Err(TrainError::NeedsPose { mode });
     }
     let inputs = target.width(mode) + dof;
     let n_val = (rows as f64 * cfg.val_fraction).round() as usize;

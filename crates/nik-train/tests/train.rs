@@ -424,6 +424,28 @@ fn bad_inputs_are_clear_errors() {
             other => panic!("{field}: {other:?}"),
         }
     }
+    // A position dataset has no pose to scale a step by: a typed error
+    // that speaks of the data, not of a command that makes one.
+    let cfg = TrainConfig {
+        output_mode: OutputMode::Scaled,
+        ..quick(1)
+    };
+    let e = train(&robot, &data, &cfg, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TrainError::NeedsPose {
+                mode: OutputMode::Scaled
+            }
+        ),
+        "{e}"
+    );
+    let words = e.to_string();
+    assert!(
+        words.contains("no orientation columns (qx, qy, qz, qw)"),
+        "{words}"
+    );
+    assert!(!words.contains("nik ") && !words.contains("--"), "{words}");
     // A GPU device without its feature names the device and the feature.
     let missing = [
         (TrainDevice::Cuda, cfg!(feature = "cuda")),

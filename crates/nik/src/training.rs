@@ -163,7 +163,7 @@ pub fn train_with_progress(
             r.epoch, r.train_loss, r.val_loss, r.val_mae_rad
         ));
     };
-    let outcome = nik_train::train(robot, data, cfg, &mut on_epoch).context("training failed")?;
+    let outcome = nik_train::train(robot, data, cfg, &mut on_epoch).map_err(with_hint)?;
     bar.finish_and_clear();
     info!(
         "trained {} epochs in {:.1} s; best epoch {} ({})",
@@ -177,6 +177,21 @@ pub fn train_with_progress(
         }
     );
     Ok(outcome)
+}
+
+/// A training error as the CLI reports it: the library's words, then how
+/// to get past it with nik's commands where there is a way.
+fn with_hint(e: nik_train::TrainError) -> anyhow::Error {
+    let hint = match &e {
+        nik_train::TrainError::NeedsPose { .. } => Some(
+            "make a pose dataset with `nik dataset ROBOT --pose`, or choose another --output-mode",
+        ),
+        _ => None,
+    };
+    match hint {
+        Some(hint) => anyhow::anyhow!("training failed: {e}; {hint}"),
+        None => anyhow::Error::new(e).context("training failed"),
+    }
 }
 
 /// Learns the model's cold-start table (`rows` rows, from `seed`) with a

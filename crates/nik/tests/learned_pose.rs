@@ -356,7 +356,8 @@ fn a_model_is_refused_for_another_chain_and_for_the_other_kind_of_target() {
         .failure()
         .stderr(predicates::str::contains(
             "`output_mode` = scaled needs a pose dataset",
-        ));
+        ))
+        .stderr(predicates::str::contains("nik dataset ROBOT --pose"));
     assert!(!scaled.exists());
     let (_, _, position_model) = common::trained();
     nik()
