@@ -294,7 +294,10 @@ fn each_network_refuses_the_kind_of_target_it_never_saw() {
 
     // `cold` needs a table.
     let e = ColdStart::from_model(&position, &robot, GlobalConfig::default()).unwrap_err();
-    assert!(e.to_string().contains("--cold-start"), "{e}");
+    // (The library names what is missing; which flag provides it is the
+    // CLI's to say.)
+    assert!(e.to_string().contains("no cold-start table"), "{e}");
+    assert!(!e.to_string().contains("--"), "{e}");
 }
 
 #[test]

@@ -88,7 +88,7 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
             limits: MotionLimits::default(),
-            max_error: 1e-3,
+            max_error: nik_kinematics::CASCADE_MAX_ERROR_M, // what the position cascade accepts by default
             max_orientation_error: MAX_ORIENTATION_ERROR_RAD,
             frame: None,
         }
@@ -184,10 +184,17 @@ impl Planner {
                 .to_string(),
             (name, _) => name.to_string(),
         };
+        let (pose, position) = (self.pose.name(), self.position.name());
+        if pose == "global" && position == "global" {
+            return format!(
+                "no model: solving position and pose targets with {}",
+                what("global", false)
+            );
+        }
         format!(
             "solving pose targets with {}, position targets with {}",
-            what(self.pose.name(), true),
-            what(self.position.name(), false)
+            what(pose, true),
+            what(position, false)
         )
     }
 

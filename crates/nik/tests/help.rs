@@ -107,7 +107,9 @@ fn nik_help_tells_the_truth_about_urdf_robots() {
             let args: Vec<&str> = path.iter().map(String::as_str).collect();
             let text = help(&args);
             let usage = text.lines().find(|l| l.starts_with("Usage:")).unwrap_or("");
-            let takes = usage.contains("<ROBOT>") || usage.contains("[ROBOT]");
+            let takes = ["<ROBOT>", "[ROBOT]", "<ROBOT|"]
+                .iter()
+                .any(|form| usage.contains(form));
             if takes {
                 assert!(
                     text.contains("URDF file (`.urdf`)") && text.contains("--tip <LINK>"),

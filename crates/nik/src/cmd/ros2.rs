@@ -107,7 +107,9 @@ pub struct MotionArgs {
         allow_negative_numbers = true
     )]
     min_duration: f64,
-    /// Targets solved worse than this are unreachable and not sent, m.
+    /// Targets solved worse than this are unreachable and not sent, m;
+    /// with a position model, also what its cascade accepts (unless
+    /// --tolerance says otherwise).
     #[arg(
         long,
         default_value_t = PlannerConfig::default().max_error,
@@ -210,7 +212,17 @@ impl MotionArgs {
             Some(m) if m.target() == target => SolverKind::Cascade,
             _ => SolverKind::Global,
         };
-        let settings = |target| crate::solvers::settings(kind(target), target, &self.options());
+        let settings = |target| {
+            let kind = kind(target);
+            let mut options = self.options();
+            // The position cascade accepts what the node would send (as
+            // `nik ik --solver cascade --tolerance M`; equal at the
+            // defaults, 1 mm both).
+            if kind == SolverKind::Cascade && target == Target::Position {
+                options.tolerance_m = options.tolerance_m.or(Some(self.max_error));
+            }
+            crate::solvers::settings(kind, target, &options)
+        };
         Ok([settings(Target::Position)?, settings(Target::Pose)?])
     }
 

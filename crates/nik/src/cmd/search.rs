@@ -42,7 +42,7 @@ enum SearchSub {
 
 #[derive(Debug, Clone, Args)]
 pub struct SearchArgs {
-    /// Preset name, TOML robot file or URDF file.
+    /// Preset name, TOML robot file or URDF file (`.urdf`).
     #[arg(default_value = "sim")]
     robot: String,
     #[command(flatten)]

@@ -200,11 +200,12 @@ fn ik_reaches_poses_and_positions_checked_by_fk() {
             check_answer(&v, &p, None);
         }
     }
-    // The default solver is dls; without --json a line of joints.
+    // The default solver is dls (one name for positions and poses);
+    // without --json a line of joints.
     let (p, o) = fk(&urdf, &[0.0, 0.5, 0.5, 0.0, 0.3, 0.0]);
     let out = stdout_of(nik().args(["ik", &urdf, "--target", &csv(&p), "--orientation", &csv(&o)]));
     assert!(
-        out.starts_with("joints [") && out.contains("pose-dls"),
+        out.starts_with("joints [") && out.contains("(dls, "),
         "{out}"
     );
 }

@@ -104,19 +104,27 @@ fn oracle_robot(args: &[String]) -> Result<Robot, String> {
 /// answer it calls converged is within; `None` where the solver is a
 /// direct one that makes no such promise (a network alone, in the single
 /// form; the position network's fixed refinement steps).
+/// What a `converged` answer promises: the tolerances the flags give, or
+/// the registry's defaults for the solver and kind of target (the
+/// registry is the definition under test; its defaults are checked
+/// against the numbers in nik-infer's own tests).
 fn promised(
     kind: SolverKind,
     pose: bool,
     single: bool,
-    tol_m: f64,
-    tol_rad: f64,
+    (tol_m, tol_rad): (Option<f64>, Option<f64>),
 ) -> Option<(f64, f64)> {
+    let target = if pose {
+        nik_infer::Target::Pose
+    } else {
+        nik_infer::Target::Position
+    };
+    let (default_m, default_rad) = kind.default_tolerances(target);
+    let (tol_m, tol_rad) = (tol_m.unwrap_or(default_m), tol_rad.unwrap_or(default_rad));
     match kind {
         SolverKind::Net if single => None,
         SolverKind::NetRefine if single && !pose => None,
         SolverKind::Analytic => Some((1e-8, tol_rad)),
-        // The position cascade accepts 1 mm (nik_kinematics::CASCADE_MAX_ERROR_M).
-        SolverKind::Cascade if !pose => Some((tol_m.max(1e-3), tol_rad)),
         _ => Some((tol_m, tol_rad)),
     }
 }
@@ -247,13 +255,9 @@ pub(crate) fn check_ik(case: &Case, stdout: &str, stderr: &str) -> Vec<(Finding,
             return findings;
         }
     };
-    let parse = |flag: &str, default: f64| {
-        flag_value(args, flag)
-            .and_then(|v| v.trim().parse::<f64>().ok())
-            .unwrap_or(default)
-    };
-    let tol_m = parse("--tolerance", 1e-10);
-    let tol_rad = parse("--orientation-tolerance", 1e-10);
+    let parse = |flag: &str| flag_value(args, flag).and_then(|v| v.trim().parse::<f64>().ok());
+    let tol_m = parse("--tolerance");
+    let tol_rad = parse("--orientation-tolerance");
     let deg = has_flag(args, "--deg");
     let model = has_flag(args, "--model");
     let refine = has_flag(args, "--refine");
@@ -367,7 +371,7 @@ pub(crate) fn check_ik(case: &Case, stdout: &str, stderr: &str) -> Vec<(Finding,
     };
     let claimed_m = v.get("residual_m").and_then(serde_json::Value::as_f64);
     let claimed_rad = v.get("residual_rad").and_then(serde_json::Value::as_f64);
-    let promise = promised(kind, pose, true, tol_m, tol_rad);
+    let promise = promised(kind, pose, true, (tol_m, tol_rad));
     check_claims(
         &c,
         claimed_m,
@@ -439,7 +443,7 @@ fn check_batch(
     targets: &Path,
     out: &Path,
     kind_for: &dyn Fn(bool) -> SolverKind,
-    (tol_m, tol_rad): (f64, f64),
+    (tol_m, tol_rad): (Option<f64>, Option<f64>),
     stdout: &str,
     findings: &mut Vec<(Finding, String)>,
 ) {
@@ -455,7 +459,7 @@ fn check_batch(
     };
     let pose = targets.iter().any(|t| t.1.is_some());
     let kind = kind_for(pose);
-    let promise = promised(kind, pose, false, tol_m, tol_rad);
+    let promise = promised(kind, pose, false, (tol_m, tol_rad));
     let Ok(text) = std::fs::read_to_string(resolve(out)) else {
         findings.push((
             Finding::BadSummary,
