@@ -268,7 +268,13 @@ fn paths_pass_through_every_point() {
 fn without_a_model_position_targets_are_solved_exactly() {
     for robot in [sim(), six_axis()] {
         let mut planner = exact(&robot);
-        assert!(planner.describe().contains("position targets with global"));
+        assert!(
+            planner
+                .describe()
+                .starts_with("no model: solving position and pose targets with global"),
+            "{}",
+            planner.describe()
+        );
         let mut goal = robot.home().to_vec();
         for (i, v) in goal.iter_mut().enumerate() {
             let (lo, hi) = robot.limit(i);
