@@ -207,7 +207,8 @@ pub struct SolverSettings {
     pub kind: SolverKind,
     /// Position or full-pose targets.
     pub target: Target,
-    /// An answer within these (m, rad) is `converged`.
+    /// An answer within these (m, rad) is `converged`; the position
+    /// cascade accepts its network's answer within `tolerance_m`.
     pub tolerance_m: f64,
     pub tolerance_rad: f64,
     /// Refinement steps of `net+refine` and of the cascade's network.
@@ -219,8 +220,6 @@ pub struct SolverSettings {
     /// The restarted solver (`global`, and the fallback of `cold` and of
     /// the pose cascade). Position targets use its position rows alone.
     pub global: GlobalConfig,
-    /// The position cascade accepts an answer this close, m.
-    pub cascade_max_error: f64,
     /// Most passes of a pose network alone (`net`).
     pub net_passes: usize,
 }
@@ -296,7 +295,6 @@ impl SolverSettings {
                 local: within(global.local),
                 ..global
             },
-            cascade_max_error: m,
             net_passes,
         };
         settings.dls.validate()?;
@@ -424,7 +422,7 @@ pub fn build(
         SolverKind::Cascade => Box::new(Cascade::new(
             robot,
             Box::new(net(settings.refine)?),
-            settings.cascade_max_error,
+            settings.tolerance_m,
         )?),
     })
 }
@@ -498,7 +496,7 @@ mod tests {
             ),
             (1e-6, 1e-5)
         );
-        assert_eq!((s.refine, s.net_passes, s.cascade_max_error), (5, 3, 1e-6));
+        assert_eq!((s.refine, s.net_passes, s.tolerance_m), (5, 3, 1e-6));
         assert_eq!((s.dls.max_iterations, s.pose_dls.max_iterations), (7, 7));
         // The defaults: the global runs keep their own short iteration cap.
         let d = SolverSettings::defaults(SolverKind::Global, Target::Pose);
@@ -511,7 +509,7 @@ mod tests {
             (EXACT_TOLERANCE_M, EXACT_TOLERANCE_RAD)
         );
         let c = SolverSettings::defaults(SolverKind::Cascade, Target::Position);
-        assert_eq!(c.cascade_max_error, CASCADE_MAX_ERROR_M);
+        assert_eq!(c.tolerance_m, CASCADE_MAX_ERROR_M);
         for (options, option) in [
             (
                 SolverOptions {

@@ -376,12 +376,6 @@ impl Planner {
         Ok(message)
     }
 
-    fn clamped(&self, current: &[f64]) -> Vec<f64> {
-        let mut q = current.to_vec();
-        self.robot.clamp(&mut q);
-        q
-    }
-
     /// The trajectory from `current` to `target`: solve, a smooth move
     /// under the velocity cap, the safety gate.
     pub fn plan(
@@ -389,9 +383,9 @@ impl Planner {
         target: Vec3,
         current: &[f64],
     ) -> Result<(JointTrajectory, SolvedBy), Rejection> {
-        let from = self.clamped(current);
         let (_, by) = self.solve(target, current)?;
-        let message = self.move_to(&from, &self.answer)?;
+        // The solve's start is the current joints clamped into the limits.
+        let message = self.move_to(&self.start, &self.answer)?;
         Ok((message, by))
     }
 
@@ -403,9 +397,9 @@ impl Planner {
         target: &Pose,
         current: &[f64],
     ) -> Result<(JointTrajectory, SolvedBy), Rejection> {
-        let from = self.clamped(current);
         let (_, by) = self.solve_pose(target, current)?;
-        let message = self.move_to(&from, &self.answer)?;
+        // The solve's start is the current joints clamped into the limits.
+        let message = self.move_to(&self.start, &self.answer)?;
         Ok((message, by))
     }
 

@@ -9,9 +9,8 @@
 //!
 //! `--grow ROWS TABLE.f64` learns a cold-start table for an arm without a
 //! model and writes it (row-major little-endian f64): [`grow_table`] with
-//! [`TableConfig`]'s defaults but `rows` (seed 0, a quarter of the rows
-//! probed per round), the table `nik train --cold-start` stores in a model
-//! trained with the default seed. The sitting grows it on every core before
+//! [`TableConfig::for_rows`] at seed 0, the table `nik train --cold-start`
+//! stores in a model trained with the default seed. The sitting grows it on every core before
 //! the timed runs, which then load it with `--table`.
 //!
 //! (`--kernel` prints the network kernel this process would use:
@@ -142,11 +141,7 @@ fn grow(robot: &Robot, rows: usize, out: &str) {
     let t0 = Instant::now();
     let grown = grow_table(
         robot,
-        &TableConfig {
-            rows,
-            probes_per_round: rows / 4,
-            ..TableConfig::default()
-        },
+        &TableConfig::for_rows(rows, 0),
         &mut |have, failures| eprintln!("table {have} rows: {failures} probes failed"),
     )
     .unwrap();

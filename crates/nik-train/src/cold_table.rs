@@ -44,6 +44,19 @@ impl Default for TableConfig {
     }
 }
 
+impl TableConfig {
+    /// The table `nik train --cold-start` grows: `rows` rows from `seed`,
+    /// a quarter of the rows probed per round (at least one).
+    pub fn for_rows(rows: usize, seed: u64) -> TableConfig {
+        TableConfig {
+            rows,
+            probes_per_round: (rows / 4).max(1),
+            seed,
+            ..TableConfig::default()
+        }
+    }
+}
+
 /// A grown table: its joints (row-major) and the share of held-out poses
 /// its candidates solved without the fallback.
 #[derive(Debug, Clone)]
@@ -103,12 +116,7 @@ pub fn grow_table(
     let home = robot.home().to_vec();
     let mut round = 0u64;
     while joints.len() / n < cfg.rows && cfg.probes_per_round > 0 {
-        let cold = ColdStart::new(
-            robot,
-            ColdTable::new(robot, &joints)?,
-            COLD_CANDIDATES,
-            GlobalConfig::default(),
-        )?;
+        let cold = cold_over(robot, &joints)?;
         let first = round * cfg.probes_per_round as u64;
         let failures: Vec<Vec<f64>> = (0..cfg.probes_per_round as u64)
             .into_par_iter()
@@ -140,12 +148,7 @@ pub fn grow_table(
         joints.extend_from_slice(&q);
         k += 1;
     }
-    let cold = ColdStart::new(
-        robot,
-        ColdTable::new(robot, &joints)?,
-        COLD_CANDIDATES,
-        GlobalConfig::default(),
-    )?;
+    let cold = cold_over(robot, &joints)?;
     let solved = (0..cfg.held_out as u64)
         .into_par_iter()
         .map_init(
@@ -165,6 +168,17 @@ pub fn grow_table(
             solved as f64 / cfg.held_out as f64
         },
     })
+}
+
+/// The cold start `cold` runs over the rows `joints` (what a grown table
+/// is judged by).
+fn cold_over(robot: &Robot, joints: &[f64]) -> Result<ColdStart, IkError> {
+    ColdStart::new(
+        robot,
+        ColdTable::new(robot, joints)?,
+        COLD_CANDIDATES,
+        GlobalConfig::default(),
+    )
 }
 
 /// Learns a cold-start table for `robot` by `cfg` ([`grow_table`]) and

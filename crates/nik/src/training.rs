@@ -204,12 +204,7 @@ pub fn grow_cold_start(
     quiet: bool,
 ) -> Result<()> {
     let spinner = crate::progress::spinner(quiet, "learning the cold-start table");
-    let cfg = nik_train::TableConfig {
-        rows,
-        probes_per_round: (rows / 4).max(1),
-        seed,
-        ..nik_train::TableConfig::default()
-    };
+    let cfg = nik_train::TableConfig::for_rows(rows, seed);
     let started = std::time::Instant::now();
     let success = nik_train::add_cold_start(model, robot, &cfg, &mut |have, failed| {
         spinner.set_message(format!(
