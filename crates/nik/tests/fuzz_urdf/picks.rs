@@ -64,8 +64,16 @@ pub(crate) fn current(
             ("-inf", Absurd),
         ]);
         let mut parts: Vec<String> = q.iter().map(|x| format!("{x:.17}")).collect();
-        parts[i] = v.into();
+        // 100 rad, outside any limits, in the unit of the flag (100° may
+        // lie inside a joint's limits: found by a fresh seed).
+        let v = match v {
+            "100" if deg && turns.get(i).copied().unwrap_or(true) => {
+                format!("{}", 100f64.to_degrees())
+            }
+            v => v.to_string(),
+        };
         b.mark(c, format!("--current joint {} = {v}", i + 1));
+        parts[i] = v;
         return parts.join(",");
     }
     if b.hostile(5) {
