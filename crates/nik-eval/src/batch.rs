@@ -68,6 +68,8 @@ pub struct Answer {
     pub us: f64,
     /// Why the solver gave no joints.
     pub error: Option<String>,
+    /// The stage of a staged solver that answered ([`Solver::stage`]).
+    pub stage: Option<&'static str>,
 }
 
 /// The numbers of a batch.
@@ -397,6 +399,7 @@ pub fn solve_batch(
                         converged: false,
                         us,
                         error: Some(e.to_string()),
+                        stage: solver.stage(),
                     };
                 }
             };
@@ -422,9 +425,40 @@ pub fn solve_batch(
                 converged: claimed && within,
                 us,
                 error: None,
+                stage: solver.stage(),
             }
         })
         .collect()
+}
+
+/// [`solve_batch`] over the current rayon pool: the targets in as many
+/// contiguous chunks as there are `solvers` (one solver per chunk, so
+/// give one per thread; `nik_infer::build_copies` makes them), the
+/// answers in order. A solver's answer depends only on its settings, the
+/// target and the current joints, so they are those of [`solve_batch`]
+/// with one solver, whatever the thread count.
+///
+/// # Panics
+/// If `solvers` is empty.
+pub fn solve_batch_parallel<K: Kinematics + Sync>(
+    solvers: &mut [Box<dyn Solver + Send>],
+    targets: &[Target],
+    home: &[f64],
+    arm: &K,
+    tolerance_m: f64,
+    tolerance_rad: f64,
+) -> Vec<Answer> {
+    use rayon::prelude::*;
+    assert!(!solvers.is_empty(), "a batch needs a solver");
+    let chunk = targets.len().div_ceil(solvers.len()).max(1);
+    let parts: Vec<Vec<Answer>> = solvers
+        .par_iter_mut()
+        .zip(targets.par_chunks(chunk))
+        .map(|(solver, part)| {
+            solve_batch(solver.as_mut(), part, home, arm, tolerance_m, tolerance_rad)
+        })
+        .collect();
+    parts.into_iter().flatten().collect()
 }
 
 /// The answers as CSV: header `q1,…,qn,residual_m,residual_rad,converged,us`

@@ -26,7 +26,7 @@ pub use auto::{
 };
 pub use batch::{
     Answer, BatchSummary, Target, answers_csv, median, percentile, read_targets, solve_batch,
-    write_answers, write_answers_into,
+    solve_batch_parallel, write_answers, write_answers_into,
 };
 pub use error::EvalError;
 pub use metrics::{

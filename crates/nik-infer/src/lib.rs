@@ -62,5 +62,6 @@ pub use solver::{
 };
 pub use solvers::{
     BuildError, DEFAULT_REFINE, EXACT_TOLERANCE_M, EXACT_TOLERANCE_RAD, MAX_NET_PASSES,
-    MAX_TOLERANCE_M, SolverKind, SolverOption, SolverOptions, SolverSettings, build, cold_start,
+    MAX_TOLERANCE_M, SolverKind, SolverOption, SolverOptions, SolverSettings, build, build_copies,
+    cold_start,
 };

@@ -383,6 +383,33 @@ pub fn build(
     model: Option<&Model>,
     settings: &SolverSettings,
 ) -> Result<Box<dyn Solver + Send>, BuildError> {
+    build_over(robot, model, settings, None)
+}
+
+/// `copies` solvers of `settings` (at least one), the same as [`build`]
+/// makes, for a batch split over threads: the cold-start table is
+/// indexed once and copied, which is most of the cost of building `cold`
+/// and the pose cascade.
+pub fn build_copies(
+    robot: &Robot,
+    model: Option<&Model>,
+    settings: &SolverSettings,
+    copies: usize,
+) -> Result<Vec<Box<dyn Solver + Send>>, BuildError> {
+    let mut table = None;
+    (0..copies.max(1))
+        .map(|_| build_over(robot, model, settings, Some(&mut table)))
+        .collect()
+}
+
+/// [`build`], keeping the indexed cold-start table in `cache` when one is
+/// given (filled by the first build that indexes one, copied by the rest).
+fn build_over(
+    robot: &Robot,
+    model: Option<&Model>,
+    settings: &SolverSettings,
+    mut cache: Option<&mut Option<ColdTable>>,
+) -> Result<Box<dyn Solver + Send>, BuildError> {
     let kind = settings.kind;
     let model_or = || model.ok_or(BuildError::NeedsModel(kind));
     let net = |refine: usize| -> Result<NetSolver, BuildError> {
@@ -393,12 +420,22 @@ pub fn build(
     let judged = |net: NetSolver| -> Result<NetSolver, BuildError> {
         Ok(net.with_tolerances(settings.tolerance_m, settings.tolerance_rad)?)
     };
-    let cold_table = |model: &Model| -> Result<ColdStart, BuildError> {
+    let mut cold_table = |model: &Model| -> Result<ColdStart, BuildError> {
         let Some(joints) = &model.cold_start_joints else {
             return Err(BuildError::NoColdStartTable(kind));
         };
-        let joints: Vec<f64> = joints.iter().map(|&v| v as f64).collect();
-        cold_start(robot, ColdTable::new(robot, &joints)?, settings)
+        let indexed = match cache.as_deref().and_then(Option::as_ref) {
+            Some(t) => t.clone(),
+            None => {
+                let joints: Vec<f64> = joints.iter().map(|&v| v as f64).collect();
+                let t = ColdTable::new(robot, &joints)?;
+                if let Some(cache) = cache.as_deref_mut() {
+                    *cache = Some(t.clone());
+                }
+                t
+            }
+        };
+        cold_start(robot, indexed, settings)
     };
     Ok(match kind {
         SolverKind::Analytic => Box::new(ClosedForm::new(robot)?),

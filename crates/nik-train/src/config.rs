@@ -134,6 +134,19 @@ impl TrainConfig {
         }
     }
 
+    /// The defaults of `protocol` for a dataset of `target`s: under `nik`
+    /// a pose network's output mode is [`POSE_OUTPUT_MODE`].
+    pub fn for_target(protocol: Protocol, target: nik_infer::Target) -> TrainConfig {
+        let cfg = TrainConfig::for_protocol(protocol);
+        match (protocol, target) {
+            (Protocol::Nik, nik_infer::Target::Pose) => TrainConfig {
+                output_mode: POSE_OUTPUT_MODE,
+                ..cfg
+            },
+            _ => cfg,
+        }
+    }
+
     /// SPEC 3.1's `seed` protocol: Keras's constant default rate, absolute
     /// outputs, SPEC 3 early stopping.
     pub fn seed() -> TrainConfig {

@@ -7,6 +7,9 @@ use nik_infer::{OutputMode, TrainDevice};
 /// What went wrong in [`crate::train`] or [`crate::write_history_csv`].
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
+    /// The caller stopped the run after this epoch ([`crate::train_until`]).
+    #[error("training stopped by the caller after epoch {epoch}")]
+    Stopped { epoch: usize },
     #[error("training config: `{field}` = {value} {reason}")]
     Config {
         field: &'static str,

@@ -127,4 +127,4 @@ pub use schedule::{
     ONE_CYCLE_WARMUP, PLATEAU_ANNEAL_EPOCHS, PLATEAU_DROP, PLATEAU_END_DIVISOR, PLATEAU_PATIENCE,
     PLATEAU_START_FACTOR,
 };
-pub use train::{EpochRecord, POSE_LR, TrainOutcome, train};
+pub use train::{EpochRecord, POSE_LR, TrainOutcome, train, train_until};

@@ -2,6 +2,7 @@
 //! schedules, early stopping and export; the batch steps are the
 //! [`Engine`]'s.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use nik_data::Dataset;
@@ -137,6 +138,21 @@ pub fn train(
     data: &Dataset,
     cfg: &TrainConfig,
     on_epoch: &mut (dyn FnMut(&EpochRecord) + Send),
+) -> Result<TrainOutcome, TrainError> {
+    train_until(robot, data, cfg, &mut |r| {
+        on_epoch(r);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`train`] whose callback may stop the run: `ControlFlow::Break` after
+/// an epoch ends it there with [`TrainError::Stopped`] (a caller's
+/// cancel: Ctrl-C in Python, a progress callback that raised).
+pub fn train_until(
+    robot: &Robot,
+    data: &Dataset,
+    cfg: &TrainConfig,
+    on_epoch: &mut (dyn FnMut(&EpochRecord) -> ControlFlow<()> + Send),
 ) -> Result<TrainOutcome, TrainError> {
     check_config(robot, data, cfg)?;
     let threads = resolve_threads(cfg.threads);
@@ -288,7 +304,7 @@ fn train_in_pool(
     cfg: &TrainConfig,
     threads: usize,
     pool: &rayon::ThreadPool,
-    on_epoch: &mut (dyn FnMut(&EpochRecord) + Send),
+    on_epoch: &mut (dyn FnMut(&EpochRecord) -> ControlFlow<()> + Send),
 ) -> Result<TrainOutcome, TrainError> {
     let started = Instant::now();
     let mut run = Run::new(robot, data, cfg, threads, pool)?;
@@ -317,7 +333,9 @@ fn train_in_pool(
             lr: batch_lr,
             seconds: t0.elapsed().as_secs_f64(),
         };
-        on_epoch(&record);
+        if on_epoch(&record).is_break() {
+            return Err(TrainError::Stopped { epoch });
+        }
         history.push(record);
         if !(train_loss.is_finite() && eval.mae_rad.is_finite()) {
             // A run that diverged is a failed run (a learning rate too high

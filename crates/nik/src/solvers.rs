@@ -96,15 +96,32 @@ pub fn build(
     model: Option<&Model>,
     settings: &SolverSettings,
 ) -> Result<Box<dyn Solver + Send>> {
-    let kind = settings.kind;
-    nik_infer::build(robot, model, settings).map_err(|e| match e {
+    nik_infer::build(robot, model, settings).map_err(|e| build_error(settings.kind, e))
+}
+
+/// [`build`] `copies` times, for a batch split over threads
+/// ([`nik_infer::build_copies`]).
+pub fn build_copies(
+    robot: &Robot,
+    model: Option<&Model>,
+    settings: &SolverSettings,
+    copies: usize,
+) -> Result<Vec<Box<dyn Solver + Send>>> {
+    nik_infer::build_copies(robot, model, settings, copies)
+        .map_err(|e| build_error(settings.kind, e))
+}
+
+/// A registry error in the CLI's words: which flag or training option is
+/// missing.
+fn build_error(kind: SolverKind, e: BuildError) -> anyhow::Error {
+    match e {
         BuildError::NeedsModel(_) => anyhow!("--solver {kind} needs --model"),
         BuildError::NoColdStartTable(_) => anyhow!(
             "--solver {kind} needs a model with a cold-start table (train it with nik train \
              --cold-start); this model has none"
         ),
         e => anyhow!(e).context(format!("cannot build solver {kind}")),
-    })
+    }
 }
 
 /// The solvers that need `--model`, in words (`cold, net, net+refine and

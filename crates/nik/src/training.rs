@@ -75,19 +75,16 @@ impl TrainSettings {
     /// pose network's output mode is [`nik_train::POSE_OUTPUT_MODE`] unless
     /// one is given.
     pub fn config_for(&self, threads: usize, target: nik_infer::Target) -> TrainConfig {
-        let cfg = self.config(threads);
-        match (self.output_mode, self.protocol, target) {
-            (None, Protocol::Nik, nik_infer::Target::Pose) => TrainConfig {
-                output_mode: nik_train::POSE_OUTPUT_MODE,
-                ..cfg
-            },
-            _ => cfg,
-        }
+        self.config_from(TrainConfig::for_target(self.protocol, target), threads)
     }
 
     /// The protocol's config with every given setting applied.
     pub fn config(&self, threads: usize) -> TrainConfig {
-        let d = TrainConfig::for_protocol(self.protocol);
+        self.config_from(TrainConfig::for_protocol(self.protocol), threads)
+    }
+
+    /// `d` with every given setting applied.
+    fn config_from(&self, d: TrainConfig, threads: usize) -> TrainConfig {
         TrainConfig {
             lr: self.lr.or(d.lr),
             schedule: self.schedule.unwrap_or(d.schedule),

@@ -219,6 +219,7 @@ fn summary_percentiles_on_known_numbers() {
         converged,
         us,
         error: None,
+        stage: None,
     };
     let answers: Vec<Answer> = (1..=100)
         .rev()
@@ -233,4 +234,53 @@ fn summary_percentiles_on_known_numbers() {
     let s = BatchSummary::of(&[answer(3.0, true), answer(1.0, false), answer(2.0, true)]);
     assert_eq!((s.median_us, s.p99_us), (2.0, 3.0));
     assert_eq!(BatchSummary::of(&[]).n, 0);
+}
+
+#[test]
+fn the_parallel_batch_answers_as_one_solver_does() {
+    use nik_kinematics::{Global, GlobalConfig, Solver};
+    let robot = preset("sim").unwrap();
+    // Reachable targets from seeded joints, each from the home joints:
+    // `global` restarts on many of them, so the answers depend on its
+    // seeded starts, the same in every chunk.
+    let mut rng = nik_rng::SplitMix64::new(7);
+    let targets: Vec<Target> = (0..500)
+        .map(|_| {
+            let q: Vec<f64> = (0..robot.dof())
+                .map(|i| {
+                    let (lo, hi) = robot.limit(i);
+                    lo + (hi - lo) * rng.unit()
+                })
+                .collect();
+            Target::position(robot.fk_pose(&q).unwrap().translation)
+        })
+        .collect();
+    let make = || -> Result<Box<dyn Solver + Send>, nik_kinematics::IkError> {
+        let mut config = GlobalConfig::default();
+        config.local.position_tolerance = 1e-10;
+        Ok(Box::new(Global::new(robot.clone(), config)?))
+    };
+    let mut one = make().unwrap();
+    let sequential = solve_batch(one.as_mut(), &targets, robot.home(), &robot, 1e-9, 1e-9);
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut solvers: Vec<_> = (0..threads).map(|_| make().unwrap()).collect();
+        let parallel = pool.install(|| {
+            solve_batch_parallel(&mut solvers, &targets, robot.home(), &robot, 1e-9, 1e-9)
+        });
+        assert_eq!(parallel.len(), sequential.len());
+        for (k, (p, s)) in parallel.iter().zip(&sequential).enumerate() {
+            assert_eq!(
+                (&p.joints, p.converged, p.stage),
+                (&s.joints, s.converged, s.stage),
+                "target {k}, {threads} threads"
+            );
+        }
+    }
+    let solved = sequential.iter().filter(|a| a.converged).count();
+    assert!(solved > 450, "{solved} of 500 solved");
+    assert!(sequential.iter().any(|a| a.stage == Some("restart")));
 }

@@ -323,19 +323,19 @@ fn solver(
     robot: &Robot,
     settings: &SolverSettings,
 ) -> Result<Box<dyn Solver + Send>> {
+    let model = solver_model(args, robot, settings)?;
+    crate::solvers::build(robot, model.as_ref(), settings)
+}
+
+/// The model the solver of `settings` answers with (`None` for the
+/// solvers without one); --model given to one of those is refused.
+fn solver_model(args: &IkArgs, robot: &Robot, settings: &SolverSettings) -> Result<Option<Model>> {
     let kind = settings.kind;
     check_model_used(args, kind)?;
-    let model = if kind.needs_model() {
-        Some(model_for(
-            args,
-            robot,
-            kind,
-            settings.target == Target::Pose,
-        )?)
-    } else {
-        None
-    };
-    crate::solvers::build(robot, model.as_ref(), settings)
+    if !kind.needs_model() {
+        return Ok(None);
+    }
+    model_for(args, robot, kind, settings.target == Target::Pose).map(Some)
 }
 
 /// The one message of a miss, every solver alike: the errors reached,

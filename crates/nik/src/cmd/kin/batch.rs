@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 
-use super::{IkArgs, Tolerances, settings, solver, solver_kind};
+use super::{IkArgs, Tolerances, settings, solver_kind, solver_model};
 use crate::cmd::print_json;
 
 /// `nik ik --targets FILE --out ANSWERS`: every target solved once, the
@@ -35,17 +35,26 @@ pub(super) fn ik_batch(args: &IkArgs, targets_file: &Path, out: &Path) -> Result
             crate::solvers::pose_solvers()
         );
     }
-    let mut solver = solver(args, &robot, &settings)?;
+    // One solver per worker thread (--threads), the batch split between
+    // them: the answers are those of one solver, in order.
+    let model = solver_model(args, &robot, &settings)?;
+    let mut solvers = crate::solvers::build_copies(
+        &robot,
+        model.as_ref(),
+        &settings,
+        rayon::current_num_threads(),
+    )?;
     // Every row is judged by FK against the same tolerances as the single
     // form: the summary's `solved` counts exactly the converged rows.
-    let answers = nik_eval::solve_batch(
-        solver.as_mut(),
+    let answers = nik_eval::solve_batch_parallel(
+        &mut solvers,
         &targets,
         robot.home(),
         &robot,
         tol.m,
         tol.rad,
     );
+    let solver = &solvers[0];
     let failed: Vec<(usize, &str)> = answers
         .iter()
         .enumerate()
