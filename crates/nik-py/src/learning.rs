@@ -84,6 +84,11 @@ impl PyDataset {
     }
 }
 
+// The signatures' defaults are written out (so that Python's signature
+// shows them); they are the libraries' defaults.
+const _: () = assert!(SPEC_SAMPLES == 5 && SPEC_EPS == 0.2);
+const _: () = assert!(nik_train::DEFAULT_COLD_START_ROWS == 65536);
+
 /// dataset(robot, *, grid=None, random=None, samples=5, eps=0.2, seed=0, pose=False) -> Dataset
 ///
 /// ``nik dataset``: for every target joint vector (a full grid of
@@ -93,7 +98,7 @@ impl PyDataset {
 /// joint. ``pose=True`` adds the tool orientation (for pose networks).
 /// The same seed gives the same bits, whatever the thread count.
 #[pyfunction]
-#[pyo3(signature = (robot, *, grid = None, random = None, samples = SPEC_SAMPLES, eps = SPEC_EPS, seed = 0, pose = false))]
+#[pyo3(signature = (robot, *, grid = None, random = None, samples = 5, eps = 0.2, seed = 0, pose = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn dataset(
     py: Python<'_>,
@@ -162,7 +167,7 @@ where
     robot, data, *, optimizer = "adam", activation = "swish", loss = "mse", seed = 0,
     protocol = "nik", epochs = None, batch = None, lr = None, hidden = None, patience = None,
     early_stopping = None, threads = None, cold_start = false,
-    cold_start_rows = nik_train::DEFAULT_COLD_START_ROWS, progress = None
+    cold_start_rows = 65536, progress = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn train(

@@ -44,7 +44,13 @@ const PARSED_ONLY: &[(&str, &str)] = &[
 ];
 
 /// Lines that are not nik's: other tools, or nik built another way.
-const NOT_NIK: &[&str] = &["scripts/test", "ros2 topic pub", "cargo build"];
+const NOT_NIK: &[&str] = &[
+    "scripts/test",
+    "ros2 topic pub",
+    "cargo build",
+    "pip install",
+    "python ",
+];
 
 /// One example: the words after `nik`, and stdout's redirection target.
 #[derive(Debug)]
