@@ -63,5 +63,5 @@ pub use solver::{
 pub use solvers::{
     BuildError, DEFAULT_REFINE, EXACT_TOLERANCE_M, EXACT_TOLERANCE_RAD, MAX_NET_PASSES,
     MAX_TOLERANCE_M, SolverKind, SolverOption, SolverOptions, SolverSettings, build, build_copies,
-    cold_start,
+    build_copies_over, cold_start,
 };

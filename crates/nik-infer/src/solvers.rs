@@ -396,9 +396,23 @@ pub fn build_copies(
     settings: &SolverSettings,
     copies: usize,
 ) -> Result<Vec<Box<dyn Solver + Send>>, BuildError> {
-    let mut table = None;
+    build_copies_over(robot, model, settings, copies, &mut None)
+}
+
+/// [`build_copies`] with a caller's cache of the indexed cold-start
+/// table: an empty `table` is filled by the first build that indexes one,
+/// a filled one is copied instead of indexed again (tens of ms for the
+/// default 65,536 rows). It must hold the table of this `robot` and
+/// `model`, or nothing.
+pub fn build_copies_over(
+    robot: &Robot,
+    model: Option<&Model>,
+    settings: &SolverSettings,
+    copies: usize,
+    table: &mut Option<ColdTable>,
+) -> Result<Vec<Box<dyn Solver + Send>>, BuildError> {
     (0..copies.max(1))
-        .map(|_| build_over(robot, model, settings, Some(&mut table)))
+        .map(|_| build_over(robot, model, settings, Some(table)))
         .collect()
 }
 

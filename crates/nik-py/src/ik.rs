@@ -312,12 +312,19 @@ pub fn solve(py: Python<'_>, robot: &Robot, request: IkRequest<'_, '_>) -> PyRes
     }
     let settings = SolverSettings::new(kind, target, &request.options)
         .map_err(|e| value_error(message(&e)))?;
-    let model = model.as_ref().map(|m| &*m.model);
     let batch = targets(robot, &positions, orientations.as_ref(), current.as_ref())?;
+    // The model's indexed cold-start table, when it was indexed for this
+    // robot (taken out while solving, so other threads' calls do not wait).
+    let mut table = model.as_ref().and_then(|m| {
+        let mut cache = m.cold_table.lock().unwrap_or_else(|e| e.into_inner());
+        cache.take().filter(|(r, _)| r == robot).map(|(_, t)| t)
+    });
+    let net = model.as_ref().map(|m| &*m.model);
     let started = Instant::now();
     // One solver per thread, built on the thread pool that solves.
     let answers = on_threads(py, request.threads, || {
-        nik_infer::build_copies(robot, model, &settings, rayon::current_num_threads()).map(
+        let copies = rayon::current_num_threads();
+        nik_infer::build_copies_over(robot, net, &settings, copies, &mut table).map(
             |mut solvers| {
                 let answers = nik_eval::solve_batch_parallel(
                     &mut solvers,
@@ -332,6 +339,9 @@ pub fn solve(py: Python<'_>, robot: &Robot, request: IkRequest<'_, '_>) -> PyRes
         )
     })?
     .map_err(|e| value_error(message(&e)))?;
+    if let (Some(m), Some(t)) = (&model, table) {
+        *m.cold_table.lock().unwrap_or_else(|e| e.into_inner()) = Some((robot.clone(), t));
+    }
     let (solver_name, answers) = answers;
     let seconds = started.elapsed().as_secs_f64();
     result(

@@ -21,7 +21,8 @@ use crate::robot::PyRobot;
 ///
 /// Made by ``nik.dataset`` or read by ``Dataset.load`` (``.parquet`` or
 /// ``.csv``, as ``nik dataset`` writes them); ``array`` is a copy as a
-/// numpy array ``(rows, width)``, ``to_pyarrow()`` a pyarrow table.
+/// numpy array ``(rows, width)`` (``pandas.DataFrame(d.array,
+/// columns=d.columns)`` makes a data frame of it).
 #[pyclass(name = "Dataset", module = "nik", frozen)]
 pub struct PyDataset {
     pub data: Dataset,

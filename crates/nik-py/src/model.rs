@@ -2,12 +2,13 @@
 //! batch forward pass of `nik predict`, and saving.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
-use nik_infer::{Model, Target};
+use nik_infer::{ColdTable, Model, Target};
+use nik_kinematics::Robot;
 
 use crate::arrays::{checked_rows, on_threads};
 use crate::errors::{to_py, value_error};
@@ -26,6 +27,10 @@ pub struct PyModel {
     pub model: Arc<Model>,
     /// The file it was read from, for messages.
     pub path: Option<PathBuf>,
+    /// The cold-start table indexed for the robot it last answered for
+    /// (`Robot.ik` calls with the same robot reuse it instead of indexing
+    /// the table again, tens of ms each).
+    pub cold_table: Arc<Mutex<Option<(Robot, ColdTable)>>>,
 }
 
 impl PyModel {
@@ -33,6 +38,7 @@ impl PyModel {
         PyModel {
             model: Arc::new(model),
             path,
+            cold_table: Arc::default(),
         }
     }
 
