@@ -2,11 +2,12 @@
 """nik from Python, one sitting (issue 25; docs/BENCHMARKS.md, "nik from
 Python"): the same batch from Python and from the Rust library, against a
 Python loop over TRAC-IK (pytracik) and over ikpy, FK throughput against a
-Pinocchio loop, the cost of `import nik`, and (--wheel) the wheel's build
+Pinocchio loop, the cost of `import nik`, and (--wheel-only) the wheel's build
 on a fresh clone.
 
   target/bench-venv/bin/python scripts/bench-python.py [--n 10000] [--seed S]
-      [--model panda.nikm] [--threads 2] [--wheel] [--out FILE]
+      [--model panda.nikm] [--threads 2] [--out FILE]
+  target/bench-venv/bin/python scripts/bench-python.py --wheel-only [--out FILE]
 
 The venv: target/bench-venv with the peers of scripts/peers/pose_ik_peers.py
 (pytracik 0.0.3, ikpy 4.2.1, pin 4.1.0, example-robot-data 6.0.0, numpy
@@ -31,11 +32,13 @@ What is measured, all in one sitting on this machine:
   --threads threads (best of 3), and a Python loop over Pinocchio's
   framesForwardKinematics on 20,000 of them.
 - `import nik` in a fresh interpreter (median of 15).
-- --wheel: `pip wheel ./python` on a fresh clone of HEAD with an empty
-  cargo target folder (the first build a new user does), timed.
+- --wheel-only, a sitting of its own: `pip wheel ./python` on a fresh clone
+  of HEAD with an empty cargo target folder (the first build a new user
+  does), timed, written to docs/bench/python-wheel/<UTC start>.json.
 
 Writes docs/bench/python/<UTC start>.json (or --out); scripts/bench-tables.py
-turns the newest one into BENCHMARKS.md's table.
+turns the newest one (and the newest wheel sitting) into BENCHMARKS.md's
+table.
 """
 
 import argparse
@@ -59,6 +62,7 @@ import pose_ik_peers as peers  # noqa: E402
 import nik  # noqa: E402
 
 FORMAT = "nik-bench-python/1"
+WHEEL_FORMAT = "nik-bench-python-wheel/1"
 TOL = (1e-5, 1e-4)
 BUDGET_S = 5e-3
 TRACIK_N = 2000
@@ -111,19 +115,45 @@ def wheel_build():
     return {"seconds": seconds, "wheel": wheels[0], "bytes": size}
 
 
+def write(result, out):
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    with open(out, "w") as f:
+        json.dump(result, f, indent=1)
+        f.write("\n")
+    log(f"-> {out}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--seed", type=int)
     ap.add_argument("--model")
     ap.add_argument("--threads", type=int, default=os.cpu_count())
-    ap.add_argument("--wheel", action="store_true")
+    ap.add_argument("--wheel-only", action="store_true")
     ap.add_argument("--out")
     args = ap.parse_args()
     started = datetime.now(timezone.utc).replace(microsecond=0)
     seed = args.seed if args.seed is not None else secrets.randbits(31)
     load_start = list(os.getloadavg())
     work = tempfile.mkdtemp(prefix="nik-bench-python-")
+    if args.wheel_only:
+        log("== pip wheel ./python on a fresh clone, empty target (minutes)")
+        wheel = wheel_build()
+        finished = datetime.now(timezone.utc).replace(microsecond=0)
+        from importlib import metadata
+
+        result = {
+            "format": WHEEL_FORMAT,
+            "sitting": {"started_utc": started.isoformat(), "finished_utc": finished.isoformat(),
+                        "command": " ".join(["scripts/bench-python.py", *sys.argv[1:]]), **peers.git_state()},
+            "machine": {**peers.machine(), "loadavg_start": load_start, "loadavg_end": list(os.getloadavg())},
+            "versions": {"rustc": peers.try_sh(["rustc", "--version"]), "maturin": metadata.version("maturin"),
+                         "python": peers.platform.python_version()},
+            "wheel_build": wheel,
+        }
+        write(result, args.out or os.path.join(REPO, "docs", "bench", "python-wheel",
+                                                started.strftime("%Y-%m-%dT%H-%M-%SZ") + ".json"))
+        return
 
     log("== building the example batch_ik (release; not timed)")
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "nik", "--example", "batch_ik"], cwd=REPO, check=True)
@@ -193,11 +223,6 @@ def main():
 
     log("== import nik")
     imp_median, imp_runs = import_ms()
-    wheel = None
-    if args.wheel:
-        log("== pip wheel ./python on a fresh clone, empty target (minutes)")
-        wheel = wheel_build()
-
     finished = datetime.now(timezone.utc).replace(microsecond=0)
     git = peers.git_state()
     from importlib import metadata
@@ -214,7 +239,7 @@ def main():
             "seed_from": "--seed" if args.seed is not None else "secrets.randbits(31)",
             "command": " ".join(["scripts/bench-python.py", *sys.argv[1:]]),
             "rerun": f"target/bench-venv/bin/python scripts/bench-python.py --seed {seed} --threads {args.threads}"
-                     + (f" --model {args.model}" if args.model else "") + (" --wheel" if args.wheel else ""),
+                     + (f" --model {args.model}" if args.model else ""),
             "threads": args.threads,
             "tolerance_m": TOL[0],
             "tolerance_rad": TOL[1],
@@ -241,14 +266,10 @@ def main():
         "fk": {"arm": "ur5", "n": FK_N, "threads": args.threads, "best_s": fk_best, "seconds": fk_times,
                "one_thread_best_s": fk1_best, "pinocchio_loop_n": PIN_FK_N, "pinocchio_loop_s": pin_s},
         "import_ms": {"median": imp_median, "runs": imp_runs},
-        "wheel_build": wheel,
     }
     out = args.out or os.path.join(REPO, "docs", "bench", "python",
                                    started.strftime("%Y-%m-%dT%H-%M-%SZ") + ".json")
-    os.makedirs(os.path.dirname(out), exist_ok=True)
-    with open(out, "w") as f:
-        json.dump(result, f, indent=1)
-        f.write("\n")
+    write(result, out)
     c = result["cold"]
     log(f"cold: Python {c['python_best_s'] * 1e3:.0f} ms, Rust {c['rust_best_s'] * 1e3:.0f} ms "
         f"(x{c['python_over_rust']:.3f}); pytracik loop {TRACIK_N / tracik_s:.0f}/s, ikpy {IKPY_N / ikpy_s:.1f}/s; "
