@@ -20,7 +20,8 @@ What is measured, all in one sitting on this machine:
   per sitting, secrets.randbits(31), unless --seed), nik's `cold` at 1e-5 m
   / 1e-4 rad from the home joints, on --threads threads: `Robot.ik` from
   Python and `batch_ik` in Rust (the same call: build one solver per
-  thread, solve the batch), each the best of 3 whole-batch wall times.
+  thread, solve the batch), each the best of 3 whole-batch wall times;
+  both keep the indexed cold-start table from one call to the next.
   The model is --model, or one learned here (`nik.train(..., cold_start=
   True)`, the default 65,536-row table, seed 0; its time not counted).
 - A Python loop over pytracik at the same tolerance (epsilon = 1e-5/sqrt 3

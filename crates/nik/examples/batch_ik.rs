@@ -1,9 +1,10 @@
 //! The Rust side of the Python benchmark (scripts/bench-python.py): a
 //! batch of targets solved by the library exactly as `Robot.ik` solves it
-//! from Python — `nik_infer::build_copies`, one solver per thread, then
-//! `nik_eval::solve_batch_parallel` on a pool of `--threads` threads —
-//! timed as a whole (the solvers' construction included, as in a Python
-//! call), `--reps` times.
+//! from Python — `nik_infer::build_copies_over`, one solver per thread,
+//! then `nik_eval::solve_batch_parallel` on a pool of `--threads` threads
+//! — timed as a whole (the solvers' construction included, as in a
+//! Python call), `--reps` times. As a `nik.Model` does, the indexed
+//! cold-start table is kept from one rep to the next.
 //!
 //!   batch_ik URDF TIP TARGETS.csv --solver S [--model M] [--threads N] [--reps R]
 //!            [--tolerance M] [--orientation-tolerance RAD]
@@ -54,10 +55,17 @@ fn main() -> Result<()> {
         .build()?;
     let mut seconds = Vec::new();
     let mut solved = 0;
+    let mut table = None;
     for _ in 0..reps {
         let started = Instant::now();
         let answers = pool.install(|| -> Result<_> {
-            let mut solvers = nik_infer::build_copies(&robot, model.as_ref(), &settings, threads)?;
+            let mut solvers = nik_infer::build_copies_over(
+                &robot,
+                model.as_ref(),
+                &settings,
+                threads,
+                &mut table,
+            )?;
             Ok(nik_eval::solve_batch_parallel(
                 &mut solvers,
                 &targets,
