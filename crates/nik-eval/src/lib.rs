@@ -7,7 +7,9 @@
 //! the run into the SPEC 4 metrics (ISE, RMSE, mean and max error, success
 //! rates, smoothness, time per solve) and Markdown/JSON tables. It also
 //! solves batches of targets read from CSV files (`nik ik --targets`:
-//! [`read_targets`], [`solve_batch`], [`BatchSummary`], [`write_answers`]).
+//! [`read_targets`], [`solve_batch`], [`BatchSummary`], [`write_answers`]),
+//! over threads with one solver each ([`solve_batch_parallel`]; Python's
+//! `Robot.ik` too).
 //!
 //! This crate must not depend on machine learning (burn, nik-infer), on
 //! plotting or on ROS: it takes `&mut dyn Solver` and only provides the
