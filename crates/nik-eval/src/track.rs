@@ -40,6 +40,12 @@ pub struct Tracking {
     /// orientation at `q_k` and the path's, rad. Empty for a position path.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub orientation_errors_rad: Vec<f64>,
+    /// For a staged solver ([`Solver::stage`]: the cascade, `global`, the
+    /// cold start): the stage that answered point k, `None` at the exact
+    /// start (k = 0) and where the solver gave no answer. Empty for a
+    /// one-stage solver (no point has a stage).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stages: Vec<Option<String>>,
     /// Points the solver did not reach: it returned an error or a
     /// non-finite answer (the previous joints were kept there), or an
     /// answer missing the point by more than the failure tolerance (kept,
@@ -112,11 +118,14 @@ pub fn track_with(
     check_path(robot, solver, path, failure_tolerance_m)?;
     let first = path.points[0];
     let len = path.points.len();
-    let (joints, failures, solve_seconds) = closed_loop(
+    let (joints, stages, failures, solve_seconds) = closed_loop(
         robot,
         &path.points,
         start_joints(robot, first)?,
-        |p, prev, out| solver.solve_into(p, prev, out).is_ok(),
+        |p, prev, out| {
+            let ok = solver.solve_into(p, prev, out).is_ok();
+            (ok, solver.stage())
+        },
         |q, p| Ok(distance(robot.fk(q)?, p) > failure_tolerance_m),
     )?;
     let mut achieved = Vec::with_capacity(len);
@@ -131,6 +140,7 @@ pub fn track_with(
         achieved,
         errors_m,
         orientation_errors_rad: Vec::new(),
+        stages,
         failures,
         solve_seconds,
         solves: len - 1,
@@ -195,11 +205,14 @@ pub fn track_pose_with(
     check_path(robot, solver, path, failure_tolerance_m)?;
     let pose_at = |p: Vec3| Pose::new(*orientation, p);
     let len = path.points.len();
-    let (joints, failures, solve_seconds) = closed_loop(
+    let (joints, stages, failures, solve_seconds) = closed_loop(
         robot,
         &path.points,
         start_joints_pose(robot, &pose_at(path.points[0]))?,
-        |p, prev, out| solver.solve_pose_into(&pose_at(p), prev, out).is_ok(),
+        |p, prev, out| {
+            let ok = solver.solve_pose_into(&pose_at(p), prev, out).is_ok();
+            (ok, solver.stage())
+        },
         |q, p| {
             let reached = robot.fk_pose(q)?;
             Ok(distance(reached.translation, p) > failure_tolerance_m
@@ -220,6 +233,7 @@ pub fn track_pose_with(
         achieved,
         errors_m,
         orientation_errors_rad,
+        stages,
         failures,
         solve_seconds,
         solves: len - 1,
@@ -230,26 +244,33 @@ pub fn track_pose_with(
 /// point solved from the previous joints by `solve` (true when it
 /// answered), the answer clamped; an unanswered point or a non-finite
 /// answer keeps the previous joints and fails, a kept answer fails when
-/// `misses` says so. Returns the joints, the failures and the seconds
+/// `misses` says so. `solve` also returns the stage that answered (the
+/// solver's [`Solver::stage`] after the call). Returns the joints, the
+/// stages (empty when no point had one), the failures and the seconds
 /// spent in `solve` alone.
+#[allow(clippy::type_complexity)]
 fn closed_loop(
     robot: &Robot,
     points: &[Vec3],
     start: Vec<f64>,
-    mut solve: impl FnMut(Vec3, &[f64], &mut [f64]) -> bool,
+    mut solve: impl FnMut(Vec3, &[f64], &mut [f64]) -> (bool, Option<&'static str>),
     mut misses: impl FnMut(&[f64], Vec3) -> Result<bool, EvalError>,
-) -> Result<(Vec<Vec<f64>>, usize, f64), EvalError> {
+) -> Result<(Vec<Vec<f64>>, Vec<Option<String>>, usize, f64), EvalError> {
     let n = robot.dof();
     let mut joints = Vec::with_capacity(points.len());
     joints.push(start);
+    let mut stages: Vec<Option<&'static str>> = Vec::with_capacity(points.len());
+    stages.push(None);
     let mut out = [0.0; MAX_JOINTS];
     let (mut failures, mut solve_seconds) = (0, 0.0);
     for &p in &points[1..] {
         let prev = joints.last().expect("the start is in");
         let t0 = Instant::now();
-        let answered = solve(p, prev, &mut out[..n]);
+        let (answered, stage) = solve(p, prev, &mut out[..n]);
         solve_seconds += t0.elapsed().as_secs_f64();
-        let q = if answered && out[..n].iter().all(|v| v.is_finite()) {
+        let answered = answered && out[..n].iter().all(|v| v.is_finite());
+        stages.push(if answered { stage } else { None });
+        let q = if answered {
             let mut q = out[..n].to_vec();
             robot.clamp(&mut q);
             if misses(&q, p)? {
@@ -262,7 +283,12 @@ fn closed_loop(
         };
         joints.push(q);
     }
-    Ok((joints, failures, solve_seconds))
+    let stages = if stages.iter().any(Option::is_some) {
+        stages.into_iter().map(|s| s.map(str::to_string)).collect()
+    } else {
+        Vec::new()
+    };
+    Ok((joints, stages, failures, solve_seconds))
 }
 
 /// The checks of every tracking: a finite positive tolerance, a solver for

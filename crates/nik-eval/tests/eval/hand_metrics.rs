@@ -17,6 +17,7 @@ fn tiny_tracking() -> Tracking {
         achieved: vec![[0.0; 3]; 4],
         errors_m: vec![0.0, 0.003, 0.004, 0.012],
         orientation_errors_rad: Vec::new(),
+        stages: Vec::new(),
         failures: 1,
         solve_seconds: 3e-6,
         solves: 3,
