@@ -28,6 +28,7 @@ mod chart;
 mod colour_bar;
 mod data;
 mod heat_panels;
+mod light;
 mod render;
 mod space;
 mod style;
@@ -35,6 +36,7 @@ mod style;
 use std::path::{Path, PathBuf};
 
 pub use heat_panels::{HeatCell, HeatPanel, HeatPanels, Outline};
+pub use light::Camera;
 pub use nik_fs::OutputSet;
 
 /// A point in metres, world frame.
@@ -129,6 +131,28 @@ pub fn workspace_into(
 ) -> Result<Written, PlotError> {
     let base = render::figure_base(dir, stem)?;
     let fig = space::SpaceFigure::workspace(points, arm, title, &base)?;
+    render::stage_figure(set, &fig, &base)
+}
+
+/// Seed Figure 5.3, light painting: a long exposure (1200x900) of the
+/// tool's `trail` — light added along it, a warm halo round a white core,
+/// on a dark background — with the arm faint at a few poses (`arms`, each
+/// a polyline such as `Robot::joint_positions(q)`), seen along `camera`
+/// (orthographic, z up, fitted to the picture) and `caption` lines below
+/// (say where the camera stands). The SVG draws the glow as translucent
+/// strokes. Errors: fewer than two finite trail points, a non-finite
+/// camera, a bad `stem`; I/O.
+pub fn light_painting_into(
+    set: &mut OutputSet,
+    trail: &[Vec3],
+    arms: &[Vec<Vec3>],
+    camera: Camera,
+    caption: &[String],
+    dir: &Path,
+    stem: &str,
+) -> Result<Written, PlotError> {
+    let base = render::figure_base(dir, stem)?;
+    let fig = light::LightFigure::new(trail, arms, camera, caption, &base)?;
     render::stage_figure(set, &fig, &base)
 }
 

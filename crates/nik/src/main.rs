@@ -5,7 +5,7 @@
 //! reports: kinematics in `nik-kinematics`, datasets in `nik-data`, pictures
 //! in `nik-plot`, training in `nik-train`, inference in `nik-infer`,
 //! evaluation in `nik-eval`, the grid search in `nik-search`, the ROS 2 node
-//! in `nik-ros2`. No kinematics, learning, file-format or DDS logic lives
+//! in `nik-ros2`, the 3-D view in `nik-view`. No kinematics, learning, file-format or DDS logic lives
 //! here.
 
 mod args;
@@ -73,6 +73,9 @@ enum Command {
     /// The ROS 2 node: IK, drawing, a mock arm (no ROS install needed).
     #[command(subcommand)]
     Ros2(cmd::ros2::Ros2Command),
+    /// The arm moving in 3-D: one self-contained HTML file (a path tracked
+    /// by solvers side by side, or a recording).
+    View(Box<cmd::view::ViewArgs>),
 }
 
 fn main() -> ExitCode {
@@ -136,5 +139,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Predict(a) => cmd::model::predict(a),
         Command::Demo(a) => cmd::demo::run(a, cli.threads.unwrap_or(0), cli.quiet),
         Command::Ros2(c) => cmd::ros2::run(c),
+        Command::View(a) => cmd::view::run(*a),
     }
 }

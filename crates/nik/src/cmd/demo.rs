@@ -156,11 +156,17 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     let evaluations =
         nik_eval::evaluate_all(&robot, &mut solvers, &paths, nik_eval::FAILURE_TOLERANCE_M)?;
     crate::pictures::draw_evaluations(&mut set, robot.name(), &paths, &evaluations, out)?;
+    crate::pictures::stage_views(&mut set, &robot, &paths, &evaluations, out)?;
     let rows: Vec<nik_eval::Metrics> = evaluations.iter().map(|e| e.metrics.clone()).collect();
     nik_eval::write_metrics_json_into(&mut set, &rows, &out.join("metrics.json"))?;
     spinner.finish_and_clear();
     let table = nik_eval::table(&rows);
     writeln!(report, "## 3. Tracking (SPEC 4, closed loop)\n\n{table}")?;
+    writeln!(
+        report,
+        "The arm in 3-D: [view.html](view.html) (the star; every solver side by side, \
+         play it in a browser), and `view-<path>.html` for each path.\n"
+    )?;
     for p in &paths {
         writeln!(
             report,
@@ -176,7 +182,7 @@ pub fn run(args: DemoArgs, threads: usize, quiet: bool) -> Result<()> {
     set.commit()?;
     print!("{table}");
     println!(
-        "results in {}/ (report.md, pictures, model.nikm, dataset.parquet)",
+        "results in {}/ (report.md, pictures, view.html, model.nikm, dataset.parquet)",
         out.display()
     );
     Ok(())

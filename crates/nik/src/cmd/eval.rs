@@ -69,8 +69,9 @@ pub struct EvalArgs {
     /// Print one JSON object per path and solver instead of the table.
     #[arg(long)]
     json: bool,
-    /// Also write the pictures (tracked paths, error along the path) and
-    /// metrics.json into this folder.
+    /// Also write the pictures (tracked paths, error along the path),
+    /// metrics.json and the 3-D views (view.html: the star's, or the last
+    /// path's; view-<path>.html each with several paths) into this folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -90,6 +91,27 @@ pub(crate) fn settings_of(
     solvers::settings(kind, target, &options)
 }
 
+/// The solvers asked for, or by default net and net+refine with a model,
+/// else the robot's exact solver (`nik eval`, `nik view`).
+pub(crate) fn solvers_or_default(
+    asked: &[SolverKind],
+    robot: &nik_kinematics::Robot,
+    model: bool,
+) -> Vec<SolverKind> {
+    if !asked.is_empty() {
+        asked.to_vec()
+    } else if model {
+        vec![SolverKind::Net, SolverKind::NetRefine]
+    } else {
+        vec![SolverKind::default_for(
+            robot,
+            Target::Position,
+            false,
+            false,
+        )]
+    }
+}
+
 pub fn eval(args: EvalArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let model = args.model.load(&robot, &args.robot)?;
@@ -99,18 +121,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         .as_ref()
         .is_some_and(|m| m.target() == nik_infer::Target::Pose);
     let target = if pose { Target::Pose } else { Target::Position };
-    let kinds: Vec<SolverKind> = if !args.solver.is_empty() {
-        args.solver.clone()
-    } else if model.is_some() {
-        vec![SolverKind::Net, SolverKind::NetRefine]
-    } else {
-        vec![SolverKind::default_for(
-            &robot,
-            Target::Position,
-            false,
-            false,
-        )]
-    };
+    let kinds = solvers_or_default(&args.solver, &robot, model.is_some());
     let mut solvers = kinds
         .iter()
         .map(|&kind| solvers::build(&robot, model.as_ref(), &settings_of(&args, kind, target)?))
@@ -162,6 +173,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     }
     if let Some(dir) = &args.out {
         crate::pictures::draw_evaluations(&mut out, robot.name(), &paths, &evaluations, dir)?;
+        crate::pictures::stage_views(&mut out, &robot, &paths, &evaluations, dir)?;
         nik_eval::write_metrics_json_into(&mut out, &rows, &dir.join("metrics.json"))?;
         out.commit()?;
     }

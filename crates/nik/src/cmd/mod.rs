@@ -8,6 +8,7 @@ pub mod robot;
 pub mod ros2;
 pub mod search;
 pub mod train;
+pub mod view;
 
 pub use crate::args::load_robot;
 

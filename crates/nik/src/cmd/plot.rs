@@ -13,6 +13,46 @@ pub enum PlotCommand {
     /// The reachable workspace (seed Figure 2.1): end-effector points in
     /// three projections and 3-D, with the arm at its home pose.
     Workspace(WorkspaceArgs),
+    /// Light painting (seed Figure 5.3): a long exposure of the tool's path
+    /// — a glowing trail on a dark background, the arm faint at a few
+    /// poses — from a camera in front of the arm, slightly turned.
+    LightPainting(LightArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct LightArgs {
+    #[command(flatten)]
+    robot: crate::args::RobotArg,
+    /// What the arm did: an evaluation folder (`nik eval --out`, `nik
+    /// demo`: its joints-<path>-<solver>.csv) or a recording (`nik ros2
+    /// draw --record`; any CSV of t_s and the joints).
+    #[arg(long, value_name = "DIR|FILE.csv")]
+    from: PathBuf,
+    /// In a folder: the path.
+    #[arg(long, default_value = "star")]
+    path: String,
+    /// In a folder: the solver (default: net+refine where it was tracked,
+    /// else the first in name order).
+    #[arg(long, value_name = "SOLVER")]
+    solver: Option<String>,
+    /// Where the camera stands, degrees: azimuth about the base's z axis
+    /// from +x, elevation above the x-y plane; it looks at the trail's
+    /// centre, orthographic (default: in front of the arm — on the line
+    /// from the base through the trail's centre — turned 20° in azimuth,
+    /// 15° up).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        value_name = "AZ,EL"
+    )]
+    camera: Vec<f64>,
+    /// How many arm poses are drawn, faint (evenly along the path).
+    #[arg(long, default_value_t = 5, value_name = "N")]
+    poses: usize,
+    /// The picture (PNG; the SVG is written beside it).
+    #[arg(long, value_name = "FILE.png")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -88,6 +128,7 @@ fn workspace_sampling(robot: &Robot, args: &WorkspaceArgs) -> Result<(Sampling, 
 pub fn run(cmd: PlotCommand) -> Result<()> {
     match cmd {
         PlotCommand::Workspace(args) => workspace(args),
+        PlotCommand::LightPainting(args) => light_painting(args),
     }
 }
 
@@ -151,6 +192,139 @@ fn workspace(args: WorkspaceArgs) -> Result<()> {
         written.png.display(),
         written.svg.display()
     );
+    println!("{}", written.png.display());
+    println!("{}", written.svg.display());
+    Ok(())
+}
+
+/// The recording `--from` names: the file itself, or in an evaluation
+/// folder `joints-<path>-<solver>.csv`.
+fn light_source(args: &LightArgs) -> Result<PathBuf> {
+    if !args.from.is_dir() {
+        return Ok(args.from.clone());
+    }
+    let prefix = format!("joints-{}-", args.path);
+    let mut found: Vec<String> = std::fs::read_dir(&args.from)
+        .with_context(|| format!("cannot read folder {}", args.from.display()))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.starts_with(&prefix) && n.ends_with(".csv"))
+        .collect();
+    found.sort();
+    let solver_of = |n: &str| n[prefix.len()..n.len() - 4].to_string();
+    let pick = match &args.solver {
+        Some(s) => {
+            let want = format!("{prefix}{}.csv", s.replace('+', "-"));
+            found.iter().find(|n| **n == want).cloned()
+        }
+        None => found
+            .iter()
+            .find(|n| solver_of(n) == "net-refine")
+            .or(found.first())
+            .cloned(),
+    };
+    match pick {
+        Some(name) => Ok(args.from.join(name)),
+        None => bail!(
+            "{}: no joints-{}-{}.csv (written by `nik eval --out` and `nik demo`); found {}",
+            args.from.display(),
+            args.path,
+            args.solver.as_deref().unwrap_or("<solver>"),
+            if found.is_empty() {
+                "none for that path".to_string()
+            } else {
+                found.join(", ")
+            }
+        ),
+    }
+}
+
+fn light_painting(args: LightArgs) -> Result<()> {
+    let robot = args.robot.load()?;
+    let png = &args.out;
+    let stem = match (png.extension(), png.file_stem()) {
+        (Some(e), Some(s)) if e.eq_ignore_ascii_case("png") => s.to_string_lossy().into_owned(),
+        _ => bail!(
+            "--out {}: the picture must be a .png file (its .svg is written beside it)",
+            png.display()
+        ),
+    };
+    let dir = match png.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if args.poses > 100 {
+        bail!("--poses {}: at most 100 arm poses", args.poses);
+    }
+    let source = light_source(&args)?;
+    let rec = nik_view::Recording::load(&source, robot.dof())?;
+    let trail: Vec<[f64; 3]> = rec
+        .joints
+        .iter()
+        .map(|q| robot.fk(q))
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{}: forward kinematics", source.display()))?;
+    let n = trail.len();
+    let arms = (0..args.poses)
+        .map(|i| {
+            let k = if args.poses == 1 {
+                0
+            } else {
+                i * (n - 1) / (args.poses - 1)
+            };
+            robot.joint_positions(&rec.joints[k])
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let centre = {
+        let mut c = [0.0; 3];
+        for p in &trail {
+            for i in 0..3 {
+                c[i] += p[i] / n as f64;
+            }
+        }
+        c
+    };
+    let camera = match args.camera.as_slice() {
+        [] => nik_plot::Camera {
+            azimuth_deg: centre[1].atan2(centre[0]).to_degrees() + 20.0,
+            elevation_deg: 15.0,
+        },
+        &[a, e] if a.is_finite() && e.is_finite() && e.abs() <= 90.0 => nik_plot::Camera {
+            azimuth_deg: a,
+            elevation_deg: e,
+        },
+        other => bail!(
+            "--camera takes azimuth,elevation in degrees (finite, elevation within ±90), got {:?}",
+            other
+        ),
+    };
+    let caption = vec![
+        format!(
+            "{}: light painting of {} ({} points{}), the arm at {} poses",
+            robot.name(),
+            source
+                .file_name()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+            n,
+            rec.times_s
+                .last()
+                .map_or(String::new(), |t| format!(", {t:.1} s")),
+            args.poses
+        ),
+        format!(
+            "camera: azimuth {:.1}°, elevation {:.1}° (base frame, from +x about z), orthographic, looking at the trail's centre ({:.3}, {:.3}, {:.3}) m",
+            camera.azimuth_deg, camera.elevation_deg, centre[0], centre[1], centre[2]
+        ),
+    ];
+    let inputs = [args.robot.file(), Some(source.as_path())];
+    let mut out = crate::files::outputs(inputs.into_iter().flatten())?;
+    out.create_dir_all(&dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let written =
+        nik_plot::light_painting_into(&mut out, &trail, &arms, camera, &caption, &dir, &stem)
+            .context("cannot draw the light painting")?;
+    out.commit()?;
+    info!("{}", caption[1]);
     println!("{}", written.png.display());
     println!("{}", written.svg.display());
     Ok(())
