@@ -27,6 +27,51 @@ pub struct DrawConfig {
     pub service_mapping: ServiceMapping,
     /// How long to wait for the first joint state and for the controller.
     pub discovery_timeout: f64,
+    /// Keep every joint state the arm reports (in [`DrawOutcome::recording`]).
+    pub record: bool,
+}
+
+/// The joint states an arm reported while drawing, in the robot's joint
+/// order: seconds since the first one, and the joints.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JointRecording {
+    pub times_s: Vec<f64>,
+    pub joints: Vec<Vec<f64>>,
+}
+
+/// Takes every joint state waiting on `sub` into `tracker` and, when
+/// recording, the joints it then holds into `rec` (states the tracker
+/// refuses are not recorded).
+struct Recorder {
+    on: bool,
+    start: Option<Instant>,
+    rec: JointRecording,
+}
+
+impl Recorder {
+    fn take(
+        &mut self,
+        sub: &ros2_client::Subscription<JointState>,
+        tracker: &mut JointStateTracker,
+        warn: bool,
+    ) {
+        while let Ok(Some((msg, _))) = sub.take() {
+            let now = Instant::now();
+            match tracker.update(&msg, now) {
+                Ok(()) => {
+                    if self.on
+                        && let Ok(q) = tracker.current(now, f64::INFINITY)
+                    {
+                        let start = *self.start.get_or_insert(now);
+                        self.rec.times_s.push((now - start).as_secs_f64());
+                        self.rec.joints.push(q.to_vec());
+                    }
+                }
+                Err(e) if warn => tracing::warn!("ignoring a joint state: {e}"),
+                Err(_) => {}
+            }
+        }
+    }
 }
 
 /// How the drawing went.
@@ -39,6 +84,9 @@ pub struct DrawOutcome {
     /// Final tool position error from the joint states, m (topic mode,
     /// and action mode when joint states kept coming).
     pub final_error_m: Option<f64>,
+    /// With [`DrawConfig::record`]: every joint state taken, from the first
+    /// (before the plan) to the last (after the move).
+    pub recording: Option<JointRecording>,
 }
 
 /// The points of a path the drawing goes through: every `every`-th point
@@ -69,13 +117,14 @@ pub fn run_draw(
     let limit = crate::node::wait_duration("the discovery timeout", config.discovery_timeout)?;
 
     let mut tracker = JointStateTracker::new(&robot, config.assume_home);
+    let mut recorder = Recorder {
+        on: config.record,
+        start: None,
+        rec: JointRecording::default(),
+    };
     let deadline = Instant::now() + limit;
     let current = loop {
-        while let Ok(Some((msg, _))) = js_sub.take() {
-            if let Err(e) = tracker.update(&msg, Instant::now()) {
-                tracing::warn!("ignoring a joint state: {e}");
-            }
-        }
+        recorder.take(&js_sub, &mut tracker, true);
         if let Ok(q) = tracker.current(Instant::now(), f64::INFINITY) {
             break q.to_vec();
         }
@@ -113,6 +162,7 @@ pub fn run_draw(
         result_code: None,
         succeeded: false,
         final_error_m: None,
+        recording: None,
     };
     let finish_by = Duration::from_secs_f64(plan.total_seconds + 10.0);
     match config.via {
@@ -141,6 +191,7 @@ pub fn run_draw(
             outcome.final_error_m = watch_until_reached(
                 &js_sub,
                 &mut tracker,
+                &mut recorder,
                 &planner,
                 &last,
                 points,
@@ -180,9 +231,7 @@ pub fn run_draw(
                         _ => {}
                     }
                 }
-                while let Ok(Some((msg, _))) = js_sub.take() {
-                    let _ = tracker.update(&msg, Instant::now());
-                }
+                recorder.take(&js_sub, &mut tracker, false);
                 if Instant::now() >= deadline || stop.load(Ordering::SeqCst) {
                     return Err(Ros2Error::Timeout(if accepted {
                         "no action result before the trajectory's end + 10 s".into()
@@ -195,14 +244,15 @@ pub fn run_draw(
             outcome.result_code = Some(result.error_code);
             outcome.succeeded = report_result(status, &result);
             std::thread::sleep(Duration::from_millis(100));
-            while let Ok(Some((msg, _))) = js_sub.take() {
-                let _ = tracker.update(&msg, Instant::now());
-            }
+            recorder.take(&js_sub, &mut tracker, false);
             outcome.final_error_m = tool_error(&tracker, &planner, points);
         }
     }
     if let Some(e) = outcome.final_error_m {
         tracing::info!("final tool position is {:.3e} m from the path's end", e);
+    }
+    if config.record {
+        outcome.recording = Some(recorder.rec);
     }
     Ok(outcome)
 }
@@ -216,9 +266,11 @@ fn tool_error(tracker: &JointStateTracker, planner: &Planner, points: &[Vec3]) -
 /// Follows the joint states until the arm rests at `last` (within 1e-4
 /// rad on every joint) or `limit` passes; the tool's final distance from
 /// the path's last point.
+#[allow(clippy::too_many_arguments)]
 fn watch_until_reached(
     js_sub: &ros2_client::Subscription<JointState>,
     tracker: &mut JointStateTracker,
+    recorder: &mut Recorder,
     planner: &Planner,
     last: &[f64],
     points: &[Vec3],
@@ -227,9 +279,7 @@ fn watch_until_reached(
 ) -> Option<f64> {
     let deadline = Instant::now() + limit;
     while Instant::now() < deadline && !stop.load(Ordering::SeqCst) {
-        while let Ok(Some((msg, _))) = js_sub.take() {
-            let _ = tracker.update(&msg, Instant::now());
-        }
+        recorder.take(js_sub, tracker, false);
         if let Ok(q) = tracker.current(Instant::now(), f64::INFINITY)
             && q.iter().zip(last).all(|(a, b)| (a - b).abs() < 1e-4)
         {

@@ -42,7 +42,7 @@ pub use crate::tracker::JointStateTracker;
 pub use description::{
     ROBOT_DESCRIPTION_TOPIC, describe_robot, receive_robot_description, robot_from_description,
 };
-pub use draw::{DrawConfig, DrawOutcome, run_draw, thin_path};
+pub use draw::{DrawConfig, DrawOutcome, JointRecording, run_draw, thin_path};
 pub use error::{JointStateError, Rejection, Ros2Error, TrajectoryError};
 pub use ik_node::{IkNodeConfig, IkStats, Via, run_ik, run_ik_on};
 pub use mock_arm::{MockArmConfig, MockStats, run_mock_arm};

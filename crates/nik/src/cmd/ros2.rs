@@ -336,6 +336,12 @@ pub struct DrawArgs {
     /// The node's name.
     #[arg(long, default_value = "nik_draw", value_name = "NAME")]
     node_name: String,
+    /// Record the joint states the arm reports while drawing into this
+    /// CSV file (t_s, then one column per joint; `nik view ROBOT
+    /// --recording FILE` plays it). Written also when the move does not
+    /// complete.
+    #[arg(long, value_name = "FILE.csv")]
+    record: Option<std::path::PathBuf>,
     /// How long to wait for the joint state and the controller, s (DDS
     /// discovery repeats every 10 s, so a missed first announcement costs
     /// a whole period).
@@ -440,6 +446,15 @@ pub fn run(command: Ros2Command) -> Result<()> {
             }
             let path = paths.remove(0);
             let points = nik_ros2::thin_path(&path.points, a.every);
+            let inputs = [a.robot.file(), Some(std::path::Path::new(&a.path))];
+            let record_out = match &a.record {
+                Some(file) => {
+                    let set = crate::files::outputs(inputs.into_iter().flatten())?;
+                    set.check(file)?;
+                    Some((set, file.clone()))
+                }
+                None => None,
+            };
             let config = DrawConfig {
                 node_name: a.node_name,
                 joint_states_topic: a.motion.controller.joint_states_topic.clone(),
@@ -449,6 +464,7 @@ pub fn run(command: Ros2Command) -> Result<()> {
                 network: a.net.options()?,
                 service_mapping: a.motion.controller.mapping()?,
                 discovery_timeout: a.wait,
+                record: a.record.is_some(),
             };
             let outcome = nik_ros2::run_draw(planner, &points, a.duration, &config, &stop)
                 .map_err(|e| match e {
@@ -458,6 +474,20 @@ pub fn run(command: Ros2Command) -> Result<()> {
                     e => e.into(),
                 })
                 .with_context(|| format!("drawing `{}`", path.name))?;
+            if let (Some((mut set, file)), Some(rec)) = (record_out, &outcome.recording) {
+                let recording = nik_view::Recording {
+                    times_s: rec.times_s.clone(),
+                    joints: rec.joints.clone(),
+                };
+                set.stage(&file, recording.to_csv(robot.joint_names()).as_bytes())?;
+                set.commit()?;
+                tracing::info!(
+                    "recorded {} joint states ({:.2} s) into {}",
+                    rec.times_s.len(),
+                    rec.times_s.last().copied().unwrap_or(0.0),
+                    file.display()
+                );
+            }
             if let Some(code) = outcome.result_code {
                 println!("result: {} ({code})", nik_ros2::msg::error_code::name(code));
             }
