@@ -268,3 +268,64 @@ fn controller_names_the_topics_and_max_error_bounds_what_is_sent() {
         "missed by {miss}\n{all}"
     );
 }
+
+#[test]
+#[ignore = "needs `unshare --net` (root or CAP_SYS_ADMIN): run scripts/test"]
+fn draw_records_the_joint_states_the_arm_reported_and_the_view_plays_them() {
+    let _guard = serial();
+    need_netns();
+    let work = tempfile::tempdir().unwrap();
+    // No model: the exact solvers plan the star; the mock arm reports its
+    // joint states at 100 Hz while it moves.
+    let script = "export ROS_DOMAIN_ID=9\n$NIK ros2 mock-arm sim --loopback-only > mock.log 2>&1 &\nM=$!\n\
+         $NIK ros2 draw sim --path star --every 2 --duration 4 --loopback-only --record rec.csv > draw.out 2>&1; echo \"draw rc=$?\" >> draw.out\n\
+         kill -INT $M; wait $M\n\
+         $NIK view sim --recording rec.csv --path star --out rec.html > view.out 2>&1 || echo \"view failed\" >> view.out\n";
+    let (ok, log) = in_netns(script, work.path());
+    let (draw, view) = (read(work.path(), "draw.out"), read(work.path(), "view.out"));
+    let all = format!("{log}\n--- draw.out\n{draw}\n--- view.out\n{view}");
+    assert!(ok && draw.contains("draw rc=0"), "{all}");
+    assert!(!view.contains("view failed"), "{all}");
+    let rec = read(work.path(), "rec.csv");
+    let mut lines = rec.lines();
+    assert_eq!(lines.next(), Some("t_s,joint1,joint2,joint3"), "{all}");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // 4 s of drawing at 100 Hz, plus the approach.
+    assert!(rows.len() > 300, "{} rows\n{all}", rows.len());
+    assert!(rows.windows(2).all(|w| w[1][0] >= w[0][0]), "{all}");
+    // The view plays the recording: one step per joint state, and the
+    // tool (nik's FK of the reported joints) went through every point of
+    // the star.
+    let page = std::fs::read_to_string(work.path().join("rec.html")).unwrap();
+    let start = page.find("id=\"nik-scene\">").unwrap() + "id=\"nik-scene\">".len();
+    let end = start + page[start..].find("</script>").unwrap();
+    let scene: serde_json::Value = serde_json::from_str(&page[start..end]).unwrap();
+    let track = &scene["tracks"][0];
+    assert_eq!(track["steps"].as_u64().unwrap() as usize, rows.len());
+    let f = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (points, target) = (f(&track["points"]), f(&scene["target"]));
+    let tools: Vec<&[f64]> = points.chunks(3).skip(4).step_by(5).collect();
+    let worst = target
+        .chunks(3)
+        .map(|p| {
+            tools
+                .iter()
+                .map(|t| {
+                    ((t[0] - p[0]).powi(2) + (t[1] - p[1]).powi(2) + (t[2] - p[2]).powi(2)).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 3e-3,
+        "a star point {worst} m from every recorded tool point\n{all}"
+    );
+}
