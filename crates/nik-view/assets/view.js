@@ -17,8 +17,12 @@
   const colours = ['#ff9d2e', '#4fc3f7', '#b388ff', '#81c784', '#f06292', '#fff176'];
   const fov = 40 * Math.PI / 180;
   const radius = Math.max(scene.bounds.radius, 1e-3);
+  // In front of the arm (on the line from the base through the scene's
+  // centre), turned a little, slightly from above.
+  const c0 = scene.bounds.center;
   const cam = {
-    az: -0.9, el: 0.42,
+    az: (Math.hypot(c0[0], c0[1]) > 1e-6 ? Math.atan2(c0[1], c0[0]) : 0) + 0.45,
+    el: 0.38,
     dist: 1.25 * radius / Math.sin(fov / 2),
     target: scene.bounds.center.slice(),
   };
@@ -475,6 +479,8 @@
     // Hides (false) or shows the arms, e.g. to see the whole trail.
     showArms: (on) => { arms = !!on; redraw(); },
     camera: cam,
+    // Turns the camera by `dAz` rad about z (the layers are redrawn).
+    orbit: (dAz) => { cam.az += dAz; invalidate(); redraw(); },
     render: render,
   };
 })();

@@ -164,6 +164,21 @@ fn worlds_and_recordings_are_checked_naming_the_field() {
     let scene = scene_of(&out);
     assert_eq!(scene["world"][0]["shape"], "sphere");
     assert_eq!(scene["world"][0]["radius"], 0.03);
+    // The documented example (docs/WORLD.md) loads, every shape of it.
+    nik()
+        .args(["view", "sim", "--world"])
+        .arg(common::repo_file("docs/worlds/sim-obstacles.toml"))
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let shapes: Vec<String> = scene_of(&out)["world"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["shape"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(shapes, ["box", "sphere", "cylinder"]);
     // An output that is a folder is refused.
     nik()
         .args(["view", "sim", "--out"])

@@ -47,7 +47,8 @@ pub struct LightArgs {
         value_name = "AZ,EL"
     )]
     camera: Vec<f64>,
-    /// How many arm poses are drawn, faint (evenly along the path).
+    /// How many arm poses are drawn, faint (evenly along the path, the
+    /// first at its start).
     #[arg(long, default_value_t = 5, value_name = "N")]
     poses: usize,
     /// The picture (PNG; the SVG is written beside it).
@@ -256,6 +257,7 @@ fn light_painting(args: LightArgs) -> Result<()> {
     if args.poses > 100 {
         bail!("--poses {}: at most 100 arm poses", args.poses);
     }
+    // (0 draws no arm.)
     let source = light_source(&args)?;
     let rec = nik_view::Recording::load(&source, robot.dof())?;
     let trail: Vec<[f64; 3]> = rec
@@ -267,12 +269,9 @@ fn light_painting(args: LightArgs) -> Result<()> {
     let n = trail.len();
     let arms = (0..args.poses)
         .map(|i| {
-            let k = if args.poses == 1 {
-                0
-            } else {
-                i * (n - 1) / (args.poses - 1)
-            };
-            robot.joint_positions(&rec.joints[k])
+            // Evenly along the path from its start; a closed path's end
+            // (its start again) is not drawn twice.
+            robot.joint_positions(&rec.joints[i * n / args.poses])
         })
         .collect::<Result<Vec<_>, _>>()?;
     let centre = {

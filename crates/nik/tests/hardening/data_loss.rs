@@ -167,11 +167,14 @@ fn eval_out_writes_every_picture_and_metrics() {
         [
             "error-star.png",
             "error-star.svg",
+            "joints-star-analytic.csv",
+            "joints-star-dls.csv",
             "metrics.json",
             "track-star-analytic.png",
             "track-star-analytic.svg",
             "track-star-dls.png",
             "track-star-dls.svg",
+            "view.html",
         ]
     );
 }

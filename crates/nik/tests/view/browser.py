@@ -199,6 +199,22 @@ def fps(html, seconds):
         res["median_frame_ms"] = round(gaps[len(gaps) // 2], 2)
         res["p95_frame_ms"] = round(gaps[int(len(gaps) * 0.95)], 2)
         res["steps_advanced"] = (m["s1"] - m["s0"]) % res["steps"]
+        page.click("#nik-play")
+        # What one frame costs to draw, past the display's 60 Hz: 200
+        # frames drawn back to back, stepping along the path (the trail
+        # grows), and while orbiting (every frame redraws the whole trail
+        # and the target path).
+        res["draw_ms_playing"], res["draw_ms_orbiting"] = page.evaluate(
+            """() => { const v = nikView, N = v.steps(), n = 200, out = [];
+                 for (const orbit of [false, true]) {
+                   v.setStep(0); v.render();
+                   const t0 = performance.now();
+                   for (let i = 1; i <= n; i++) {
+                     if (orbit) v.orbit(0.01);
+                     v.setStep(Math.floor(i * (N - 1) / n)); v.render(); }
+                   out.push(Math.round((performance.now() - t0) / n * 100) / 100); }
+                 return out; }"""
+        )
         res["console_errors"] = errors["console"]
         res["page_errors"] = errors["page"]
         ctx.close()
