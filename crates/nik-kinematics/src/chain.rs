@@ -347,6 +347,32 @@ impl Chain {
         Ok(tip)
     }
 
+    /// The pose of each joint's child frame after its motion, `O_1 M_1(q_1)
+    /// … O_i M_i(q_i)`, in the base frame (a URDF chain: the frame of the
+    /// link each moving joint carries; the tool pose is the last frame
+    /// times the tip transform). For drawing a link's geometry.
+    pub fn link_frames(&self, q: &[f64]) -> Result<Vec<Pose>, IkError> {
+        self.check_dof(q)?;
+        let mut rot: Mat3 = crate::transform::IDENTITY;
+        let mut p: Vec3 = [0.0; 3];
+        let mut out = Vec::with_capacity(self.dof());
+        for (i, j) in self.joints.iter().enumerate() {
+            p = add(p, mat_vec(&rot, j.origin.translation));
+            rot = mat_mul(&rot, &j.origin.rotation);
+            if j.kind == JointKind::Prismatic {
+                let w = mat_vec(&rot, j.axis);
+                p = [p[0] + w[0] * q[i], p[1] + w[1] * q[i], p[2] + w[2] * q[i]];
+            } else {
+                rot = mat_mul(&rot, &crate::transform::axis_angle(j.axis, q[i]));
+            }
+            out.push(Pose {
+                rotation: rot,
+                translation: p,
+            });
+        }
+        Ok(out)
+    }
+
     /// The base origin, every joint's world origin and the tip point
     /// (`dof + 2` points, for drawing the arm).
     pub fn joint_positions(&self, q: &[f64]) -> Result<Vec<Vec3>, IkError> {

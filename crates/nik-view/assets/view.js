@@ -255,7 +255,80 @@
     return 'rgb(' + r + ',' + g + ',' + b + ')';
   }
 
+  // ---- a URDF's visual geometry, carried by the chain frames -----------
+  const visuals = scene.visuals || [];
+  function quatMat(x, y, z, w) {
+    return [
+      [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ];
+  }
+  const nTris = visuals.reduce((n, v) => n + v.triangles.length / 3, 0);
+  const triDepth = new Float64Array(nTris);
+  const triShade = new Float64Array(nTris);
+  const triXY = new Float64Array(nTris * 6);
+  const triVis = new Uint16Array(nTris);
+  const triOrder = new Uint32Array(nTris);
+  function drawVisuals(tr, s) {
+    let n = 0;
+    const eye = basis.pos;
+    visuals.forEach((v, vi) => {
+      let R = [[1, 0, 0], [0, 1, 0], [0, 0, 1]], t = [0, 0, 0];
+      if (v.frame >= 0) {
+        const a = (s * dof + v.frame) * 7, f = tr.frames;
+        t = [f[a], f[a + 1], f[a + 2]];
+        R = quatMat(f[a + 3], f[a + 4], f[a + 5], f[a + 6]);
+      }
+      const m = v.vertices.length / 3;
+      const W = new Float64Array(m * 3), P = new Float64Array(m * 3);
+      for (let i = 0; i < m; i++) {
+        const x = v.vertices[3 * i], y = v.vertices[3 * i + 1], z = v.vertices[3 * i + 2];
+        for (let k = 0; k < 3; k++) W[3 * i + k] = R[k][0] * x + R[k][1] * y + R[k][2] * z + t[k];
+        const p = proj(W[3 * i], W[3 * i + 1], W[3 * i + 2]);
+        P[3 * i] = p[0]; P[3 * i + 1] = p[1]; P[3 * i + 2] = p[2];
+      }
+      const T = v.triangles;
+      for (let j = 0; j < T.length; j += 3) {
+        const a = T[j], b = T[j + 1], c = T[j + 2];
+        const nr = near();
+        if (P[3 * a + 2] <= nr || P[3 * b + 2] <= nr || P[3 * c + 2] <= nr) continue;
+        const ux = W[3 * b] - W[3 * a], uy = W[3 * b + 1] - W[3 * a + 1], uz = W[3 * b + 2] - W[3 * a + 2];
+        const vx = W[3 * c] - W[3 * a], vy = W[3 * c + 1] - W[3 * a + 1], vz = W[3 * c + 2] - W[3 * a + 2];
+        const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+        const ex = eye[0] - W[3 * a], ey = eye[1] - W[3 * a + 1], ez = eye[2] - W[3 * a + 2];
+        const len = Math.hypot(nx, ny, nz) * Math.hypot(ex, ey, ez);
+        triShade[n] = len > 0 ? Math.abs(nx * ex + ny * ey + nz * ez) / len : 0;
+        triDepth[n] = P[3 * a + 2] + P[3 * b + 2] + P[3 * c + 2];
+        triXY.set([P[3 * a], P[3 * a + 1], P[3 * b], P[3 * b + 1], P[3 * c], P[3 * c + 1]], 6 * n);
+        triVis[n] = vi;
+        triOrder[n] = n;
+        n++;
+      }
+    });
+    const order = triOrder.subarray(0, n).sort((i, j) => triDepth[j] - triDepth[i]);
+    ctx.lineWidth = 0.6;
+    ctx.lineJoin = 'round';
+    for (const i of order) {
+      const c = visuals[triVis[i]].colour, k = 0.3 + 0.7 * triShade[i];
+      const col = 'rgb(' + Math.round(255 * c[0] * k) + ',' + Math.round(255 * c[1] * k) + ',' +
+        Math.round(255 * c[2] * k) + ')';
+      ctx.fillStyle = col;
+      ctx.strokeStyle = col;
+      const o = 6 * i;
+      ctx.beginPath();
+      ctx.moveTo(triXY[o], triXY[o + 1]);
+      ctx.lineTo(triXY[o + 2], triXY[o + 3]);
+      ctx.lineTo(triXY[o + 4], triXY[o + 5]);
+      ctx.closePath();
+      ctx.fill();
+      ctx.stroke();
+    }
+  }
+
   function drawArm(tr, s, colour, ghost) {
+    const meshes = !ghost && visuals.length > 0 && tr.frames;
+    if (meshes) drawVisuals(tr, s);
     const pts = [];
     for (let i = 0; i < per; i++) {
       const p = point(tr, s, i);
@@ -270,12 +343,12 @@
     for (const i of order) {
       const a = pts[i], b = pts[i + 1];
       if (a[2] <= near() || b[2] <= near()) continue;
-      const w = Math.max(1.5, linkW * F * 2 / (a[2] + b[2]));
+      const w = meshes ? 2 : Math.max(1.5, linkW * F * 2 / (a[2] + b[2]));
       ctx.strokeStyle = ghost ? colour : '#9aa7b6';
       ctx.globalAlpha = ghost ? 0.35 : 1;
       ctx.lineWidth = ghost ? Math.max(1, w * 0.5) : w;
       ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
-      if (!ghost) {
+      if (!ghost && !meshes) {
         ctx.strokeStyle = '#d4dce6';
         ctx.lineWidth = Math.max(1, w * 0.35);
         ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
@@ -288,7 +361,7 @@
       const p = pts[j + 1];
       if (p[2] <= near()) continue;
       const q = tr.joints[s * dof + j];
-      const r = Math.max(3, 0.75 * linkW * F / p[2]);
+      const r = meshes ? 4 : Math.max(3, 0.75 * linkW * F / p[2]);
       ctx.fillStyle = proximityColour(limitProximity(j, q));
       ctx.strokeStyle = '#11161c';
       ctx.lineWidth = 1.5;

@@ -12,21 +12,26 @@
 //! pixel) for the browser tests.
 //!
 //! Also here: [`World`] files (obstacles in the base frame, docs/WORLD.md,
-//! for collision checking to reuse) and [`Recording`]s (joint states over
-//! time, CSV).
+//! for collision checking to reuse), [`Recording`]s (joint states over
+//! time, CSV), a URDF chain's visual geometry ([`urdf_visuals`]) and, in
+//! [`mesh`], mesh loading (STL, COLLADA, OBJ), `package://` resolution and
+//! simplification — the module collision checking is to reuse.
 //!
 //! This crate must not depend on learning, inference or ROS crates: it
 //! takes plain joints and errors, and uses nik-kinematics for FK and
 //! nik-fs to write.
 
+pub mod mesh;
 mod recording;
 mod scene;
+mod visual;
 mod world;
 
 use std::path::Path;
 
 pub use recording::{MAX_RECORDED_JOINT, Recording, RecordingError};
 pub use scene::{PLAY_SECONDS, Scene, SceneError, Track};
+pub use visual::{FrameVisual, VISUAL_TRIANGLES, VisualError, urdf_visuals};
 pub use world::{MAX_WORLD_M, Object, Shape, World, WorldError};
 
 const TEMPLATE: &str = include_str!("../assets/view.html");

@@ -87,6 +87,21 @@ struct TrackData {
     stage_names: Vec<String>,
     /// Seconds of each step (rounded to 1 µs).
     t: Vec<f64>,
+    /// With visuals: per step, each chain frame's pose (x, y, z in m to
+    /// 1 µm, then the quaternion qx, qy, qz, qw to 1e-6), `dof * 7` flat.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    frames: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct VisualData {
+    /// -1: the base frame; i: the frame after chain joint i.
+    frame: i32,
+    colour: [f64; 3],
+    /// In the frame, flat x, y, z (m, to 10 µm).
+    vertices: Vec<f64>,
+    /// Flat vertex indices, three a triangle.
+    triangles: Vec<u32>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -115,6 +130,8 @@ pub struct Scene {
     target: Vec<f64>,
     tracks: Vec<TrackData>,
     world: Vec<ObjectData>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    visuals: Vec<VisualData>,
     bounds: Bounds,
 }
 
@@ -211,6 +228,7 @@ impl Scene {
             target: flat(target.iter().copied()),
             tracks: data,
             world,
+            visuals: Vec::new(),
             bounds: Bounds {
                 center,
                 radius: round_to(radius, 1e6),
@@ -226,6 +244,56 @@ impl Scene {
     /// Number of tracks.
     pub fn tracks(&self) -> usize {
         self.tracks.len()
+    }
+
+    /// Adds a URDF chain's visual geometry ([`crate::urdf_visuals`]) and,
+    /// for every step of every track (the `tracks` the scene was made
+    /// from, in order), the pose of each chain frame. Nothing for a robot
+    /// that is not a chain or for no visuals.
+    pub fn add_visuals(
+        &mut self,
+        robot: &Robot,
+        visuals: &[crate::FrameVisual],
+        tracks: &[Track],
+    ) -> Result<(), SceneError> {
+        let Some(chain) = robot.chain() else {
+            return Ok(());
+        };
+        if visuals.is_empty() {
+            return Ok(());
+        }
+        for (data, track) in self.tracks.iter_mut().zip(tracks) {
+            let mut frames = Vec::with_capacity(track.joints.len() * robot.dof() * 7);
+            for (step, q) in track.joints.iter().enumerate() {
+                let poses = chain
+                    .link_frames(q)
+                    .map_err(|source| SceneError::Kinematics {
+                        solver: track.solver.clone(),
+                        step,
+                        source,
+                    })?;
+                for pose in poses {
+                    frames.extend(pose.translation.map(|v| round_to(v, 1e6)));
+                    frames.extend(pose.quaternion().map(|v| round_to(v, 1e6)));
+                }
+            }
+            data.frames = frames;
+        }
+        self.visuals = visuals
+            .iter()
+            .map(|v| VisualData {
+                frame: v.frame,
+                colour: v.colour.map(|c| round_to(c, 1e3)),
+                vertices: v
+                    .mesh
+                    .vertices
+                    .iter()
+                    .flat_map(|p| p.map(|x| round_to(x, 1e5)))
+                    .collect(),
+                triangles: v.mesh.triangles.iter().flatten().copied().collect(),
+            })
+            .collect();
+        Ok(())
     }
 }
 
@@ -311,6 +379,7 @@ fn track_data(
         stage,
         stage_names,
         t,
+        frames: Vec::new(),
     })
 }
 

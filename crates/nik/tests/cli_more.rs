@@ -108,7 +108,11 @@ fn demo_writes_every_file_and_its_report() {
     assert!(pictures >= 8, "{pictures} pictures in report.md");
     // The 3-D view of the star, every solver side by side (issue 26).
     let view = std::fs::read_to_string(out.join("view.html")).unwrap();
-    assert!(view.contains("· star · net, net+refine, "), "{}", &view[..300]);
+    assert!(
+        view.contains("· star · net, net+refine, "),
+        "{}",
+        view.chars().take(400).collect::<String>()
+    );
     for name in [
         "workspace.png",
         "workspace.svg",

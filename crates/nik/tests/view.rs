@@ -431,3 +431,74 @@ fn a_10000_point_view_stays_under_5_mb_and_plays_in_chromium() {
     assert!(r["frames_drawn"].as_u64().unwrap() > 0, "{r}");
     assert!(r["steps_advanced"].as_u64().unwrap() > 0, "{r}");
 }
+
+/// example-robot-data's robots folder in the test venv (the Pinocchio
+/// peer's package, installed by scripts/test).
+fn example_robot_data() -> PathBuf {
+    let out = Command::new(python())
+        .args([
+            "-c",
+            "import sysconfig; print(sysconfig.get_paths()['purelib'])",
+        ])
+        .output()
+        .unwrap();
+    let site = String::from_utf8(out.stdout).unwrap();
+    let robots = Path::new(site.trim()).join("cmeel.prefix/share/example-robot-data/robots");
+    assert!(
+        robots.is_dir(),
+        "cannot run: no example-robot-data at {} (scripts/test installs it)",
+        robots.display()
+    );
+    robots
+}
+
+#[test]
+#[ignore = "needs example-robot-data (pip), chromium, playwright and `unshare --net`: run scripts/test"]
+fn a_urdf_arm_is_drawn_with_its_simplified_collada_meshes_in_chromium() {
+    let urdf = example_robot_data().join("ur_description/urdf/ur5_robot.urdf");
+    let dir = tempfile::tempdir().unwrap();
+    let html = dir.path().join("ur5.html");
+    nik()
+        .arg("view")
+        .arg(&urdf)
+        .args([
+            "--tip", "tool0", "--path", "circle", "--solver", "dls", "--out",
+        ])
+        .arg(&html)
+        .assert()
+        .success();
+    let scene = scene_of(&html);
+    let visuals = scene["visuals"].as_array().expect("visuals");
+    // base_link + six moving links, each a COLLADA file of thousands of
+    // triangles, simplified to the budget together.
+    assert_eq!(
+        visuals.len(),
+        7,
+        "{:?}",
+        visuals.iter().map(|v| &v["frame"]).collect::<Vec<_>>()
+    );
+    let triangles: usize = visuals
+        .iter()
+        .map(|v| v["triangles"].as_array().unwrap().len() / 3)
+        .sum();
+    assert!((1000..=6000).contains(&triangles), "{triangles}");
+    let steps = scene["tracks"][0]["steps"].as_u64().unwrap() as usize;
+    assert_eq!(floats(&scene["tracks"][0]["frames"]).len(), steps * 6 * 7);
+    // Without meshes: the kinematics only.
+    let bare = dir.path().join("bare.html");
+    nik()
+        .arg("view")
+        .arg(&urdf)
+        .args(["--tip", "tool0", "--path", "circle", "--no-meshes", "--out"])
+        .arg(&bare)
+        .assert()
+        .success();
+    assert!(scene_of(&bare).get("visuals").is_none());
+    // In the browser: loads, plays, the arm moves.
+    let r = browse(&["check", html.to_str().unwrap()]);
+    eprintln!("browser check (ur5 meshes): {r}");
+    assert_eq!(r["console_errors"], serde_json::json!([]), "{r}");
+    assert_eq!(r["page_errors"], serde_json::json!([]), "{r}");
+    assert!(r["changed_pixels"].as_u64().unwrap() > 500, "{r}");
+    assert!(r["frames_while_playing"].as_u64().unwrap() > 5, "{r}");
+}

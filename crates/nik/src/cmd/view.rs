@@ -37,6 +37,15 @@ pub struct ViewArgs {
     /// Obstacles to draw: a world file (TOML; docs/WORLD.md).
     #[arg(long, value_name = "FILE.toml")]
     world: Option<PathBuf>,
+    /// Where a URDF's `package://NAME/...` meshes live: NAME=DIR
+    /// (repeatable; then ROS_PACKAGE_PATH and the folders above the URDF
+    /// are searched).
+    #[arg(long, value_name = "NAME=DIR")]
+    package_path: Vec<String>,
+    /// Draw a URDF arm from its kinematics only (links and joints), not
+    /// its visual meshes.
+    #[arg(long)]
+    no_meshes: bool,
     /// The HTML file to write.
     #[arg(long, value_name = "FILE.html")]
     out: PathBuf,
@@ -88,7 +97,32 @@ pub fn run(args: ViewArgs) -> Result<()> {
         }
         None => track_path(&args, &robot)?,
     };
-    let scene = nik_view::Scene::new(&robot, &title, &target, &tracks, world.as_ref())?;
+    let mut scene = nik_view::Scene::new(&robot, &title, &target, &tracks, world.as_ref())?;
+    if crate::args::is_urdf(&args.robot.robot) && !args.no_meshes {
+        let mut pairs = Vec::new();
+        for p in &args.package_path {
+            let Some((name, dir)) = p
+                .split_once('=')
+                .filter(|(n, d)| !n.is_empty() && !d.is_empty())
+            else {
+                bail!("--package-path {p:?}: expected NAME=DIR");
+            };
+            pairs.push((name.to_string(), PathBuf::from(dir)));
+        }
+        let packages = nik_view::mesh::PackagePaths::new(pairs);
+        let visuals =
+            nik_view::urdf_visuals(&robot, std::path::Path::new(&args.robot.robot), &packages)
+                .context("the URDF's visuals (--no-meshes draws the arm without them)")?;
+        let triangles: usize = visuals.iter().map(|v| v.mesh.triangles.len()).sum();
+        if !visuals.is_empty() {
+            info!(
+                "visual geometry: {} frames, {triangles} triangles (at most {})",
+                visuals.len(),
+                nik_view::VISUAL_TRIANGLES
+            );
+        }
+        scene.add_visuals(&robot, &visuals, &tracks)?;
+    }
     nik_view::stage_into(&mut out, &scene, &title, &args.out)?;
     out.commit()?;
     info!(
