@@ -380,6 +380,7 @@
     }
   }
 
+  const nameWidth = Math.min(20, Math.max(6, ...scene.robot.joints.map((j) => j.name.length)));
   function fmt(v, d) { return (v >= 0 ? ' ' : '') + v.toFixed(d); }
   function updateReadout(s) {
     const tr = track();
@@ -397,7 +398,7 @@
       const unit = info.kind === 'prismatic' ? ' m  ' : ' rad';
       const prox = info.kind === 'continuous' ? '' :
         '  limit ' + Math.round(100 * limitProximity(j, q)) + '% of range away';
-      lines.push(info.name.padEnd(10).slice(0, 12) + fmt(q, 4) + unit + prox);
+      lines.push(info.name.slice(0, nameWidth).padEnd(nameWidth + 1) + fmt(q, 4) + unit + prox);
     }
     const tool = point(tr, s, per - 1);
     lines.push('tool  ' + tool.map((v) => fmt(v, 4)).join(' ') + ' m');
