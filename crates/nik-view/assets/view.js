@@ -307,23 +307,41 @@
       }
     });
     const order = triOrder.subarray(0, n).sort((i, j) => triDepth[j] - triDepth[i]);
-    ctx.lineWidth = 0.6;
-    ctx.lineJoin = 'round';
+    // Shades in 24 steps: consecutive triangles (far to near) of one
+    // shade are filled as one path, and a colour string is made once per
+    // shade. Seams are hidden by growing each triangle by half a pixel.
+    const levels = 24;
+    const styles = visuals.map((v) => {
+      const out = [];
+      for (let l = 0; l <= levels; l++) {
+        const k = 0.3 + 0.7 * l / levels;
+        out.push('rgb(' + Math.round(255 * v.colour[0] * k) + ',' + Math.round(255 * v.colour[1] * k) +
+          ',' + Math.round(255 * v.colour[2] * k) + ')');
+      }
+      return out;
+    });
+    let current = null;
+    ctx.beginPath();
     for (const i of order) {
-      const c = visuals[triVis[i]].colour, k = 0.3 + 0.7 * triShade[i];
-      const col = 'rgb(' + Math.round(255 * c[0] * k) + ',' + Math.round(255 * c[1] * k) + ',' +
-        Math.round(255 * c[2] * k) + ')';
-      ctx.fillStyle = col;
-      ctx.strokeStyle = col;
+      const style = styles[triVis[i]][Math.round(triShade[i] * levels)];
+      if (style !== current) {
+        if (current !== null) ctx.fill();
+        ctx.beginPath();
+        ctx.fillStyle = style;
+        current = style;
+      }
       const o = 6 * i;
-      ctx.beginPath();
-      ctx.moveTo(triXY[o], triXY[o + 1]);
-      ctx.lineTo(triXY[o + 2], triXY[o + 3]);
-      ctx.lineTo(triXY[o + 4], triXY[o + 5]);
+      const cx = (triXY[o] + triXY[o + 2] + triXY[o + 4]) / 3;
+      const cy = (triXY[o + 1] + triXY[o + 3] + triXY[o + 5]) / 3;
+      for (let k = 0; k < 3; k++) {
+        const x = triXY[o + 2 * k], y = triXY[o + 2 * k + 1];
+        const d = Math.hypot(x - cx, y - cy) || 1;
+        const gx = x + 0.5 * (x - cx) / d, gy = y + 0.5 * (y - cy) / d;
+        if (k === 0) ctx.moveTo(gx, gy); else ctx.lineTo(gx, gy);
+      }
       ctx.closePath();
-      ctx.fill();
-      ctx.stroke();
     }
+    if (current !== null) ctx.fill();
   }
 
   function drawArm(tr, s, colour, ghost) {

@@ -12,7 +12,7 @@ use nik_kinematics::{Pose, Robot};
 use crate::mesh::{MeshError, PackagePaths, TriMesh};
 
 /// Most triangles the visuals of one view keep (all links together).
-pub const VISUAL_TRIANGLES: usize = 6_000;
+pub const VISUAL_TRIANGLES: usize = 3_000;
 
 /// Why a robot's visuals were not read.
 #[derive(Debug, thiserror::Error)]

@@ -481,7 +481,7 @@ fn a_urdf_arm_is_drawn_with_its_simplified_collada_meshes_in_chromium() {
         .iter()
         .map(|v| v["triangles"].as_array().unwrap().len() / 3)
         .sum();
-    assert!((1000..=6000).contains(&triangles), "{triangles}");
+    assert!((1000..=3000).contains(&triangles), "{triangles}");
     let steps = scene["tracks"][0]["steps"].as_u64().unwrap() as usize;
     assert_eq!(floats(&scene["tracks"][0]["frames"]).len(), steps * 6 * 7);
     // Without meshes: the kinematics only.

@@ -17,8 +17,9 @@ pub struct ViewArgs {
     robot: RobotArg,
     #[command(flatten)]
     model: ModelArgs,
-    /// circle, ellipse, star or a CSV file with header x,y,z (m). With
-    /// --recording: drawn as the target, not tracked.
+    /// circle, ellipse, star (the default) or a CSV file with header x,y,z
+    /// (m). With --recording: drawn as the target, not tracked (no
+    /// default).
     #[arg(long, value_name = "PATH")]
     path: Option<String>,
     #[arg(long, value_delimiter = ',', conflicts_with = "recording", help = crate::solvers::solver_help(
