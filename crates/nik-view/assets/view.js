@@ -174,6 +174,16 @@
         segs.push([[r * Math.cos(a), 0, r * Math.sin(a)], [r * Math.cos(b), 0, r * Math.sin(b)]]);
         segs.push([[0, r * Math.cos(a), r * Math.sin(a)], [0, r * Math.cos(b), r * Math.sin(b)]]);
       }
+    } else if (o.shape === 'mesh' && o.triangles) {
+      // Every edge of the triangles once.
+      const V = o.vertices, T = o.triangles, seen = new Set();
+      const at = (i) => [V[3 * i], V[3 * i + 1], V[3 * i + 2]];
+      for (let j = 0; j < T.length; j += 3) {
+        for (const [a, b] of [[T[j], T[j + 1]], [T[j + 1], T[j + 2]], [T[j + 2], T[j]]]) {
+          const key = a < b ? a * 4294967296 + b : b * 4294967296 + a;
+          if (!seen.has(key)) { seen.add(key); segs.push([at(a), at(b)]); }
+        }
+      }
     } else if (o.shape === 'cylinder') {
       const r = o.radius, h = o.length / 2;
       ring(r, -h, 32); ring(r, h, 32);

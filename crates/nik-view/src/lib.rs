@@ -32,7 +32,7 @@ use std::path::Path;
 pub use recording::{MAX_RECORDED_JOINT, Recording, RecordingError};
 pub use scene::{PLAY_SECONDS, Scene, SceneError, Track};
 pub use visual::{FrameVisual, VISUAL_TRIANGLES, VisualError, urdf_visuals};
-pub use world::{MAX_WORLD_M, Object, Shape, World, WorldError};
+pub use world::{MAX_WORLD_M, Object, Shape, WORLD_MESH_TRIANGLES, World, WorldError};
 
 const TEMPLATE: &str = include_str!("../assets/view.html");
 const SCRIPT: &str = include_str!("../assets/view.js");

@@ -117,6 +117,12 @@ struct ObjectData {
     position: Vec3,
     /// Rows: object frame -> base frame.
     rotation: [[f64; 3]; 3],
+    /// A mesh object's triangles in its frame: flat x, y, z (m, to 10 µm)
+    /// and flat vertex indices.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    vertices: Vec<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    triangles: Vec<u32>,
 }
 
 /// A view's data: what the HTML page embeds as JSON.
@@ -209,10 +215,24 @@ impl Scene {
             .map(|w| {
                 w.objects
                     .iter()
-                    .map(|o| ObjectData {
-                        object: o.clone(),
-                        position: o.pose.translation,
-                        rotation: o.pose.rotation,
+                    .map(|o| {
+                        let (vertices, triangles) = match &o.shape {
+                            crate::Shape::Mesh { mesh, .. } => (
+                                mesh.vertices
+                                    .iter()
+                                    .flat_map(|p| p.map(|x| round_to(x, 1e5)))
+                                    .collect(),
+                                mesh.triangles.iter().flatten().copied().collect(),
+                            ),
+                            _ => (Vec::new(), Vec::new()),
+                        };
+                        ObjectData {
+                            object: o.clone(),
+                            position: o.pose.translation,
+                            rotation: o.pose.rotation,
+                            vertices,
+                            triangles,
+                        }
                     })
                     .collect()
             })

@@ -10,6 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use nik_kinematics::{Mat3, Pose, Vec3};
+
+use crate::mesh::{MeshError, PackagePaths, TriMesh};
 use serde::{Deserialize, Serialize};
 
 /// Largest size or distance from the base a world object may have, m
@@ -26,6 +28,14 @@ pub enum WorldError {
     },
     #[error("world file {}: {message}", file.display())]
     Parse { file: PathBuf, message: String },
+    /// A mesh object's file could not be found or read.
+    #[error("world file {}, object {index} (`{name}`): `file`: {source}", file.display())]
+    Mesh {
+        file: PathBuf,
+        index: usize,
+        name: String,
+        source: Box<MeshError>,
+    },
     /// A field of one object is out of range.
     #[error("world file {}, object {index} (`{name}`): `{field}` = {value}: {reason}", file.display())]
     Invalid {
@@ -49,7 +59,20 @@ pub enum Shape {
     Sphere { radius: f64 },
     /// A cylinder along its pose's z axis, centred on its origin.
     Cylinder { radius: f64, length: f64 },
+    /// A triangle mesh (STL, COLLADA, OBJ) in the object's frame, its
+    /// vertices multiplied by `scale`; `file` as written (relative to the
+    /// world file, `package://` or `file://`), `mesh` as loaded and
+    /// simplified to [`WORLD_MESH_TRIANGLES`].
+    Mesh {
+        file: String,
+        scale: Vec3,
+        #[serde(skip)]
+        mesh: TriMesh,
+    },
 }
+
+/// Most triangles a world's mesh object keeps (simplified beyond).
+pub const WORLD_MESH_TRIANGLES: usize = 2_000;
 
 /// One obstacle as written in the file: the shape's tag and sizes, a
 /// name and a pose (serde cannot deny unknown fields of a flattened
@@ -73,6 +96,13 @@ enum ObjectSpec {
         name: Option<String>,
         radius: f64,
         length: f64,
+        position: Option<Vec3>,
+        rotation: Option<[f64; 4]>,
+    },
+    Mesh {
+        name: Option<String>,
+        file: String,
+        scale: Option<Vec3>,
         position: Option<Vec3>,
         rotation: Option<[f64; 4]>,
     },
@@ -101,6 +131,22 @@ impl ObjectSpec {
                 position,
                 rotation,
             } => (Shape::Cylinder { radius, length }, name, position, rotation),
+            ObjectSpec::Mesh {
+                name,
+                file,
+                scale,
+                position,
+                rotation,
+            } => (
+                Shape::Mesh {
+                    file,
+                    scale: scale.unwrap_or([1.0; 3]),
+                    mesh: TriMesh::default(),
+                },
+                name,
+                position,
+                rotation,
+            ),
         }
     }
 }
@@ -130,17 +176,33 @@ pub struct World {
 }
 
 impl World {
-    /// Reads and checks a world file.
+    /// Reads and checks a world file; `package://` meshes are looked up in
+    /// `ROS_PACKAGE_PATH` and the folders above the file.
     pub fn load(file: &Path) -> Result<World, WorldError> {
+        World::load_with(file, &PackagePaths::new(Vec::new()))
+    }
+
+    /// [`World::load`] with `package://` lookups through `packages`.
+    pub fn load_with(file: &Path, packages: &PackagePaths) -> Result<World, WorldError> {
         let text = std::fs::read_to_string(file).map_err(|source| WorldError::Read {
             file: file.to_owned(),
             source,
         })?;
-        World::from_toml_str(&text, file)
+        World::from_toml_str_with(&text, file, packages)
     }
 
-    /// Parses and checks a world's text; `file` names it in errors.
+    /// Parses and checks a world's text; `file` names it in errors (and
+    /// relative mesh files are read beside it).
     pub fn from_toml_str(text: &str, file: &Path) -> Result<World, WorldError> {
+        World::from_toml_str_with(text, file, &PackagePaths::new(Vec::new()))
+    }
+
+    /// [`World::from_toml_str`] with `package://` lookups through `packages`.
+    pub fn from_toml_str_with(
+        text: &str,
+        file: &Path,
+        packages: &PackagePaths,
+    ) -> Result<World, WorldError> {
         let spec: WorldSpec = toml::from_str(text).map_err(|e| WorldError::Parse {
             file: file.to_owned(),
             message: e.to_string(),
@@ -149,14 +211,19 @@ impl World {
             .object
             .into_iter()
             .enumerate()
-            .map(|(i, o)| check(o, i + 1, file))
+            .map(|(i, o)| check(o, i + 1, file, packages))
             .collect::<Result<_, _>>()?;
         Ok(World { objects })
     }
 }
 
-fn check(o: ObjectSpec, index: usize, file: &Path) -> Result<Object, WorldError> {
-    let (shape, name, position, rotation) = o.split();
+fn check(
+    o: ObjectSpec,
+    index: usize,
+    file: &Path,
+    packages: &PackagePaths,
+) -> Result<Object, WorldError> {
+    let (mut shape, name, position, rotation) = o.split();
     let name = name.unwrap_or_else(|| format!("{}-{index}", shape_name(&shape)));
     let invalid = |field: &'static str, value: String, reason: &'static str| WorldError::Invalid {
         file: file.to_owned(),
@@ -188,6 +255,27 @@ fn check(o: ObjectSpec, index: usize, file: &Path) -> Result<Object, WorldError>
             size("radius", *radius)?;
             size("length", *length)?;
         }
+        Shape::Mesh { .. } => {}
+    }
+    if let Shape::Mesh {
+        file: uri,
+        scale,
+        mesh,
+    } = &mut shape
+    {
+        for v in scale.iter() {
+            size("scale", *v)?;
+        }
+        let mesh_err = |source| WorldError::Mesh {
+            file: file.to_owned(),
+            index,
+            name: name.clone(),
+            source: Box::new(source),
+        };
+        let path = packages.resolve(uri, file).map_err(mesh_err)?;
+        *mesh = TriMesh::load(&path, *scale)
+            .map_err(mesh_err)?
+            .simplified(WORLD_MESH_TRIANGLES);
     }
     let position = position.unwrap_or([0.0; 3]);
     if position
@@ -216,6 +304,7 @@ fn shape_name(s: &Shape) -> &'static str {
         Shape::Box { .. } => "box",
         Shape::Sphere { .. } => "sphere",
         Shape::Cylinder { .. } => "cylinder",
+        Shape::Mesh { .. } => "mesh",
     }
 }
 
@@ -264,6 +353,35 @@ length = 0.3
         let r = w.objects[1].rotation();
         assert!((r[0][0] + 1.0).abs() < 1e-12 && (r[1][1] + 1.0).abs() < 1e-12);
         assert_eq!(w.objects[2].pose.translation, [0.0; 3]);
+    }
+
+    #[test]
+    fn a_mesh_object_is_read_beside_the_world_file() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("tri.stl"),
+            "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+        )
+        .unwrap();
+        let file = dir.path().join("w.toml");
+        let text = "[[object]]\nshape = \"mesh\"\nfile = \"tri.stl\"\nscale = [0.1, 0.1, 0.1]\n";
+        let w = World::from_toml_str(text, &file).unwrap();
+        let Shape::Mesh { mesh, .. } = &w.objects[0].shape else {
+            panic!("{:?}", w.objects[0].shape)
+        };
+        assert_eq!(mesh.triangles.len(), 1);
+        assert!(mesh.vertices.iter().any(|v| (v[0] - 0.1).abs() < 1e-7));
+        let e = World::from_toml_str(&text.replace("tri.stl", "gone.stl"), &file)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("object 1 (`mesh-1`): `file`: cannot load mesh"),
+            "{e}"
+        );
+        let e = World::from_toml_str(&text.replace("0.1, 0.1, 0.1", "0.1, 0, 0.1"), &file)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`scale` = 0: must be positive"), "{e}");
     }
 
     #[test]

@@ -313,9 +313,28 @@ fn browse(args: &[&str]) -> Value {
 fn in_chromium_the_view_loads_plays_seeks_and_draws_the_trail_where_projected() {
     let dir = tempfile::tempdir().unwrap();
     let world = dir.path().join("w.toml");
+    // A box and a mesh obstacle (a tetrahedron, ASCII STL beside the world).
+    let v = [
+        [0.0, 0.0, 0.0],
+        [0.04, 0.0, 0.0],
+        [0.0, 0.04, 0.0],
+        [0.0, 0.0, 0.04],
+    ];
+    let mut stl = String::from("solid tet\n");
+    for f in [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]] {
+        stl += "facet normal 0 0 0\nouter loop\n";
+        for i in f {
+            let p: [f64; 3] = v[i];
+            stl += &format!("vertex {} {} {}\n", p[0], p[1], p[2]);
+        }
+        stl += "endloop\nendfacet\n";
+    }
+    stl += "endsolid tet\n";
+    std::fs::write(dir.path().join("tet.stl"), stl).unwrap();
     std::fs::write(
         &world,
-        "[[object]]\nname = \"block\"\nshape = \"box\"\nsize = [0.05, 0.05, 0.05]\nposition = [-0.2, 0.1, 0.0]\n",
+        "[[object]]\nname = \"block\"\nshape = \"box\"\nsize = [0.05, 0.05, 0.05]\nposition = [-0.2, 0.1, 0.0]\n\n\
+         [[object]]\nname = \"tet\"\nshape = \"mesh\"\nfile = \"tet.stl\"\nposition = [0.15, 0.3, 0.1]\n",
     )
     .unwrap();
     let html = dir.path().join("view.html");
@@ -334,6 +353,9 @@ fn in_chromium_the_view_loads_plays_seeks_and_draws_the_trail_where_projected() 
         .arg(&html)
         .assert()
         .success();
+    let scene = scene_of(&html);
+    assert_eq!(scene["world"][1]["shape"], "mesh");
+    assert_eq!(scene["world"][1]["triangles"].as_array().unwrap().len(), 12);
     let shots = dir.path().join("shots");
     std::fs::create_dir(&shots).unwrap();
     let r = browse(&["check", html.to_str().unwrap(), shots.to_str().unwrap()]);

@@ -38,7 +38,7 @@ pub struct ViewArgs {
     /// Obstacles to draw: a world file (TOML; docs/WORLD.md).
     #[arg(long, value_name = "FILE.toml")]
     world: Option<PathBuf>,
-    /// Where a URDF's `package://NAME/...` meshes live: NAME=DIR
+    /// Where `package://NAME/...` meshes (a URDF's, a world's) live: NAME=DIR
     /// (repeatable; then ROS_PACKAGE_PATH and the folders above the URDF
     /// are searched).
     #[arg(long, value_name = "NAME=DIR")]
@@ -54,10 +54,21 @@ pub struct ViewArgs {
 
 pub fn run(args: ViewArgs) -> Result<()> {
     let robot = args.robot.load()?;
+    let mut pairs = Vec::new();
+    for p in &args.package_path {
+        let Some((name, dir)) = p
+            .split_once('=')
+            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
+        else {
+            bail!("--package-path {p:?}: expected NAME=DIR");
+        };
+        pairs.push((name.to_string(), PathBuf::from(dir)));
+    }
+    let packages = nik_view::mesh::PackagePaths::new(pairs);
     let world = args
         .world
         .as_deref()
-        .map(nik_view::World::load)
+        .map(|w| nik_view::World::load_with(w, &packages))
         .transpose()?;
     let inputs = [
         args.robot.file(),
@@ -100,17 +111,6 @@ pub fn run(args: ViewArgs) -> Result<()> {
     };
     let mut scene = nik_view::Scene::new(&robot, &title, &target, &tracks, world.as_ref())?;
     if crate::args::is_urdf(&args.robot.robot) && !args.no_meshes {
-        let mut pairs = Vec::new();
-        for p in &args.package_path {
-            let Some((name, dir)) = p
-                .split_once('=')
-                .filter(|(n, d)| !n.is_empty() && !d.is_empty())
-            else {
-                bail!("--package-path {p:?}: expected NAME=DIR");
-            };
-            pairs.push((name.to_string(), PathBuf::from(dir)));
-        }
-        let packages = nik_view::mesh::PackagePaths::new(pairs);
         let visuals =
             nik_view::urdf_visuals(&robot, std::path::Path::new(&args.robot.robot), &packages)
                 .context("the URDF's visuals (--no-meshes draws the arm without them)")?;
