@@ -324,21 +324,10 @@ pub fn read_targets(file: &Path, arm: &dyn Kinematics) -> Result<Vec<Target>, Ev
             None
         };
         let current = if currents {
-            let mut q = values[first_joint..].to_vec();
-            if let Some((i, v)) = arm.limit_violation(&q, LIMIT_SLACK_RAD) {
-                let (lo, hi) = arm.limits(i);
+            let q = current_joints(arm, &values[first_joint..]).map_err(|(i, why)| {
                 let col = first_joint + i;
-                return Err(bad(
-                    line,
-                    Some((col + 1, &names[col])),
-                    format!(
-                        "current joint {} = {v:?} is outside its limits [{lo}, {hi}]: \
-                         refused, not clamped (a wrong unit, robot or encoder?)",
-                        i + 1
-                    ),
-                ));
-            }
-            arm.clamp(&mut q);
+                bad(line, Some((col + 1, &names[col])), format!("current {why}"))
+            })?;
             Some(q)
         } else {
             None
@@ -354,6 +343,27 @@ pub fn read_targets(file: &Path, arm: &dyn Kinematics) -> Result<Vec<Target>, Ev
         return Err(bad(2, None, "no targets after the header".into()));
     }
     Ok(targets)
+}
+
+/// Current joints `q` of a target for `arm`: clamped into the limits
+/// within [`LIMIT_SLACK_RAD`]; a joint further out is refused, not
+/// clamped (`Err`: the joint's index and why, in words that start
+/// "joint k = …").
+pub fn current_joints(arm: &dyn Kinematics, q: &[f64]) -> Result<Vec<f64>, (usize, String)> {
+    if let Some((i, v)) = arm.limit_violation(q, LIMIT_SLACK_RAD) {
+        let (lo, hi) = arm.limits(i);
+        return Err((
+            i,
+            format!(
+                "joint {} = {v:?} is outside its limits [{lo}, {hi}]: refused, not clamped (a \
+                 wrong unit, robot or encoder?)",
+                i + 1
+            ),
+        ));
+    }
+    let mut q = q.to_vec();
+    arm.clamp(&mut q);
+    Ok(q)
 }
 
 /// Solves every target with `solver` from its own current joints (or

@@ -27,8 +27,8 @@ pub use auto::{
     auto_pose_paths, check_pose_reachable, check_reachable, matches_preset, path_for,
 };
 pub use batch::{
-    Answer, BatchSummary, Target, answers_csv, median, percentile, read_targets, solve_batch,
-    solve_batch_parallel, write_answers, write_answers_into,
+    Answer, BatchSummary, Target, answers_csv, current_joints, median, percentile, read_targets,
+    solve_batch, solve_batch_parallel, write_answers, write_answers_into,
 };
 pub use error::EvalError;
 pub use metrics::{

@@ -14,7 +14,7 @@ use pyo3::types::PyList;
 use nik_eval::{Answer, Target as BatchTarget};
 use nik_infer::{Model, SolverKind, SolverOptions, SolverSettings, Target};
 use nik_kinematics::transform::normalize_quaternion;
-use nik_kinematics::{LIMIT_SLACK_RAD, MAX_POSITION_M, Robot};
+use nik_kinematics::{MAX_POSITION_M, Robot};
 
 use crate::arrays::{Rows, checked_rows, on_threads};
 use crate::errors::{message, value_error};
@@ -238,17 +238,8 @@ fn targets(
             None => None,
             Some(c) => {
                 let r = pick(c, "current", k)?;
-                let mut q = c.row(r).to_vec();
-                if let Some((i, v)) = robot.limit_violation(&q, LIMIT_SLACK_RAD) {
-                    let (lo, hi) = robot.limit(i);
-                    return Err(value_error(format!(
-                        "{}: joint {} = {v} is outside its limits [{lo}, {hi}]: refused, not \
-                         clamped (a wrong unit, robot or encoder?)",
-                        at("current", c, r),
-                        i + 1
-                    )));
-                }
-                robot.clamp(&mut q);
+                let q = nik_eval::current_joints(robot, c.row(r))
+                    .map_err(|(_, why)| value_error(format!("{}: {why}", at("current", c, r))))?;
                 Some(q)
             }
         };

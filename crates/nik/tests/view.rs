@@ -15,7 +15,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{nik, stdout_of};
+use common::{nik, stdout_of, vec_of};
 use serde_json::Value;
 
 /// The scene JSON a view embeds.
@@ -34,14 +34,6 @@ fn scene_of(html: &Path) -> Value {
 fn failure_of(cmd: &mut assert_cmd::Command) -> String {
     let out = cmd.assert().failure().get_output().stderr.clone();
     String::from_utf8_lossy(&out).into_owned()
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 #[test]
@@ -80,14 +72,14 @@ fn a_view_holds_niks_fk_for_every_solver_and_needs_no_network() {
         "{}",
         tracks[2]
     );
-    let target = floats(&scene["target"]);
+    let target = vec_of(&scene["target"]);
     let per = 3 + 2;
     for t in tracks {
         let steps = t["steps"].as_u64().unwrap() as usize;
         assert_eq!(steps * 3, target.len());
-        let points = floats(&t["points"]);
-        let joints = floats(&t["joints"]);
-        let errs = floats(&t["err_m"]);
+        let points = vec_of(&t["points"]);
+        let joints = vec_of(&t["joints"]);
+        let errs = vec_of(&t["err_m"]);
         for k in [0, steps / 3, steps - 1] {
             let q: Vec<String> = joints[k * 3..k * 3 + 3]
                 .iter()
@@ -97,7 +89,7 @@ fn a_view_holds_niks_fk_for_every_solver_and_needs_no_network() {
                 nik().args(["fk", "sim", "--json", "--"]).args(&q),
             ))
             .unwrap();
-            let p = floats(&fk["position"]);
+            let p = vec_of(&fk["position"]);
             let tool = &points[(k * per + per - 1) * 3..(k * per + per) * 3];
             for i in 0..3 {
                 // Joints and points are both rounded to 1e-6.
@@ -224,8 +216,8 @@ fn eval_writes_views_and_joints_that_play_and_paint() {
         .assert()
         .success();
     let rec = scene_of(&played);
-    let a = floats(&rec["tracks"][0]["joints"]);
-    let b = floats(&scene["tracks"][0]["joints"]);
+    let a = vec_of(&rec["tracks"][0]["joints"]);
+    let b = vec_of(&scene["tracks"][0]["joints"]);
     assert_eq!(a.len(), b.len());
     assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 2e-6));
     // The light painting of the folder (and a negative azimuth parses).
@@ -505,7 +497,7 @@ fn a_urdf_arm_is_drawn_with_its_simplified_collada_meshes_in_chromium() {
         .sum();
     assert!((1000..=3000).contains(&triangles), "{triangles}");
     let steps = scene["tracks"][0]["steps"].as_u64().unwrap() as usize;
-    assert_eq!(floats(&scene["tracks"][0]["frames"]).len(), steps * 6 * 7);
+    assert_eq!(vec_of(&scene["tracks"][0]["frames"]).len(), steps * 6 * 7);
     // Without meshes: the kinematics only.
     let bare = dir.path().join("bare.html");
     nik()
