@@ -61,6 +61,44 @@ fn urdf_benches(c: &mut Criterion) {
         c.bench_function(&format!("robot fk_pose/{name}"), |b| {
             b.iter(|| robot.fk_pose(black_box(&q)).unwrap())
         });
+        // 1,024 configurations spread over the limits (the sine and cosine
+        // see every quadrant): one at a time, then the batch FK.
+        let rows: Vec<f64> = (0..1024 * n)
+            .map(|k| {
+                let (lo, hi) = chain.limits(k % n);
+                lo + (k as f64 * 0.618_033_988_749_894_8) % 1.0 * (hi - lo)
+            })
+            .collect();
+        c.bench_function(&format!("fk_pose x1024 random/{name}"), |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for q in black_box(&rows).chunks_exact(n) {
+                    acc += chain.fk_pose(q).unwrap().translation[0];
+                }
+                acc
+            })
+        });
+        c.bench_function(&format!("fk_pose_rows x1024 random/{name}"), |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                chain
+                    .fk_pose_rows(black_box(&rows), |_, p, _| acc += p.translation[0])
+                    .unwrap();
+                acc
+            })
+        });
+        c.bench_function(
+            &format!("fk_pose_rows+quaternion x1024 random/{name}"),
+            |b| {
+                b.iter(|| {
+                    let mut acc = 0.0;
+                    chain
+                        .fk_pose_rows(black_box(&rows), |_, _, quaternion| acc += quaternion[0])
+                        .unwrap();
+                    acc
+                })
+            },
+        );
         let mut jac = vec![0.0; 6 * n];
         c.bench_function(&format!("fk_pose_jacobian/{name}"), |b| {
             b.iter(|| chain.fk_pose_jacobian(black_box(&q), &mut jac).unwrap())
@@ -103,5 +141,34 @@ fn urdf_benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(kinematics, benches, urdf_benches);
+/// Sine and cosine of 1,024 angles spread over ±2π (what FK of random
+/// configurations asks): libm's against [`nik_kinematics::trig`]'s, one
+/// angle at a time.
+fn trig_benches(c: &mut Criterion) {
+    let angles: Vec<f64> = (0..1024)
+        .map(|k| ((k as f64 * 0.618_033_988_749_894_8) % 1.0 - 0.5) * 4.0 * std::f64::consts::PI)
+        .collect();
+    c.bench_function("sin_cos x1024/libm", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &x in black_box(&angles) {
+                let (s, c) = x.sin_cos();
+                acc += s + c;
+            }
+            acc
+        })
+    });
+    c.bench_function("sin_cos x1024/nik", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &x in black_box(&angles) {
+                let (s, c) = nik_kinematics::trig::sin_cos(x);
+                acc += s + c;
+            }
+            acc
+        })
+    });
+}
+
+criterion_group!(kinematics, benches, urdf_benches, trig_benches);
 criterion_main!(kinematics);

@@ -11,6 +11,7 @@
 use crate::Vec3;
 use crate::bounds::{MAX_ANGLE_RAD, MAX_LENGTH_M};
 use crate::error::{IkError, RobotError};
+use crate::lanes::{self, F64x4, Lane, M3, V3};
 use crate::transform::{Mat3, Pose, add, cross, mat_mul, mat_vec};
 
 /// The longest chain nik handles; per-query scratch lives on the stack.
@@ -109,8 +110,8 @@ impl Fast {
 
 /// `rot * R_axis(angle)` for an axis-aligned rotation: columns `a` and
 /// `b` of `rot` turn, the third stays.
-#[inline]
-fn turn_columns(rot: &mut Mat3, a: usize, b: usize, c: f64, s: f64) {
+#[inline(always)]
+fn turn_columns<T: Lane>(rot: &mut M3<T>, a: usize, b: usize, c: T, s: T) {
     for row in rot.iter_mut() {
         let (x, y) = (row[a], row[b]);
         row[a] = c * x + s * y;
@@ -263,32 +264,123 @@ impl Chain {
     /// Walks the chain, calling `visit(i, axis, origin)` with joint `i`'s
     /// world axis and frame origin, and returns the tip pose.
     #[inline]
-    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vec3, Vec3)) -> Pose {
-        let mut rot: Mat3 = crate::transform::IDENTITY;
-        let mut p: Vec3 = [0.0; 3];
+    fn walk(&self, q: &[f64], visit: impl FnMut(usize, Vec3, Vec3)) -> Pose {
+        let (rotation, translation) = self.walk_lanes(|i| q[i], visit);
+        Pose {
+            rotation,
+            translation,
+        }
+    }
+
+    /// The FK walk over one configuration (`T = f64`) or four side by side
+    /// ([`F64x4`]): the same operations in the same order either way, so
+    /// a lane's bits equal the `f64` walk's (the batch FK relies on it).
+    #[inline(always)]
+    fn walk_lanes<T: Lane>(
+        &self,
+        q: impl Fn(usize) -> T,
+        mut visit: impl FnMut(usize, V3<T>, V3<T>),
+    ) -> (M3<T>, V3<T>) {
+        let mut rot: M3<T> = lanes::splat_mat(&crate::transform::IDENTITY);
+        let mut p: V3<T> = [T::splat(0.0); 3];
         for (i, (j, f)) in self.joints.iter().zip(&self.fast).enumerate() {
-            p = add(p, mat_vec(&rot, j.origin.translation));
+            p = lanes::add(p, lanes::mat_vec_const(&rot, j.origin.translation));
             if !f.identity_origin {
-                rot = mat_mul(&rot, &j.origin.rotation);
+                rot = lanes::mat_mul(&rot, &lanes::splat_mat(&j.origin.rotation));
             }
-            let w = mat_vec(&rot, j.axis);
+            let w = lanes::mat_vec_const(&rot, j.axis);
             visit(i, w, p);
+            let qi = q(i);
             match (j.kind, f.aligned) {
                 (JointKind::Prismatic, _) => {
-                    p = [p[0] + w[0] * q[i], p[1] + w[1] * q[i], p[2] + w[2] * q[i]];
+                    p = [p[0] + w[0] * qi, p[1] + w[1] * qi, p[2] + w[2] * qi];
                 }
                 (_, Some((a, b, sign))) => {
-                    let (s, c) = (sign * q[i]).sin_cos();
+                    let (s, c) = (T::splat(sign) * qi).sin_cos();
                     turn_columns(&mut rot, a, b, c, s);
                 }
                 (_, None) => {
-                    rot = mat_mul(&rot, &crate::transform::axis_angle(j.axis, q[i]));
+                    rot = lanes::mat_mul(&rot, &lanes::axis_angle(j.axis, qi));
                 }
             }
         }
-        Pose {
-            rotation: mat_mul(&rot, &self.tip.rotation),
-            translation: add(p, mat_vec(&rot, self.tip.translation)),
+        let tip_rot = lanes::splat_mat(&self.tip.rotation);
+        (
+            lanes::mat_mul(&rot, &tip_rot),
+            lanes::add(p, lanes::mat_vec_const(&rot, self.tip.translation)),
+        )
+    }
+
+    /// The tip pose of every configuration in `qs` (rows of `dof` joints,
+    /// concatenated) and its unit quaternion, passed to
+    /// `emit(row, pose, quaternion)` in order: four rows at a time in
+    /// vector lanes, with exactly the bits [`Chain::fk_pose`] and
+    /// [`Pose::quaternion`] give each row (tests/chain.rs). `qs.len()`
+    /// must be a multiple of `dof`.
+    pub fn fk_pose_rows(
+        &self,
+        qs: &[f64],
+        emit: impl FnMut(usize, &Pose, [f64; 4]),
+    ) -> Result<(), IkError> {
+        let n = self.dof();
+        if !qs.len().is_multiple_of(n) {
+            return Err(IkError::WrongJointCount {
+                expected: qs.len().div_ceil(n) * n,
+                got: qs.len(),
+            });
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked on the line above).
+            unsafe { self.fk_pose_rows_avx2(qs, emit) };
+            return Ok(());
+        }
+        self.fk_pose_rows_portable(qs, emit);
+        Ok(())
+    }
+
+    /// [`Chain::fk_pose_rows`] compiled for AVX2: the lanes become 256-bit
+    /// vectors (the same IEEE operations; FMA is not enabled, so nothing
+    /// is fused).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fk_pose_rows_avx2(&self, qs: &[f64], emit: impl FnMut(usize, &Pose, [f64; 4])) {
+        self.fk_pose_rows_portable(qs, emit);
+    }
+
+    /// [`Chain::fk_pose_rows`] without the AVX2 build (what a CPU without
+    /// AVX2 runs; public so tests run it on any CPU). The caller checks
+    /// the length.
+    #[doc(hidden)]
+    #[inline(always)]
+    pub fn fk_pose_rows_portable(&self, qs: &[f64], mut emit: impl FnMut(usize, &Pose, [f64; 4])) {
+        let n = self.dof();
+        let mut quads = qs.chunks_exact(4 * n);
+        let mut row = 0;
+        for quad in &mut quads {
+            let (rot, p) = self.walk_lanes(
+                |i| F64x4([quad[i], quad[n + i], quad[2 * n + i], quad[3 * n + i]]),
+                |_, _, _| {},
+            );
+            let poses: [Pose; 4] = std::array::from_fn(|lane| Pose {
+                rotation: lanes::unlane_mat(&rot, lane),
+                translation: lanes::unlane_vec(&p, lane),
+            });
+            // Four quaternions side by side (mat_to_quat has no branch on
+            // the data), so they vectorise too.
+            let mut quats = [[0.0; 4]; 4];
+            for lane in 0..4 {
+                quats[lane] = crate::transform::mat_to_quat(&poses[lane].rotation);
+            }
+            for lane in 0..4 {
+                emit(row, &poses[lane], quats[lane]);
+                row += 1;
+            }
+        }
+        for q in quads.remainder().chunks_exact(n) {
+            let pose = self.walk(q, |_, _, _| {});
+            emit(row, &pose, pose.quaternion());
+            row += 1;
         }
     }
 

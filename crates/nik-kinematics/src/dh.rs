@@ -134,6 +134,37 @@ impl Robot {
         }
     }
 
+    /// The tool pose of every row of `qs` (`dof` joints per row,
+    /// concatenated) and its quaternion, passed to `emit(row, pose,
+    /// quaternion)` in order, each with exactly the bits [`Robot::fk_pose`]
+    /// and [`Pose::quaternion`] give that row: a chain robot
+    /// runs four rows at a time in vector lanes ([`crate::Chain::fk_pose_rows`]),
+    /// a DH robot one at a time.
+    pub fn fk_pose_rows(
+        &self,
+        qs: &[f64],
+        mut emit: impl FnMut(usize, &Pose, [f64; 4]),
+    ) -> Result<(), IkError> {
+        match &self.form {
+            Form::Dh(dh) => {
+                let n = self.dof();
+                if !qs.len().is_multiple_of(n) {
+                    return Err(IkError::WrongJointCount {
+                        expected: qs.len().div_ceil(n) * n,
+                        got: qs.len(),
+                    });
+                }
+                for (row, q) in qs.chunks_exact(n).enumerate() {
+                    let (tool, _, rot) = dh.walk(q, |_, _, _| {});
+                    let pose = Pose::new(rot, tool);
+                    emit(row, &pose, pose.quaternion());
+                }
+                Ok(())
+            }
+            Form::Chain(chain) => chain.fk_pose_rows(qs, emit),
+        }
+    }
+
     /// The tool pose and the 6×n Jacobian, row-major into `jac`: rows 0–2
     /// exactly those of [`Robot::fk_jacobian`], rows 3–5 the world angular
     /// velocity per joint velocity.

@@ -36,7 +36,9 @@
 //! formats other than TOML and URDF (read with `roxmltree`, a small
 //! dependency-free XML parser); it is pure f64 geometry, allocation-free
 //! on the per-query paths. Its modules depend in one direction: `bounds`
-//! and `transform` are leaves, `chain` builds on them, `urdf` on `chain`,
+//! and `trig` (sine and cosine, the same bits on every CPU) are leaves,
+//! `lanes` (one number or four side by side) and `transform` build on
+//! `trig`, `chain` on them (its batch FK runs four rows per vector), `urdf` on `chain`,
 //! `robot` on `chain` and `urdf`, and the FK paths, solvers and presets on
 //! `robot` and `chain`.
 
@@ -49,6 +51,7 @@ mod dls;
 mod error;
 mod global;
 mod kinematics;
+mod lanes;
 mod presets;
 mod robot;
 mod sanity;
@@ -56,6 +59,7 @@ mod solver;
 #[doc(hidden)]
 pub mod testing;
 pub mod transform;
+pub mod trig;
 mod urdf;
 
 pub use analytic::ClosedForm;

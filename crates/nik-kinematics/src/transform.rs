@@ -1,6 +1,7 @@
 //! Rigid transforms: 3×3 rotations, poses (rotation + translation), URDF
 //! roll-pitch-yaw, unit quaternions and rotation vectors. A leaf module:
-//! it depends on nothing else in the crate but the error type.
+//! it depends on nothing else in the crate but the error type and
+//! [`crate::trig`]'s sine and cosine.
 
 use crate::Vec3;
 use crate::error::IkError;
@@ -63,7 +64,7 @@ pub fn det(r: &Mat3) -> f64 {
 
 /// The rotation by `angle` rad about the unit vector `axis` (Rodrigues).
 pub fn axis_angle(axis: Vec3, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = crate::trig::sin_cos(angle);
     let t = 1.0 - c;
     let [x, y, z] = axis;
     [
@@ -212,44 +213,56 @@ pub fn quat_to_mat(q: [f64; 4]) -> Mat3 {
 
 /// The unit quaternion `[qx, qy, qz, qw]` (`qw >= 0`) of a rotation
 /// (Shepperd's method: stable for every rotation).
+///
+/// Written with selects, not branches: which of Shepperd's four cases
+/// applies is random for random rotations, and a mispredicted branch
+/// costs more than the arithmetic; four calls side by side
+/// ([`crate::Chain::fk_pose_rows`]) vectorise.
+#[inline(always)]
 pub fn mat_to_quat(m: &Mat3) -> [f64; 4] {
     let tr = m[0][0] + m[1][1] + m[2][2];
-    let q = if tr > 0.0 {
-        let s = (tr + 1.0).sqrt() * 2.0;
-        [
-            (m[2][1] - m[1][2]) / s,
-            (m[0][2] - m[2][0]) / s,
-            (m[1][0] - m[0][1]) / s,
-            0.25 * s,
-        ]
+    // The case: 0 when the trace is positive, else 1, 2, 3 for the
+    // largest diagonal entry.
+    let case = if tr > 0.0 {
+        0
     } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
-        let s = (1.0 + m[0][0] - m[1][1] - m[2][2]).sqrt() * 2.0;
-        [
-            0.25 * s,
-            (m[0][1] + m[1][0]) / s,
-            (m[0][2] + m[2][0]) / s,
-            (m[2][1] - m[1][2]) / s,
-        ]
+        1
     } else if m[1][1] > m[2][2] {
-        let s = (1.0 + m[1][1] - m[0][0] - m[2][2]).sqrt() * 2.0;
-        [
-            (m[0][1] + m[1][0]) / s,
-            0.25 * s,
-            (m[1][2] + m[2][1]) / s,
-            (m[0][2] - m[2][0]) / s,
-        ]
+        2
     } else {
-        let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
-        [
-            (m[0][2] + m[2][0]) / s,
-            (m[1][2] + m[2][1]) / s,
-            0.25 * s,
-            (m[1][0] - m[0][1]) / s,
-        ]
+        3
     };
+    let pick = |v: [f64; 4]| {
+        let lo = if case == 0 { v[0] } else { v[1] };
+        let hi = if case == 2 { v[2] } else { v[3] };
+        if case < 2 { lo } else { hi }
+    };
+    let arg = pick([
+        tr + 1.0,
+        1.0 + m[0][0] - m[1][1] - m[2][2],
+        1.0 + m[1][1] - m[0][0] - m[2][2],
+        1.0 + m[2][2] - m[0][0] - m[1][1],
+    ]);
+    let s = arg.sqrt() * 2.0;
+    let (a, b, c) = (m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]);
+    let (d, e, f) = (m[0][1] + m[1][0], m[0][2] + m[2][0], m[1][2] + m[2][1]);
+    // Per case, each component is a numerator over `s`, or `s / 4` for
+    // the case's own axis.
+    let own = 0.25 * s;
+    let q = [
+        pick([a / s, own, d / s, e / s]),
+        pick([b / s, d / s, own, f / s]),
+        pick([c / s, e / s, f / s, own]),
+        pick([own, a / s, b / s, c / s]),
+    ];
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     let sign = if q[3] < 0.0 { -1.0 } else { 1.0 };
-    q.map(|v| sign * v / n)
+    [
+        sign * q[0] / n,
+        sign * q[1] / n,
+        sign * q[2] / n,
+        sign * q[3] / n,
+    ]
 }
 
 /// The rotation vector (axis × angle, angle in `[0, pi]`) of a rotation:
@@ -338,6 +351,83 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Shepperd's method written with branches (the form before the
+    /// select form above): the selects must give its bits exactly.
+    fn mat_to_quat_branchy(m: &Mat3) -> [f64; 4] {
+        let tr = m[0][0] + m[1][1] + m[2][2];
+        let q = if tr > 0.0 {
+            let s = (tr + 1.0).sqrt() * 2.0;
+            [
+                (m[2][1] - m[1][2]) / s,
+                (m[0][2] - m[2][0]) / s,
+                (m[1][0] - m[0][1]) / s,
+                0.25 * s,
+            ]
+        } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
+            let s = (1.0 + m[0][0] - m[1][1] - m[2][2]).sqrt() * 2.0;
+            [
+                0.25 * s,
+                (m[0][1] + m[1][0]) / s,
+                (m[0][2] + m[2][0]) / s,
+                (m[2][1] - m[1][2]) / s,
+            ]
+        } else if m[1][1] > m[2][2] {
+            let s = (1.0 + m[1][1] - m[0][0] - m[2][2]).sqrt() * 2.0;
+            [
+                (m[0][1] + m[1][0]) / s,
+                0.25 * s,
+                (m[1][2] + m[2][1]) / s,
+                (m[0][2] - m[2][0]) / s,
+            ]
+        } else {
+            let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
+            [
+                (m[0][2] + m[2][0]) / s,
+                (m[1][2] + m[2][1]) / s,
+                0.25 * s,
+                (m[1][0] - m[0][1]) / s,
+            ]
+        };
+        let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+        let sign = if q[3] < 0.0 { -1.0 } else { 1.0 };
+        q.map(|v| sign * v / n)
+    }
+
+    #[test]
+    fn quaternion_selects_equal_shepperds_branches_bit_for_bit() {
+        let mut cases = vec![
+            IDENTITY,
+            rpy(std::f64::consts::PI, 0.0, 0.0),
+            rpy(0.0, std::f64::consts::PI, 0.0),
+        ];
+        cases.push(rpy(0.0, 0.0, std::f64::consts::PI));
+        let mut x = 0.1234f64;
+        for _ in 0..20_000 {
+            let mut next = || {
+                x = (x * 3.7 + 0.31).fract();
+                (x - 0.5) * 2.0 * std::f64::consts::PI
+            };
+            cases.push(rpy(next(), next(), next()));
+        }
+        let mut per_case = [0usize; 4];
+        for m in &cases {
+            let want = mat_to_quat_branchy(m);
+            assert_eq!(
+                mat_to_quat(m).map(f64::to_bits),
+                want.map(f64::to_bits),
+                "{m:?}"
+            );
+            let tr = m[0][0] + m[1][1] + m[2][2];
+            per_case[if tr > 0.0 {
+                0
+            } else {
+                1 + (0..3).max_by(|&a, &b| m[a][a].total_cmp(&m[b][b])).unwrap()
+            }] += 1;
+        }
+        // Every one of Shepperd's cases was taken.
+        assert!(per_case.iter().all(|&c| c > 100), "{per_case:?}");
     }
 
     #[test]

@@ -282,3 +282,91 @@ fn fk_pose_apis_check_lengths() {
         Err(IkError::WrongJointCount { .. })
     ));
 }
+
+/// The batch FK (four rows per vector) gives every row exactly the bits of
+/// the one-row FK and its quaternion, for any row count (full quads and a remainder) and any
+/// chain: random ones (axis-aligned and skew axes, prismatic joints) and
+/// the fixtures, at joints far outside the limits too (the sine and cosine
+/// reduce any angle).
+fn rows_match_one_by_one(chain: &Chain, qs: &[f64]) -> Result<(), String> {
+    let n = chain.dof();
+    let mut seen = 0;
+    let mut bad = None;
+    chain
+        .fk_pose_rows(qs, |row, pose, quaternion| {
+            let one = chain.fk_pose(&qs[row * n..(row + 1) * n]).unwrap();
+            if quaternion.map(f64::to_bits) != one.quaternion().map(f64::to_bits) {
+                bad.get_or_insert(format!(
+                    "row {row}: quaternion {quaternion:?} vs {:?}",
+                    one.quaternion()
+                ));
+            }
+            let bits = |p: &Pose| {
+                let mut v: Vec<u64> = p.translation.map(f64::to_bits).to_vec();
+                v.extend(p.rotation.as_flattened().iter().map(|x| x.to_bits()));
+                v
+            };
+            if row != seen || bits(pose) != bits(&one) {
+                bad.get_or_insert(format!("row {row} (expected {seen}): {pose:?} vs {one:?}"));
+            }
+            seen += 1;
+        })
+        .unwrap();
+    if seen != qs.len() / n {
+        return Err(format!("{seen} rows emitted of {}", qs.len() / n));
+    }
+    // The build a CPU without AVX2 runs: the same bits.
+    let mut portable = 0;
+    chain.fk_pose_rows_portable(qs, |row, pose, quaternion| {
+        let one = chain.fk_pose(&qs[row * n..(row + 1) * n]).unwrap();
+        if *pose != one || quaternion != one.quaternion() || row != portable {
+            bad.get_or_insert(format!("portable row {row}: {pose:?} vs {one:?}"));
+        }
+        portable += 1;
+    });
+    bad.map_or(Ok(()), Err)
+}
+
+#[test]
+fn batch_fk_rows_equal_one_row_fk_bit_for_bit_on_the_fixtures() {
+    let mut rng = Rng(7);
+    for chain in [six_axis(), skew(), panda("panda_hand_tcp")] {
+        let n = chain.dof();
+        for rows in [0, 1, 3, 4, 5, 8, 11, 64] {
+            let qs: Vec<f64> = (0..rows * n).map(|_| (rng.unit() - 0.5) * 40.0).collect();
+            rows_match_one_by_one(&chain, &qs).unwrap_or_else(|e| panic!("{}: {e}", chain.name()));
+        }
+        // Not whole rows: refused, nothing emitted.
+        let r = chain.fk_pose_rows(&vec![0.0; 2 * n + 1], |_, _, _| panic!("emitted"));
+        assert!(matches!(r, Err(IkError::WrongJointCount { .. })), "{r:?}");
+    }
+    // The same through `Robot`, and a DH robot (one row at a time).
+    for robot in dh_robots() {
+        let n = robot.dof();
+        let qs: Vec<f64> = (0..9 * n).map(|_| (rng.unit() - 0.5) * 8.0).collect();
+        let mut rows = 0;
+        robot
+            .fk_pose_rows(&qs, |row, p, quaternion| {
+                let one = robot.fk_pose(&qs[row * n..(row + 1) * n]).unwrap();
+                assert_eq!((*p, quaternion), (one, one.quaternion()));
+                rows += 1;
+            })
+            .unwrap();
+        assert_eq!(rows, 9);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn batch_fk_rows_equal_one_row_fk_bit_for_bit(
+        chain in random_chain(),
+        u in prop::collection::vec(-1.0f64..1.0, 8 * 9),
+    ) {
+        let n = chain.dof();
+        let rows = u.len() / 8;
+        let qs: Vec<f64> = (0..rows * n).map(|k| u[k / n * 8 + k % n] * 10.0).collect();
+        prop_assert!(rows_match_one_by_one(&chain, &qs).is_ok(), "{:?}", rows_match_one_by_one(&chain, &qs));
+    }
+}

@@ -196,15 +196,14 @@ impl PyRobot {
                     .zip(o.par_chunks_mut(4 * FK_CHUNK))
                     .zip(values.par_chunks(n * FK_CHUNK))
                     .for_each(|((p, o), q)| {
-                        for ((p, o), q) in p
-                            .chunks_exact_mut(3)
-                            .zip(o.chunks_exact_mut(4))
-                            .zip(q.chunks_exact(n))
-                        {
-                            let pose = robot.fk_pose(q).expect("rows of dof joints");
-                            p.copy_from_slice(&pose.translation);
-                            o.copy_from_slice(&pose.quaternion());
-                        }
+                        // Four rows at a time in vector lanes, the bits of
+                        // `fk_pose` row by row (as `nik fk`).
+                        robot
+                            .fk_pose_rows(q, |row, pose, quaternion| {
+                                p[3 * row..3 * row + 3].copy_from_slice(&pose.translation);
+                                o[4 * row..4 * row + 4].copy_from_slice(&quaternion);
+                            })
+                            .expect("rows of dof joints");
                     })
             })?;
         }
