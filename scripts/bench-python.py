@@ -20,7 +20,8 @@ What is measured, all in one sitting on this machine:
   per sitting, secrets.randbits(31), unless --seed), nik's `cold` at 1e-5 m
   / 1e-4 rad from the home joints, on --threads threads: `Robot.ik` from
   Python and `batch_ik` in Rust (the same call: build one solver per
-  thread, solve the batch), each the best of 3 whole-batch wall times;
+  thread, solve the batch), each the best of 5 whole-batch wall times
+  after one untimed call;
   both keep the indexed cold-start table from one call to the next.
   The model is --model, or one learned here (`nik.train(..., cold_start=
   True)`, the default 65,536-row table, seed 0; its time not counted).
@@ -30,7 +31,7 @@ What is measured, all in one sitting on this machine:
   (scipy's defaults: it has no tolerance knob) on the first 100; each
   answer judged by Pinocchio at 1e-5 m / 1e-4 rad. Throughput = poses/s.
 - `Robot.fk` on 1,000,000 random configurations of UR5 (6 joints) on
-  --threads threads (best of 3), and a Python loop over Pinocchio's
+  --threads threads (best of 5 after one untimed call), and a Python loop over Pinocchio's
   framesForwardKinematics on 20,000 of them.
 - `import nik` in a fresh interpreter (median of 15).
 - --wheel-only, a sitting of its own: `pip wheel ./python` on a fresh clone
@@ -70,7 +71,9 @@ TRACIK_N = 2000
 IKPY_N = 100
 FK_N = 1_000_000
 PIN_FK_N = 20_000
-REPS = 3
+REPS = 5
+# Untimed calls before each timed series (best_of; batch_ik drops its first).
+WARMUP = 1
 
 
 def log(msg):
@@ -78,6 +81,10 @@ def log(msg):
 
 
 def best_of(f, reps=REPS):
+    """The best of `reps` timed calls after WARMUP untimed ones (a VM's
+    first touch of fresh memory is slow, and it is not what is measured)."""
+    for _ in range(WARMUP):
+        f()
     times = []
     out = None
     for _ in range(reps):
@@ -190,9 +197,10 @@ def main():
     py_verified = sum(judged(panda, positions[k], quats[k], r.joints[k]) for k in range(args.n) if r.converged[k])
     log("== the same batch from Rust (batch_ik)")
     out = subprocess.run([batch_ik, panda.urdf, panda.tip, targets, "--solver", "cold", "--model", model_path,
-                          "--threads", str(args.threads), "--reps", str(REPS), "--tolerance", str(TOL[0]),
+                          "--threads", str(args.threads), "--reps", str(WARMUP + REPS), "--tolerance", str(TOL[0]),
                           "--orientation-tolerance", str(TOL[1])], check=True, capture_output=True, text=True)
     rust = json.loads(out.stdout.strip().splitlines()[-1])
+    rust["seconds"] = rust["seconds"][WARMUP:]
     rust_best = min(rust["seconds"])
 
     home = list(arm.home)
@@ -250,6 +258,7 @@ def main():
         "machine": {**peers.machine(), "loadavg_start": load_start, "loadavg_end": list(os.getloadavg())},
         "versions": versions,
         "model": model_from,
+        "timing": {"reps": REPS, "warmup": WARMUP},
         "cold": {
             "n": args.n,
             "python_seconds": py_times,
