@@ -11,16 +11,10 @@ use predicates::prelude::*;
 use serde_json::Value;
 
 mod common;
-use common::{fk_pose as fk, json_of, nik, repo_file, trained};
+use common::{angle_between, fk_pose as fk, json_of, nik, repo_file, trained};
 
 fn six_axis() -> String {
     repo_file("robots/six-axis.urdf")
-}
-
-/// The rotation angle between two unit quaternions (either sign).
-fn angle_between(a: &[f64], b: &[f64]) -> f64 {
-    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
-    2.0 * dot.abs().min(1.0).acos()
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {

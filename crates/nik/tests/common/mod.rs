@@ -117,3 +117,20 @@ pub fn trained() -> &'static (tempfile::TempDir, std::path::PathBuf, std::path::
         (dir, data, model)
     })
 }
+
+/// The rotation angle between unit quaternions `a` and `b`, rad:
+/// `4 atan2(|a - b|, |a + b|)` with `b` in `a`'s hemisphere, exact to
+/// rounding at small angles (`2 acos |a . b|` cannot tell apart angles
+/// below about 3e-8 rad).
+pub fn angle_between(a: &[f64], b: &[f64]) -> f64 {
+    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let s = if dot < 0.0 { -1.0 } else { 1.0 };
+    let norm = |sign: f64| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x + sign * s * y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    4.0 * norm(-1.0).atan2(norm(1.0))
+}

@@ -109,12 +109,6 @@ pub(crate) fn mat_diff(a: &M3, b: &M3) -> f64 {
     )
 }
 
-/// The rotation angle between two unit quaternions (either sign).
-pub(crate) fn angle_between(a: &[f64], b: &[f64]) -> f64 {
-    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
-    2.0 * dot.abs().min(1.0).acos()
-}
-
 /// Two FK answers agree: positions and rotation matrices to `tol`.
 pub(crate) fn assert_same_pose(
     a: &(Vec<f64>, Vec<f64>),

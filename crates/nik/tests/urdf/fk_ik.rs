@@ -2,8 +2,8 @@
 //! URDF, and IK answers checked by a second `nik fk`.
 
 use super::by_hand::{
-    SIX_AXIS_QS, T, angle_between, assert_same_pose, mat_diff, max_diff, quat_to_mat, ry, rz,
-    shift, six_axis_by_hand, turn,
+    SIX_AXIS_QS, T, assert_same_pose, mat_diff, max_diff, quat_to_mat, ry, rz, shift,
+    six_axis_by_hand, turn,
 };
 use super::*;
 

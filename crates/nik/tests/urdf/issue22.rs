@@ -1,7 +1,7 @@
 //! Issue 22: files that are not trees, deep files, long names, long
 //! prismatic joints.
 
-use super::by_hand::{angle_between, max_diff};
+use super::by_hand::max_diff;
 use super::refusals::write;
 use super::*;
 

@@ -12,7 +12,7 @@ use serde_json::Value;
 
 #[path = "../common/mod.rs"]
 mod common;
-use common::{csv, fk_pose as fk, json_of, nik, repo_file, stdout_of, vec_of};
+use common::{angle_between, csv, fk_pose as fk, json_of, nik, repo_file, stdout_of, vec_of};
 
 mod by_hand;
 mod fk_ik;
