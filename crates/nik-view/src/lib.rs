@@ -11,28 +11,28 @@
 //! page exposes `window.nikView` (play, pause, seek, project a point to a
 //! pixel) for the browser tests.
 //!
-//! Also here: [`World`] files (obstacles in the base frame, docs/WORLD.md,
-//! for collision checking to reuse), [`Recording`]s (joint states over
-//! time, CSV), a URDF chain's visual geometry ([`urdf_visuals`]) and, in
-//! [`mesh`], mesh loading (STL, COLLADA, OBJ), `package://` resolution and
-//! simplification — the module collision checking is to reuse.
+//! Also here: [`Recording`]s (joint states over time, CSV) and a URDF
+//! chain's visual geometry merged per frame ([`urdf_visuals`]). World
+//! files ([`World`], docs/WORLD.md) and [`mesh`] loading (STL, COLLADA,
+//! OBJ, `package://` resolution, simplification) are nik-scene's, shared
+//! with collision checking (nik-collide), and re-exported here.
 //!
 //! This crate must not depend on learning, inference or ROS crates: it
-//! takes plain joints and errors, and uses nik-kinematics for FK and
-//! nik-fs to write.
+//! takes plain joints and errors, and uses nik-kinematics for FK,
+//! nik-scene for geometry and nik-fs to write.
 
-pub mod mesh;
 mod recording;
 mod scene;
 mod visual;
-mod world;
+
+pub use nik_scene::mesh;
 
 use std::path::Path;
 
+pub use nik_scene::{MAX_WORLD_M, Object, Shape, WORLD_MESH_TRIANGLES, World, WorldError};
 pub use recording::{MAX_RECORDED_JOINT, Recording, RecordingError};
 pub use scene::{PLAY_SECONDS, Scene, SceneError, Track};
 pub use visual::{FrameVisual, VISUAL_TRIANGLES, VisualError, urdf_visuals};
-pub use world::{MAX_WORLD_M, Object, Shape, WORLD_MESH_TRIANGLES, World, WorldError};
 
 const TEMPLATE: &str = include_str!("../assets/view.html");
 const SCRIPT: &str = include_str!("../assets/view.js");

@@ -4,7 +4,7 @@
 use nik_kinematics::{IkError, JointKind, Robot, Vec3};
 use serde::Serialize;
 
-use crate::world::{Object, World};
+use nik_scene::{Object, World};
 
 /// Seconds a path plays in at speed 1 when its steps carry no times.
 pub const PLAY_SECONDS: f64 = 10.0;

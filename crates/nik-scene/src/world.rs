@@ -3,9 +3,9 @@
 //! A TOML file of `[[object]]` tables, each a shape (`box`, `sphere`,
 //! `cylinder`) with its size and its pose in the robot's base frame
 //! (`position`, m; `rotation`, a quaternion `qx,qy,qz,qw`, normalised on
-//! reading). The viewer draws them; collision checking (issue 24) is to
-//! read the same file, so the format says only what an obstacle is, not
-//! how it is drawn.
+//! reading). The viewer draws them and collision checking (nik-collide)
+//! tests the arm against them, so the format says only what an obstacle
+//! is, not how it is drawn or checked.
 
 use std::path::{Path, PathBuf};
 
@@ -29,12 +29,12 @@ pub enum WorldError {
     #[error("world file {}: {message}", file.display())]
     Parse { file: PathBuf, message: String },
     /// A mesh object's file could not be found or read.
-    #[error("world file {}, object {index} (`{name}`): `file`: {source}", file.display())]
+    #[error("world file {}, object {index} (`{name}`): `file`: {error}", file.display())]
     Mesh {
         file: PathBuf,
         index: usize,
         name: String,
-        source: Box<MeshError>,
+        error: Box<MeshError>,
     },
     /// A field of one object is out of range.
     #[error("world file {}, object {index} (`{name}`): `{field}` = {value}: {reason}", file.display())]
@@ -266,11 +266,11 @@ fn check(
         for v in scale.iter() {
             size("scale", *v)?;
         }
-        let mesh_err = |source| WorldError::Mesh {
+        let mesh_err = |error| WorldError::Mesh {
             file: file.to_owned(),
             index,
             name: name.clone(),
-            source: Box::new(source),
+            error: Box::new(error),
         };
         let path = packages.resolve(uri, file).map_err(mesh_err)?;
         *mesh = TriMesh::load(&path, *scale)

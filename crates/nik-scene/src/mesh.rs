@@ -1,7 +1,6 @@
 //! Triangle meshes: loading (STL, COLLADA, OBJ through the `mesh-loader`
-//! crate), `package://` resolution, primitives and simplification. Kept
-//! apart from the viewer so collision checking (issue 24) can load the
-//! same files the same way.
+//! crate), `package://` resolution, primitives and simplification, one
+//! mechanism for the viewer and collision checking.
 
 use std::path::{Path, PathBuf};
 
@@ -18,12 +17,27 @@ pub enum MeshError {
         package: String,
         urdf: PathBuf,
     },
+    /// The package was found but holds no such file.
+    #[error(
+        "mesh `{uri}`: no such file in package `{package}` (tried {})",
+        list(tried)
+    )]
+    NotInPackage {
+        uri: String,
+        package: String,
+        tried: Vec<PathBuf>,
+    },
     #[error("mesh `{uri}`: {reason}")]
     Uri { uri: String, reason: String },
     #[error("cannot load mesh {}: {message}", file.display())]
     Load { file: PathBuf, message: String },
     #[error("mesh {}: {reason}", file.display())]
     Invalid { file: PathBuf, reason: String },
+}
+
+fn list(paths: &[PathBuf]) -> String {
+    let v: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    v.join(", ")
 }
 
 /// Where `package://NAME/...` URIs are looked up, in order: the explicit
@@ -79,15 +93,33 @@ impl PackagePaths {
                 }
                 candidates.push(dir.join(package));
             }
-            return candidates
-                .into_iter()
+            if let Some(f) = candidates.iter().map(|d| d.join(rel)).find(|f| f.is_file()) {
+                return Ok(f);
+            }
+            // A package folder that exists but lacks the file: name the
+            // files tried, not a missing package.
+            let mut tried: Vec<PathBuf> = Vec::new();
+            for f in candidates
+                .iter()
+                .filter(|d| d.is_dir())
                 .map(|d| d.join(rel))
-                .find(|f| f.is_file())
-                .ok_or_else(|| MeshError::Package {
+            {
+                if !tried.contains(&f) {
+                    tried.push(f);
+                }
+            }
+            if !tried.is_empty() {
+                return Err(MeshError::NotInPackage {
                     uri: uri.into(),
                     package: package.into(),
-                    urdf: urdf.to_path_buf(),
+                    tried,
                 });
+            }
+            return Err(MeshError::Package {
+                uri: uri.into(),
+                package: package.into(),
+                urdf: urdf.to_path_buf(),
+            });
         }
         if let Some(abs) = uri.strip_prefix("file://") {
             return Ok(PathBuf::from(abs));
