@@ -1,6 +1,10 @@
 //! Test support shared by the workspace's test binaries; not part of the
 //! API.
 //!
+//! [`run_python`] runs a Python peer (an oracle script) the way every
+//! peer test does: `$PYTHON` (scripts/test's venv) or `python3`, its
+//! output in the failure.
+//!
 //! The zero-allocation tests of this crate and of `nik-infer` need the
 //! same counting global allocator. A test binary cannot share code with
 //! another crate's tests except through a library, and `nik-infer`
@@ -58,4 +62,25 @@ pub fn assert_counting() {
     let v = std::hint::black_box(vec![1u8; 10]);
     assert_eq!(allocations(), before + 1, "CountingAlloc is not installed");
     drop(v);
+}
+
+/// Runs the Python script `script` with `args` (the interpreter is
+/// `$PYTHON`, or `python3`) and returns its stdout; a script that cannot
+/// start or fails panics with its stdout and stderr (a missing peer is a
+/// failure, never a pass).
+pub fn run_python(script: &std::path::Path, args: &[&str]) -> String {
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    let out = std::process::Command::new(&python)
+        .arg(script)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("{python} does not run: {e}"));
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{} {args:?} failed:\n{stdout}{}",
+        script.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
 }
