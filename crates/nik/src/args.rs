@@ -41,6 +41,22 @@ pub fn load_robot(name_or_path: &str, ends: &ChainEnds) -> Result<Robot> {
     Robot::load(name_or_path).with_context(|| format!("cannot load robot `{name_or_path}`"))
 }
 
+/// `--package-path NAME=DIR` values (repeatable), then ROS_PACKAGE_PATH:
+/// where `package://` meshes are looked up.
+pub fn package_paths(values: &[String]) -> Result<nik_scene::PackagePaths> {
+    let mut pairs = Vec::new();
+    for p in values {
+        let Some((name, dir)) = p
+            .split_once('=')
+            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
+        else {
+            bail!("--package-path {p:?}: expected NAME=DIR");
+        };
+        pairs.push((name.to_string(), std::path::PathBuf::from(dir)));
+    }
+    Ok(nik_scene::PackagePaths::new(pairs))
+}
+
 /// Where a URDF robot's chain starts and ends.
 #[derive(Debug, Clone, Default, Args)]
 pub struct ChainEnds {

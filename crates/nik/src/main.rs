@@ -73,6 +73,9 @@ enum Command {
     /// The ROS 2 node: IK, drawing, a mock arm (no ROS install needed).
     #[command(subcommand)]
     Ros2(cmd::ros2::Ros2Command),
+    /// Collision check of a URDF arm: colliding pairs and the smallest
+    /// distance, against itself and a world.
+    Check(Box<cmd::check::CheckArgs>),
     /// The arm moving in 3-D: one self-contained HTML file (a path tracked
     /// by solvers side by side, or a recording).
     View(Box<cmd::view::ViewArgs>),
@@ -140,5 +143,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(a) => cmd::demo::run(a, cli.threads.unwrap_or(0), cli.quiet),
         Command::Ros2(c) => cmd::ros2::run(c),
         Command::View(a) => cmd::view::run(*a),
+        Command::Check(a) => cmd::check::run(*a),
     }
 }

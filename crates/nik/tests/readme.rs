@@ -2,7 +2,8 @@
 //! README cannot drift from the binary (as openrr/k runs its README).
 //!
 //! Every `nik …` line of every ```bash block is run, in order, in one
-//! scratch folder holding a copy of `robots/`: the examples build on each
+//! scratch folder holding a copy of `robots/` (and of nik-collide's Panda
+//! fixture and `docs/worlds/`, for `nik check`): the examples build on each
 //! other (the dataset feeds `train`, the model feeds `ik` and `eval`). A
 //! line that runs for hours or forever (the 640-run grid and its shards, the
 //! ROS 2 nodes, the demo, tested with small settings in `cli_more.rs`) is
@@ -107,7 +108,11 @@ fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for entry in std::fs::read_dir(from).unwrap() {
         let entry = entry.unwrap();
-        std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+        if entry.file_type().unwrap().is_dir() {
+            copy_dir(&entry.path(), &to.join(entry.file_name()));
+        } else {
+            std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+        }
     }
 }
 
@@ -127,7 +132,11 @@ fn the_readme_has_the_examples_this_test_knows() {
 fn every_readme_example_runs() {
     let dir = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    copy_dir(&root.join("robots"), &dir.path().join("robots"));
+    // The robots, and what `nik check`'s examples read: the Panda fixture
+    // and the world files.
+    for sub in ["robots", "crates/nik-collide/tests/fixtures", "docs/worlds"] {
+        copy_dir(&root.join(sub), &dir.path().join(sub));
+    }
     for example in examples() {
         let mut cmd = nik();
         cmd.current_dir(dir.path()).args(&example.args);

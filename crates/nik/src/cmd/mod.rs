@@ -1,3 +1,4 @@
+pub mod check;
 pub mod dataset;
 pub mod demo;
 pub mod eval;

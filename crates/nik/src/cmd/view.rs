@@ -54,17 +54,7 @@ pub struct ViewArgs {
 
 pub fn run(args: ViewArgs) -> Result<()> {
     let robot = args.robot.load()?;
-    let mut pairs = Vec::new();
-    for p in &args.package_path {
-        let Some((name, dir)) = p
-            .split_once('=')
-            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
-        else {
-            bail!("--package-path {p:?}: expected NAME=DIR");
-        };
-        pairs.push((name.to_string(), PathBuf::from(dir)));
-    }
-    let packages = nik_view::mesh::PackagePaths::new(pairs);
+    let packages = crate::args::package_paths(&args.package_path)?;
     let world = args
         .world
         .as_deref()
