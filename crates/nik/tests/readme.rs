@@ -104,18 +104,6 @@ fn examples() -> Vec<Example> {
     out
 }
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for entry in std::fs::read_dir(from).unwrap() {
-        let entry = entry.unwrap();
-        if entry.file_type().unwrap().is_dir() {
-            copy_dir(&entry.path(), &to.join(entry.file_name()));
-        } else {
-            std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
-        }
-    }
-}
-
 #[test]
 fn the_readme_has_the_examples_this_test_knows() {
     let all = examples();
@@ -135,7 +123,7 @@ fn every_readme_example_runs() {
     // The robots, and what `nik check`'s examples read: the Panda fixture
     // and the world files.
     for sub in ["robots", "crates/nik-collide/tests/fixtures", "docs/worlds"] {
-        copy_dir(&root.join(sub), &dir.path().join(sub));
+        common::copy_tree(&root.join(sub), &dir.path().join(sub));
     }
     for example in examples() {
         let mut cmd = nik();

@@ -1,6 +1,7 @@
 //! The case generator: one seeded command line per case.
 
 use super::arms::{inside, urdf_robot};
+use super::check::collision_check;
 use super::commands::{ik_all_orientation, ik_batch, ik_learned, search};
 use super::picks::{current, model, orientation, pick_n, target};
 use super::*;
@@ -9,7 +10,7 @@ use super::*;
 
 pub(crate) fn build(index: usize, rng: &mut Rng, fix: &Fixtures, root: &Path) -> Case {
     let mut b = Builder::new(index, rng, fix, root);
-    let kind = b.rng.below(100);
+    let kind = b.rng.below(108);
     match kind {
         // robot show URDF
         0..=9 => {
@@ -255,7 +256,9 @@ pub(crate) fn build(index: usize, rng: &mut Rng, fix: &Fixtures, root: &Path) ->
             }
         }
         // search: resume, spec corrupted or replaced, other settings.
-        _ => search(&mut b),
+        96..=99 => search(&mut b),
+        // check: scene files, SRDFs and mesh paths.
+        _ => collision_check(&mut b),
     }
     b.finish(index)
 }

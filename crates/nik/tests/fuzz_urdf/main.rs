@@ -50,6 +50,7 @@ use fuzz::{Absurd, Builder, Case, Clamp, Fine, Fixtures, Pool, Rng};
 mod arms;
 mod broken;
 mod cases;
+mod check;
 mod commands;
 mod findings;
 mod picks;

@@ -11,6 +11,16 @@ pub(crate) fn fixtures() -> Fixtures {
     let fix = Fixtures::new();
     let robots = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
     std::fs::copy(robots.join("six-axis.urdf"), fix.root.join("six-axis.urdf")).unwrap();
+    // nik check's: the Panda of example-robot-data and a world.
+    common::copy_tree(
+        &robots.join("../crates/nik-collide/tests/fixtures/example-robot-data"),
+        &fix.root.join("example-robot-data"),
+    );
+    std::fs::copy(
+        robots.join("../docs/worlds/table-two-boxes.toml"),
+        fix.root.join("table-two-boxes.toml"),
+    )
+    .unwrap();
     let six = "six-axis.urdf";
     fix.run(&[
         "dataset",

@@ -221,6 +221,7 @@ pub enum Finding {
     OutsideLimits,
     BadSummary,
     RoundTrip,
+    WrongVerdict,
 }
 
 // --- The runner -------------------------------------------------------------
@@ -330,7 +331,7 @@ fn run_pass(
          {} panics, {} aborts, {} hangs, {} refusals without a message, {} vague refusals, \
          {} outputs left after a failure, {} non-finite outputs, {} silent acceptances, \
          {} false `converged`, {} wrong residuals, {} answers outside the limits, {} bad summaries, \
-         {} URDF exports that differ",
+         {} URDF exports that differ, {} inconsistent collision verdicts",
         if n_pinned > 0 {
             format!(" and {n_pinned} pinned cases")
         } else {
@@ -351,6 +352,7 @@ fn run_pass(
         c(Finding::OutsideLimits),
         c(Finding::BadSummary),
         c(Finding::RoundTrip),
+        c(Finding::WrongVerdict),
     );
     // The case folders go with `work`; keep them for a look when asked.
     if std::env::var_os("NIK_FUZZ_KEEP").is_some() {

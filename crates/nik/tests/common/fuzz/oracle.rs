@@ -570,3 +570,62 @@ fn check_batch(
         ));
     }
 }
+
+// --- The verdict oracle of `nik check` ------------------------------------
+
+/// `nik check … --json`: a verdict that agrees with itself — colliding
+/// exactly when the smallest distance is within the margin it states and
+/// pairs are named, the closest pair given exactly when a distance is;
+/// a batch: one verdict row per joints row, each as consistent.
+pub(crate) fn check_verdict(case: &Case, stdout: &str) -> Vec<(Finding, String)> {
+    let mut out = Vec::new();
+    let bad = |what: String| (Finding::WrongVerdict, what);
+    if let (Some(joints), Some(verdicts)) = (
+        flag_value(&case.args, "--joints"),
+        flag_value(&case.args, "--out"),
+    ) {
+        let rows_in = std::fs::read_to_string(joints)
+            .map(|t| t.lines().filter(|l| !l.trim().is_empty()).count())
+            .unwrap_or(0);
+        let Ok(text) = std::fs::read_to_string(verdicts) else {
+            return vec![bad(format!("exit 0 but {verdicts} does not read"))];
+        };
+        let rows: Vec<&str> = text.lines().collect();
+        if rows.len() != rows_in || rows.first() != Some(&"in_collision,min_distance_m,pair") {
+            out.push(bad(format!(
+                "{} verdict lines for {rows_in} joints lines",
+                rows.len()
+            )));
+        }
+        let margin: f64 = flag_value(&case.args, "--collision-margin")
+            .and_then(|m| m.parse().ok())
+            .unwrap_or(0.005);
+        for row in rows.iter().skip(1) {
+            let cells: Vec<&str> = row.split(',').collect();
+            let d: Option<f64> = cells.get(1).and_then(|c| c.parse().ok());
+            let hit = cells.first() == Some(&"true");
+            if cells.len() != 3 || hit != d.is_some_and(|d| d <= margin) {
+                out.push(bad(format!("row `{row}` at margin {margin}")));
+            }
+        }
+        return out;
+    }
+    if !case.json {
+        return out;
+    }
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(stdout.trim()) else {
+        return vec![bad(format!("not one JSON object: {stdout}"))];
+    };
+    let hit = v["in_collision"].as_bool();
+    let margin = v["margin_m"].as_f64();
+    let d = v["min_distance_m"].as_f64();
+    let colliding = v["colliding"].as_array().map(Vec::len);
+    let (Some(hit), Some(margin), Some(n)) = (hit, margin, colliding) else {
+        return vec![bad(format!("fields missing: {v}"))];
+    };
+    let within = d.is_some_and(|d| d <= margin);
+    if hit != within || hit != (n > 0) || d.is_some() != v["closest_pair"].is_array() {
+        out.push(bad(format!("inconsistent verdict {v}")));
+    }
+    out
+}

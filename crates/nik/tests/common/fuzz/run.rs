@@ -1,7 +1,7 @@
 //! The runner of one case: under a memory limit and a timeout, judged for
 //! panics, aborts, hangs, messages, files left behind and non-finite output.
 
-use super::oracle::{check_ik, check_urdf_export, has_flag};
+use super::oracle::{check_ik, check_urdf_export, check_verdict, has_flag};
 use super::*;
 
 /// Everything under `dir`: kind, size, content hash, link target.
@@ -289,6 +289,9 @@ pub fn run_case(case: &Case) -> Outcome {
             && has_flag(&case.args, "--urdf")
         {
             findings.extend(check_urdf_export(case, &stdout));
+        }
+        if case.args.first().is_some_and(|a| a == "check") {
+            findings.extend(check_verdict(case, &stdout));
         }
         if case.args.first().is_some_and(|a| a == "ik") {
             let checked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
