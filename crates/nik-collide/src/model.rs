@@ -409,7 +409,15 @@ impl CollisionModel {
                 PairOther::Part(j) => (&placed[j].0, &self.parts[j].shape),
                 PairOther::Obstacle(k) => (&self.obstacles[k].pose, &self.obstacles[k].shape),
             };
-            let d = signed_distance(&placed[i].0, &self.parts[i].shape, pose, shape);
+            // Only a distance within the margin or below the closest so
+            // far matters: GJK may stop as soon as it proves more.
+            let cap = self.margin.max(best.0.min(MAX_CAP_M));
+            let (p1, s1) = (&placed[i].0, &self.parts[i].shape);
+            let d = match query::closest_points(p1, s1.as_ref(), pose, shape.as_ref(), cap) {
+                Ok(ClosestPoints::Disjoint) => continue,
+                Ok(ClosestPoints::WithinMargin(a, b)) => (b - a).length(),
+                _ => signed_distance(p1, s1, pose, shape),
+            };
             note(d, i, other, &mut best);
         }
         Ok(Verdict {
@@ -516,6 +524,10 @@ impl CollisionModel {
         }
     }
 }
+
+/// The farthest GJK is asked to look when nothing has been measured yet,
+/// m (beyond any arm's reach; parry wants a finite bound).
+const MAX_CAP_M: f64 = 1e3;
 
 #[derive(Clone, Copy)]
 enum PairOther {
