@@ -20,6 +20,9 @@ mod training;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use tracing_subscriber::filter::Targets;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
 
 /// Neural inverse kinematics for serial robot arms.
 ///
@@ -87,15 +90,24 @@ fn main() -> ExitCode {
     let level = if cli.quiet { "error" } else { "info" };
     // The DDS stack (RustDDS, ros2-client) logs protocol chatter at info
     // and warn; only its errors reach the user unless NIK_LOG says more.
-    let filter = tracing_subscriber::EnvFilter::try_from_env("NIK_LOG").unwrap_or_else(|_| {
-        tracing_subscriber::EnvFilter::new(format!("{level},rustdds=off,ros2_client=error"))
-    });
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .with_target(false)
-        .without_time()
+    // NIK_LOG: `level` or `target=level,...` (tracing-subscriber's
+    // `Targets`: the directives nik documents, without pulling in a regex
+    // engine for span and field filters no one uses here); unset or
+    // unreadable, the default.
+    let default = format!("{level},rustdds=off,ros2_client=error");
+    let filter: Targets = std::env::var("NIK_LOG")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| default.parse().expect("the default log filter parses"));
+    tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+                .with_target(false)
+                .without_time(),
+        )
+        .with(filter)
         .init();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
